@@ -1,0 +1,26 @@
+# SPDX-License-Identifier: Apache-2.0
+cmake_minimum_required(VERSION 3.25)
+project(kiln VERSION 0.1.0 DESCRIPTION "In-situ volume rendering of Cartesian-grid simulations" LANGUAGES C CXX)
+
+include(cmake/options.cmake)
+include(cmake/dependencies.cmake)
+include(cmake/warnings.cmake)
+
+# Bottom layer: types shared by the solver side and the finish side.
+add_subdirectory(core)
+# Dump container (solver side, light) and image writers (finish side, OpenImageIO).
+add_subdirectory(formats)
+# Renderer and its plugins; finish never links it.
+add_subdirectory(render)
+# Visibility order and compositing; knows nothing of the solver.
+add_subdirectory(finish)
+# Demo, finish driver and the `kiln` command-line tool.
+add_subdirectory(jobs)
+
+if(KILN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(KILN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

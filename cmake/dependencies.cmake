@@ -1,0 +1,42 @@
+# Every find_package, through imported targets only. The solver side
+# (kiln::core, kiln::dump, kiln::render) needs only fmt, zlib and OpenMP.
+find_package(fmt CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+if(KILN_WITH_OIIO)
+  find_package(OpenImageIO CONFIG REQUIRED)
+  find_package(CLI11 CONFIG REQUIRED)
+  # Debian 12 packaging bug: OpenImageIOTargets.cmake names /usr/include/opencv4,
+  # which libopenimageio-dev does not install. Drop that path.
+  foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+    get_target_property(_dirs OpenImageIO::OpenImageIO ${_prop})
+    if(_dirs)
+      list(FILTER _dirs EXCLUDE REGEX "opencv4")
+      set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_prop} "${_dirs}")
+    endif()
+  endforeach()
+endif()
+
+if(KILN_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS C CXX)
+endif()
+if(KILN_WITH_HDF5)
+  set(HDF5_PREFER_PARALLEL OFF)
+  find_package(HDF5 REQUIRED COMPONENTS C)
+endif()
+if(KILN_WITH_NETCDF)
+  find_package(netCDF CONFIG REQUIRED)
+endif()
+if(KILN_WITH_FFMPEG)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+endif()
+
+if(KILN_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+  include(GoogleTest)
+endif()
+if(KILN_BUILD_BENCHMARKS)
+  find_package(benchmark CONFIG REQUIRED)
+endif()

@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/core/view.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "kiln/core/error.h"
+
+namespace kiln {
+namespace {
+
+bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+[[noreturn]] void fail(const View& view, const std::string& what) {
+  throw InvalidArgument(fmt::format("view {} '{}': {}", view.id, view.name, what));
+}
+
+}  // namespace
+
+void validate(const View& view) {
+  constexpr int kMaxSide = 1 << 16;
+  if (view.name.empty()) fail(view, "name is empty; expected a name for the output images");
+  if (view.name.find('/') != std::string::npos)
+    fail(view, "name contains '/'; expected a plain file-name stem");
+  if (view.width < 1 || view.height < 1 || view.width > kMaxSide || view.height > kMaxSide)
+    fail(view, fmt::format("image size {}x{}; expected 1..{} pixels per side", view.width,
+                           view.height, kMaxSide));
+  if (!(view.step > 0) || !std::isfinite(view.step))
+    fail(view, fmt::format("step {}; expected a positive finite world length", view.step));
+  if (!(view.opacityUnitLength > 0) || !std::isfinite(view.opacityUnitLength))
+    fail(view, fmt::format("opacityUnitLength {}; expected a positive finite world length",
+                           view.opacityUnitLength));
+  if (!(view.nearDistance >= 0) || !(view.farDistance > view.nearDistance))
+    fail(view, fmt::format("near {} / far {}; expected 0 <= near < far", view.nearDistance,
+                           view.farDistance));
+  if (!(view.earlyTermination > 0 && view.earlyTermination <= 1))
+    fail(view, fmt::format("earlyTermination {}; expected a value in (0, 1]", view.earlyTermination));
+
+  const Camera& cam = view.camera;
+  if (!finite(cam.eye) || !finite(cam.lookAt) || !finite(cam.up))
+    fail(view, "camera eye, lookAt and up must be finite");
+  const Vec3 forward = cam.lookAt - cam.eye;
+  if (length(forward) == 0) fail(view, "camera eye equals lookAt; expected distinct points");
+  if (length(cross(forward, cam.up)) <= 1e-12 * length(forward) * length(cam.up))
+    fail(view, "camera up is parallel to the viewing direction");
+  if (cam.projection == Projection::Perspective &&
+      !(cam.verticalFovDegrees > 0 && cam.verticalFovDegrees < 180))
+    fail(view, fmt::format("verticalFovDegrees {}; expected a value in (0, 180)",
+                           cam.verticalFovDegrees));
+  if (cam.projection == Projection::Orthographic &&
+      !(cam.orthoHeight > 0 && std::isfinite(cam.orthoHeight)))
+    fail(view, fmt::format("orthoHeight {}; expected a positive finite length", cam.orthoHeight));
+  const PremultipliedRgba& bg = view.background;
+  if (!isFinite(bg) || bg.a < 0 || bg.a > 1 || bg.r > bg.a || bg.g > bg.a || bg.b > bg.a ||
+      bg.r < 0 || bg.g < 0 || bg.b < 0)
+    fail(view, "background must be premultiplied RGBA with 0 <= r,g,b <= a <= 1");
+}
+
+std::string toString(const View& view) {
+  const Camera& c = view.camera;
+  return fmt::format("view {} '{}': {} {}x{}, eye {}, lookAt {}, step {:g}, renderer {}", view.id,
+                     view.name,
+                     c.projection == Projection::Perspective ? "perspective" : "orthographic",
+                     view.width, view.height, toString(c.eye), toString(c.lookAt), view.step,
+                     view.renderer);
+}
+
+}  // namespace kiln

@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: Apache-2.0
+// Finished images on disk, through OpenImageIO. The format follows the file
+// extension: .png (8-bit; RGB when opaque, straight-alpha RGBA otherwise),
+// .ppm (8-bit RGB, the image over black) and .exr (half float, premultiplied
+// RGBA, as EXR stores it).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "kiln/core/partial_plane.h"
+
+namespace kiln::formats {
+
+// Extensions writeImage accepts, without the dot.
+const std::vector<std::string>& imageExtensions();
+
+// Writes atomically: a temporary file in the same folder, then a rename.
+// Pixel values are written as they are (no colour-space conversion); NaN or
+// out-of-range values must be removed before (finish does). Throws IoError
+// naming the path, InvalidArgument for an unknown extension.
+void writeImage(const std::filesystem::path& path, const RgbaImage& image);
+
+// Reads an image back as premultiplied float RGBA (alpha 1 when the file has
+// none). Used by tests and by `kiln diff`-style tools.
+RgbaImage readImage(const std::filesystem::path& path);
+
+}  // namespace kiln::formats

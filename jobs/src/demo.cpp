@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/jobs/demo.h"
+
+#include <chrono>
+
+#include <fmt/format.h>
+
+#include "kiln/core/error.h"
+#include "kiln/formats/dump.h"
+#include "kiln/jobs/star_field.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::jobs {
+namespace fs = std::filesystem;
+
+std::vector<View> demoViews(int gridCells, int width, int height) {
+  const double cell = 2.0 / gridCells;
+  View oblique;
+  oblique.id = 0;
+  oblique.name = "star";
+  oblique.camera.projection = Projection::Perspective;
+  oblique.camera.eye = {1.6, -3.6, 1.5};
+  oblique.camera.lookAt = {0, 0, 0};
+  oblique.camera.up = {0, 0, 1};
+  oblique.camera.verticalFovDegrees = 34;
+  oblique.width = width;
+  oblique.height = height;
+  oblique.step = 0.5 * cell;
+  oblique.opacityUnitLength = cell;
+  oblique.background = {0.0f, 0.0f, 0.0f, 1.0f};
+
+  View top = oblique;
+  top.id = 1;
+  top.name = "star-top";
+  top.camera.projection = Projection::Orthographic;
+  top.camera.eye = {0, 0, 3};
+  top.camera.up = {0, 1, 0};
+  top.camera.orthoHeight = 2.3;
+  return {oblique, top};
+}
+
+void renderDemoStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int gridCells, const AxisCuts& cuts,
+                    const std::vector<View>& views, int threads) {
+  const StarField field{0.4 * static_cast<double>(dumpNumber)};
+  const render::TransferFunction transfer = StarField::transferFunction();
+  const render::GridFrame grid = unitCubeGrid(gridCells);
+  const std::vector<BrickExtent> extents = decompose(cuts);
+  constexpr int kGhost = 1;
+  // A rerun with another split must not leave stale rank files in the step.
+  std::filesystem::remove_all(formats::dumpStepFolder(dumpRoot, dumpNumber));
+  for (std::size_t b = 0; b < extents.size(); ++b) {
+    // What one solver rank does in its time loop.
+    const std::vector<float> cells = sampleCells(field, grid, extents[b], kGhost);
+    render::Brick brick;
+    brick.id = static_cast<std::uint32_t>(b);
+    brick.cells = render::Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+    brick.size = extents[b].size;
+    brick.ghostWidth = kGhost;
+    brick.cellOrigin = extents[b].origin;
+    brick.grid = grid;
+
+    formats::DumpContents dump;
+    dump.header = {dumpNumber, static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(extents.size())};
+    dump.views = views;
+    for (const View& view : views) {
+      const auto renderer = render::createRenderer(view.renderer);
+      dump.partials.push_back(renderer->render({brick, view, threads}));
+    }
+    formats::writeDumpFile(formats::dumpFilePath(dumpRoot, dumpNumber, brick.id), dump);
+  }
+}
+
+DemoSummary runDemo(const DemoOptions& options, const std::function<void(const std::string&)>& progress) {
+  if (options.gridCells < 2 || options.gridCells > 2048)
+    throw InvalidArgument(fmt::format("--grid {}: expected 2..2048 cells per side", options.gridCells));
+  if (options.dumps < 1) throw InvalidArgument(fmt::format("--dumps {}: expected at least 1", options.dumps));
+  AxisCuts cuts;
+  for (int a = 0; a < 3; ++a) cuts[a] = evenCuts(options.gridCells, options.bricks[a]);
+  const std::vector<View> views = demoViews(options.gridCells, options.width, options.height);
+  for (const View& v : views) validate(v);
+
+  DemoSummary summary;
+  summary.bricks = options.bricks[0] * options.bricks[1] * options.bricks[2];
+  const fs::path dumpRoot = options.outputFolder / "dumps";
+  summary.imageFolder = options.outputFolder / "images";
+  for (int d = 0; d < options.dumps; ++d) {
+    const auto start = std::chrono::steady_clock::now();
+    renderDemoStep(dumpRoot, static_cast<std::uint64_t>(d), options.gridCells, cuts, views, options.threads);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    summary.renderSeconds += seconds;
+    summary.dumpFiles += summary.bricks;
+    progress(fmt::format("[{}/{}] render dump {:06}: {} bricks x {} views -> {} dump files in {:.2f} s", d + 1,
+                         options.dumps, d, summary.bricks, views.size(), summary.bricks, seconds));
+  }
+
+  finish::FinishOptions finish;
+  finish.dumpRoot = dumpRoot;
+  finish.outputFolder = summary.imageFolder;
+  finish.extensions = options.extensions;
+  finish.overwrite = options.overwrite;
+  finish.firstDump = 0;
+  finish.lastDump = static_cast<std::uint64_t>(options.dumps - 1);
+  finish.progress = [&](const std::string& line) { progress("finish " + line); };
+  summary.finish = finish::finishSpan(finish);
+  return summary;
+}
+
+}  // namespace kiln::jobs

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/jobs/star_field.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace kiln::jobs {
+
+float StarField::valueAt(Vec3 p) const {
+  const double r = length(p);
+  if (r >= 1.0) return 0.0f;
+  constexpr double pi = std::numbers::pi;
+  const double theta = r > 0 ? std::acos(std::clamp(p.z / r, -1.0, 1.0)) : 0.0;
+  const double phi = std::atan2(p.y, p.x);
+  const double core = std::exp(-(r * r) / (0.28 * 0.28));
+  // Shells pulse outwards; convection cells rotate in longitude.
+  const double shells = 0.5 + 0.5 * std::sin(2 * pi * 5 * r - 1.5 * time);
+  // sin^4(theta) cos(4 phi) is smooth through the poles (no seam on the axis).
+  const double s2 = std::sin(theta) * std::sin(theta);
+  const double cells = 0.5 + 0.5 * std::cos(3 * theta) * s2 * s2 * std::cos(4 * phi - 0.6 * time) +
+                       0.25 * std::cos(2 * theta) * std::sin(5 * r + 0.8 * time);
+  // The envelope fades to zero at the surface so the star has a soft limb.
+  const double envelope = std::pow(std::sin(pi * std::min(r / 0.95, 1.0)), 0.6);
+  const double value = 0.85 * core + 0.6 * envelope * shells * std::clamp(cells, 0.0, 1.0);
+  return static_cast<float>(std::clamp(value, 0.0, 1.0));
+}
+
+render::TransferFunction StarField::transferFunction() {
+  return render::TransferFunction(
+      {{0.00f, 0.25f, 0.02f, 0.00f},
+       {0.25f, 0.85f, 0.18f, 0.02f},
+       {0.50f, 1.00f, 0.55f, 0.08f},
+       {0.75f, 1.00f, 0.88f, 0.45f},
+       {1.00f, 1.00f, 1.00f, 0.95f}},
+      {{0.00f, 0.0f}, {0.10f, 0.0f}, {0.30f, 0.025f}, {0.60f, 0.10f}, {0.85f, 0.40f}, {1.00f, 0.80f}});
+}
+
+render::GridFrame unitCubeGrid(int cellsPerSide) {
+  const double h = 2.0 / cellsPerSide;
+  return {{-1, -1, -1}, {h, h, h}};
+}
+
+std::vector<float> sampleCells(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+                               int ghostWidth) {
+  const std::int64_t nx = extent.size[0] + 2 * ghostWidth, ny = extent.size[1] + 2 * ghostWidth,
+                     nz = extent.size[2] + 2 * ghostWidth;
+  std::vector<float> cells(static_cast<std::size_t>(nx * ny * nz));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j)
+      for (std::int64_t i = 0; i < nx; ++i) {
+        const std::int64_t index[3] = {i, j, k};
+        Vec3 centre;
+        for (int a = 0; a < 3; ++a)
+          centre[a] = grid.origin[a] +
+                      (static_cast<double>(extent.origin[a] + index[a] - ghostWidth) + 0.5) * grid.cellSize[a];
+        cells[static_cast<std::size_t>(i + nx * (j + ny * k))] = field.valueAt(centre);
+      }
+  return cells;
+}
+
+}  // namespace kiln::jobs

@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: Apache-2.0
+// A Brick is a non-owning, typed view of the cells one solver rank owns, with
+// the ghost layers around them and the brick's place in the global grid.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <variant>
+
+#include "kiln/core/geometry.h"
+#include "kiln/render/transfer_function.h"
+
+namespace kiln::render {
+
+// 1-byte values scaled to a 256-entry color table (Srend's native cell).
+struct ScaledByteCells {
+  const std::uint8_t* values = nullptr;
+  const ColorTable* colorTable = nullptr;
+};
+
+// float32 values; [valueMin, valueMax] maps to the transfer function's [0, 1].
+struct Float32Cells {
+  const float* values = nullptr;
+  float valueMin = 0;
+  float valueMax = 1;
+  const TransferFunction* transfer = nullptr;
+};
+
+using BrickCells = std::variant<ScaledByteCells, Float32Cells>;
+
+// Where the global level-0 grid sits in world space: cell (i, j, k) of level
+// 0 covers origin + [i, i+1) * cellSize.x, and so on.
+struct GridFrame {
+  Vec3 origin{0, 0, 0};
+  Vec3 cellSize{1, 1, 1};
+};
+
+struct Brick {
+  std::uint32_t id = 0;  // unique within a dump step (usually the rank)
+  BrickCells cells;
+  // Cells owned per axis, ghosts excluded. The array in memory holds
+  // (size + 2 * ghostWidth) cells per axis, x fastest (Fortran order).
+  std::array<int, 3> size{0, 0, 0};
+  int ghostWidth = 0;
+  // Index of the first owned cell, counted in this brick's own cells.
+  std::array<std::int64_t, 3> cellOrigin{0, 0, 0};
+  // Positive: cells are 1/amrFactor of a level-0 cell; negative: |amrFactor|
+  // level-0 cells wide. 0 is invalid.
+  int amrFactor = 1;
+  GridFrame grid;
+
+  // World edge length of this brick's cells.
+  Vec3 cellSize() const;
+  // World box of the owned cells (half-open).
+  Box3 worldBox() const;
+  std::array<std::int64_t, 3> allocatedSize() const {
+    return {size[0] + 2 * ghostWidth, size[1] + 2 * ghostWidth, size[2] + 2 * ghostWidth};
+  }
+};
+
+// Throws InvalidArgument naming the brick and what is wrong.
+void validate(const Brick& brick);
+
+}  // namespace kiln::render

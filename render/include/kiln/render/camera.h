@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: Apache-2.0
+// Rays of a view's camera, and the screen footprint of a world box.
+#pragma once
+
+#include "kiln/core/geometry.h"
+#include "kiln/core/view.h"
+
+namespace kiln::render {
+
+struct Ray {
+  Vec3 origin;
+  Vec3 direction;  // unit length: the parameter t is a world distance
+};
+
+class CameraRays {
+ public:
+  explicit CameraRays(const View& view);
+
+  // The ray through the centre of pixel (x, y), row 0 at the top. Every brick
+  // gets bit-identical rays, so all bricks share one sample lattice.
+  Ray throughPixel(int x, int y) const;
+
+  // Pixels whose rays may meet the box: a conservative rectangle, clamped to
+  // the image. The whole image when the box reaches behind a perspective eye.
+  PixelRect screenRect(const Box3& box) const;
+
+ private:
+  // Screen coordinates (pixels) of a point in front of the camera.
+  bool project(Vec3 p, double& px, double& py) const;
+
+  const View& view_;
+  Vec3 forward_, right_, up_;
+  double halfHeight_;  // perspective: tan(fov/2); orthographic: half the world height
+  double halfWidth_;
+};
+
+// The parameter interval [tEnter, tExit] where the ray is inside the closed
+// box; false when it misses.
+bool intersect(const Ray& ray, const Box3& box, double& tEnter, double& tExit);
+
+}  // namespace kiln::render

@@ -1,0 +1,85 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/render/camera.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace kiln::render {
+
+CameraRays::CameraRays(const View& view) : view_(view) {
+  const Camera& c = view.camera;
+  forward_ = normalize(c.lookAt - c.eye);
+  right_ = normalize(cross(forward_, c.up));
+  up_ = cross(right_, forward_);
+  const double aspect = static_cast<double>(view.width) / view.height;
+  halfHeight_ = c.projection == Projection::Perspective
+                    ? std::tan(0.5 * c.verticalFovDegrees * std::numbers::pi / 180.0)
+                    : 0.5 * c.orthoHeight;
+  halfWidth_ = halfHeight_ * aspect;
+}
+
+Ray CameraRays::throughPixel(int x, int y) const {
+  // Screen coordinates in [-1, 1], +sy up.
+  const double sx = 2.0 * (x + 0.5) / view_.width - 1.0;
+  const double sy = 1.0 - 2.0 * (y + 0.5) / view_.height;
+  const Camera& c = view_.camera;
+  if (c.projection == Projection::Perspective)
+    return {c.eye, normalize(forward_ + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_)};
+  return {c.eye + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_, forward_};
+}
+
+bool CameraRays::project(Vec3 p, double& px, double& py) const {
+  const Vec3 d = p - view_.camera.eye;
+  double sx, sy;
+  if (view_.camera.projection == Projection::Perspective) {
+    const double depth = dot(d, forward_);
+    if (depth <= 1e-9) return false;
+    sx = dot(d, right_) / (depth * halfWidth_);
+    sy = dot(d, up_) / (depth * halfHeight_);
+  } else {
+    sx = dot(d, right_) / halfWidth_;
+    sy = dot(d, up_) / halfHeight_;
+  }
+  px = 0.5 * (sx + 1.0) * view_.width;
+  py = 0.5 * (1.0 - sy) * view_.height;
+  return std::isfinite(px) && std::isfinite(py);
+}
+
+PixelRect CameraRays::screenRect(const Box3& box) const {
+  const PixelRect whole{0, 0, view_.width, view_.height};
+  if (box.empty()) return {};
+  if (!box.bounded()) return whole;
+  double xMin = 1e300, xMax = -1e300, yMin = 1e300, yMax = -1e300;
+  for (int i = 0; i < 8; ++i) {
+    double px, py;
+    if (!project(box.corner(i), px, py)) return whole;  // the box reaches behind the eye
+    xMin = std::min(xMin, px), xMax = std::max(xMax, px);
+    yMin = std::min(yMin, py), yMax = std::max(yMax, py);
+  }
+  // One pixel of margin absorbs rounding between projection and ray casting.
+  const auto clampX = [&](double v) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(view_.width))); };
+  const auto clampY = [&](double v) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(view_.height))); };
+  PixelRect rect{clampX(std::floor(xMin) - 1), clampY(std::floor(yMin) - 1), clampX(std::ceil(xMax) + 1),
+                 clampY(std::ceil(yMax) + 1)};
+  return rect.empty() ? PixelRect{} : rect;
+}
+
+bool intersect(const Ray& ray, const Box3& box, double& tEnter, double& tExit) {
+  tEnter = -Box3::kInf;
+  tExit = Box3::kInf;
+  for (int a = 0; a < 3; ++a) {
+    const double o = ray.origin[a], d = ray.direction[a];
+    if (d == 0) {
+      if (o < box.lo[a] || o > box.hi[a]) return false;
+      continue;
+    }
+    double t0 = (box.lo[a] - o) / d, t1 = (box.hi[a] - o) / d;
+    if (t0 > t1) std::swap(t0, t1);
+    tEnter = std::max(tEnter, t0);
+    tExit = std::min(tExit, t1);
+  }
+  return tEnter <= tExit;
+}
+
+}  // namespace kiln::render

@@ -1,0 +1,16 @@
+# One test binary per component; tests run in temporary folders only.
+function(kiln_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} kiln_warnings fmt::fmt GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+endfunction()
+
+kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp LIBS kiln::core)
+kiln_add_test(render_test SOURCES render/raycast_test.cpp render/camera_test.cpp LIBS kiln::render)
+kiln_add_test(dump_test SOURCES formats/dump_test.cpp LIBS kiln::dump)
+kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
+  LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
+kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
+  LIBS kiln::jobs kiln::finish kiln::render kiln::dump)

@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: Apache-2.0
+// View validation: each bad field gets a message naming the view and field.
+#include "test_util.h"
+
+#include "kiln/core/error.h"
+#include "kiln/core/view.h"
+
+namespace kiln {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(View, DefaultIsValid) { EXPECT_NO_THROW(validate(View{})); }
+
+TEST(View, RejectsBadFieldsNamingThem) {
+  View v;
+  v.id = 7;
+  v.name = "north";
+  v.step = 0;
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("view 7 'north'"), HasSubstr("step 0"));
+  v = View{};
+  v.width = 0;
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("image size 0x512"));
+  v = View{};
+  v.camera.lookAt = v.camera.eye;
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("eye equals lookAt"));
+  v = View{};
+  v.camera.up = v.camera.lookAt - v.camera.eye;
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("parallel"));
+  v = View{};
+  v.name = "a/b";
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("contains '/'"));
+  v = View{};
+  v.background = {1, 0, 0, 0.5f};
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("premultiplied"));
+}
+
+}  // namespace
+}  // namespace kiln

@@ -1,0 +1,166 @@
+// SPDX-License-Identifier: Apache-2.0
+// The raycast renderer against closed-form answers: a constant slab seen
+// head-on has opacity 1 - (1 - a)^(L / unit) whatever the step, tiny and
+// huge steps included; NaN cells are transparent; threads do not change pixels.
+#include "test_util.h"
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "kiln/core/error.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::render {
+namespace {
+
+using ::testing::HasSubstr;
+
+// A 4x4x4 brick covering [0,1)^3 with one ghost layer, every cell = value.
+struct ConstantBrick {
+  explicit ConstantBrick(float value) : cells(6 * 6 * 6, value) {
+    brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, nullptr};
+    brick.size = {4, 4, 4};
+    brick.ghostWidth = 1;
+    brick.grid = {{0, 0, 0}, {0.25, 0.25, 0.25}};
+  }
+  std::vector<float> cells;
+  Brick brick;
+};
+
+// Orthographic rays along +z, starting at z = -1, through the slab's middle.
+View headOnView(double step) {
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {0.5, 0.5, -1};
+  v.camera.lookAt = {0.5, 0.5, 0};
+  v.camera.up = {0, 1, 0};
+  v.camera.orthoHeight = 0.5;
+  v.width = v.height = 4;
+  v.step = step;
+  v.opacityUnitLength = 0.25;
+  v.earlyTermination = 1.0;
+  return v;
+}
+
+PartialPlane renderConstant(float alpha, double step, int threads = 0) {
+  ConstantBrick slab(0.5f);
+  const TransferFunction transfer({{0, 1.0f, 0.5f, 0.25f}}, {{0, alpha}});
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  const View view = headOnView(step);
+  return createRenderer("raycast")->render({slab.brick, view, threads});
+}
+
+TEST(Raycast, ConstantSlabMatchesClosedForm) {
+  const PartialPlane p = renderConstant(0.5f, 0.125);
+  ASSERT_EQ(p.rect, (PixelRect{0, 0, 4, 4}));
+  const float expected = 1.0f - std::pow(0.5f, 4.0f);  // L = 1, unit = 0.25
+  for (const PremultipliedRgba& px : p.pixels) {
+    EXPECT_NEAR(px.a, expected, 1e-6);
+    EXPECT_NEAR(px.r, expected * 1.0f, 1e-6);
+    EXPECT_NEAR(px.g, expected * 0.5f, 1e-6);
+    EXPECT_NEAR(px.b, expected * 0.25f, 1e-6);
+  }
+}
+
+TEST(Raycast, OpacityCorrectionIsExactForTinyAndHugeSteps) {
+  const float expected = 1.0f - std::pow(0.5f, 4.0f);
+  // One sample of a whole slab, 8, 64 and 1024 samples: the same opacity.
+  for (double step : {1.0, 0.125, 1.0 / 64, 1.0 / 1024}) {
+    const PartialPlane p = renderConstant(0.5f, step);
+    EXPECT_NEAR(p.pixels[5].a, expected, 2e-5) << "step " << step;
+  }
+}
+
+TEST(Raycast, TinyOpacityKeepsRelativePrecision) {
+  // 1 - (1 - 1e-7)^4 ~ 4e-7: a naive float pow(1 - a, e) loses it entirely.
+  const double expected = -std::expm1(4.0 * std::log1p(-1e-7));
+  const PartialPlane p = renderConstant(1e-7f, 1.0 / 512);
+  EXPECT_NEAR(p.pixels[0].a / expected, 1.0, 1e-3);
+}
+
+TEST(Raycast, FullyOpaqueTableGivesOpaquePixels) {
+  for (double step : {1.0 / 1024, 0.5}) EXPECT_EQ(renderConstant(1.0f, step).pixels[0].a, 1.0f);
+}
+
+TEST(Raycast, ScaledByteCellsUseTheColorTable) {
+  std::vector<std::uint8_t> cells(6 * 6 * 6, 200);
+  ColorTable table{};
+  table[200] = {0.0f, 1.0f, 0.0f, 0.5f};
+  Brick brick;
+  brick.cells = ScaledByteCells{cells.data(), &table};
+  brick.size = {4, 4, 4};
+  brick.ghostWidth = 1;
+  brick.grid = {{0, 0, 0}, {0.25, 0.25, 0.25}};
+  const PartialPlane p = createRenderer("raycast")->render({brick, headOnView(0.125)});
+  EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);
+  EXPECT_NEAR(p.pixels[0].g, 0.9375f, 1e-6);
+  EXPECT_EQ(p.pixels[0].r, 0.0f);
+}
+
+TEST(Raycast, NanCellsAreTransparent) {
+  ConstantBrick slab(std::numeric_limits<float>::quiet_NaN());
+  const TransferFunction transfer = TransferFunction::ramp(1.0f);
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  const PartialPlane p = createRenderer("raycast")->render({slab.brick, headOnView(0.125)});
+  for (const PremultipliedRgba& px : p.pixels) EXPECT_EQ(px, PremultipliedRgba{});
+}
+
+TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
+  ConstantBrick slab(std::numeric_limits<float>::infinity());
+  const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0, 0}}, {{0, 0.0f}, {1, 0.5f}});
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  const PartialPlane p = createRenderer("raycast")->render({slab.brick, headOnView(0.125)});
+  EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);  // the f = 1 entry
+  EXPECT_NEAR(p.pixels[0].r, 0.9375f, 1e-6);
+}
+
+TEST(Raycast, ThreadCountDoesNotChangePixels) {
+  EXPECT_EQ(renderConstant(0.3f, 1.0 / 64, 1).pixels, renderConstant(0.3f, 1.0 / 64, 2).pixels);
+}
+
+TEST(Raycast, BrickOffScreenGivesEmptyPartial) {
+  ConstantBrick slab(0.5f);
+  const TransferFunction transfer = TransferFunction::ramp(0.5f);
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  View view = headOnView(0.125);
+  view.camera.eye = {5.5, 0.5, -1};
+  view.camera.lookAt = {5.5, 0.5, 0};
+  const PartialPlane p = createRenderer("raycast")->render({slab.brick, view});
+  EXPECT_TRUE(p.empty());
+  EXPECT_TRUE(p.pixels.empty());
+  EXPECT_EQ(p.brickBox, slab.brick.worldBox());
+}
+
+TEST(RendererRegistry, UnknownNameListsKnownOnes) {
+  KILN_EXPECT_THROW_WITH(createRenderer("pathtracer"), InvalidArgument, HasSubstr("'pathtracer' is unknown"),
+                         HasSubstr("raycast"));
+  EXPECT_THAT(rendererNames(), ::testing::Contains("raycast"));
+}
+
+TEST(RendererRequest, RejectsBadBricksNamingThem) {
+  ConstantBrick slab(0.5f);
+  slab.brick.id = 12;
+  const View view = headOnView(0.125);
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render({slab.brick, view}), InvalidArgument,
+                         HasSubstr("brick 12"), HasSubstr("transfer function"));
+  slab.brick.amrFactor = 0;
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render({slab.brick, view}), InvalidArgument,
+                         HasSubstr("AMR factor 0"));
+}
+
+TEST(Brick, AmrFactorScalesCells) {
+  Brick b;
+  b.size = {4, 4, 4};
+  b.cellOrigin = {8, 0, 0};
+  b.grid = {{0, 0, 0}, {1, 1, 1}};
+  b.amrFactor = 2;  // refined: half-size cells
+  EXPECT_EQ(b.worldBox().lo.x, 4.0);
+  EXPECT_EQ(b.worldBox().hi.x, 6.0);
+  b.amrFactor = -2;  // coarsened: double-size cells
+  EXPECT_EQ(b.worldBox().lo.x, 16.0);
+  EXPECT_EQ(b.cellSize().y, 2.0);
+}
+
+}  // namespace
+}  // namespace kiln::render

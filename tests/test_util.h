@@ -1,0 +1,60 @@
+// SPDX-License-Identifier: Apache-2.0
+// Helpers shared by the test suites.
+#pragma once
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "kiln/core/partial_plane.h"
+#include "kiln/core/view.h"
+
+namespace kiln::testing {
+
+// A fresh folder under $TMPDIR (or /tmp), removed with everything in it.
+class TempFolder {
+ public:
+  TempFolder() {
+    const char* base = std::getenv("TMPDIR");
+    std::string pattern = std::string(base && *base ? base : "/tmp") + "/kiln-test-XXXXXX";
+    if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed for " + pattern);
+    path_ = pattern;
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Largest per-channel difference between two images of the same size.
+inline float maxChannelDifference(const RgbaImage& a, const RgbaImage& b) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  float worst = 0;
+  for (std::size_t i = 0; i < a.pixels.size() && i < b.pixels.size(); ++i) {
+    const PremultipliedRgba &p = a.pixels[i], &q = b.pixels[i];
+    worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+  }
+  return worst;
+}
+
+// Fails the test unless `statement` throws E with a message containing every
+// one of the given substrings.
+#define KILN_EXPECT_THROW_WITH(statement, E, ...)                                                     \
+  EXPECT_THAT([&] { statement; }, ::testing::ThrowsMessage<E>(::testing::AllOf(__VA_ARGS__)))
+
+}  // namespace kiln::testing
+
+namespace kiln {
+// Short names for parameterized tests instead of a byte dump.
+inline void PrintTo(const View& view, std::ostream* os) { *os << toString(view); }
+}  // namespace kiln
