@@ -12,10 +12,12 @@ add_subdirectory(core)
 add_subdirectory(formats)
 # Renderer and its plugins; finish never links it.
 add_subdirectory(render)
-# Visibility order and compositing; knows nothing of the solver.
-add_subdirectory(finish)
-# Demo, finish driver and the `kiln` command-line tool.
-add_subdirectory(jobs)
+if(KILN_WITH_OIIO)
+  # Visibility order and compositing; knows nothing of the solver.
+  add_subdirectory(finish)
+  # Demo, finish driver and the `kiln` command-line tool.
+  add_subdirectory(jobs)
+endif()
 
 if(KILN_BUILD_TESTS)
   enable_testing()

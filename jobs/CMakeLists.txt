@@ -1,6 +1,26 @@
 # kiln::jobs: the demo pipeline and job-level helpers; on top of render and finish.
-kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/star_field.cpp src/demo.cpp)
-target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::render kiln::finish PRIVATE kiln::dump fmt::fmt OpenMP::OpenMP_CXX)
+kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/star_field.cpp src/demo.cpp src/features.cpp)
+target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::render kiln::finish
+  PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX ZLIB::ZLIB)
+# Optional libraries: only `kiln features` uses them so far; later components
+# (solver-output readers, MPI drivers, movies) get targets of their own.
+foreach(_dep MPI HDF5 NETCDF FFMPEG)
+  if(KILN_WITH_${_dep})
+    target_compile_definitions(kiln_jobs PRIVATE KILN_HAVE_${_dep}=1)
+  endif()
+endforeach()
+if(KILN_WITH_MPI)
+  target_link_libraries(kiln_jobs PRIVATE MPI::MPI_CXX)
+endif()
+if(KILN_WITH_HDF5)
+  target_link_libraries(kiln_jobs PRIVATE HDF5::HDF5)
+endif()
+if(KILN_WITH_NETCDF)
+  target_link_libraries(kiln_jobs PRIVATE netCDF::netcdf)
+endif()
+if(KILN_WITH_FFMPEG)
+  target_link_libraries(kiln_jobs PRIVATE PkgConfig::FFMPEG)
+endif()
 
 # The `kiln` command-line tool: one binary, sub-commands.
 add_executable(kiln cli/main.cpp)

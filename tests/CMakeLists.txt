@@ -14,3 +14,12 @@ kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
   LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
+
+# The solver side stays light: render + dump only.
+add_executable(solver_loop solver_side/solver_loop.cpp)
+target_link_libraries(solver_loop PRIVATE kiln::render kiln::dump kiln_warnings)
+add_test(NAME SolverSide.LinksOnlyTheLightLibraries
+         COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:solver_loop> -P ${CMAKE_CURRENT_SOURCE_DIR}/solver_side/check_needed.cmake)
+add_test(NAME SolverSide.RendersAndWritesADump
+         COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:solver_loop>)
+set_tests_properties(SolverSide.LinksOnlyTheLightLibraries SolverSide.RendersAndWritesADump PROPERTIES LABELS "unit")

@@ -14,6 +14,7 @@
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump.h"
 #include "kiln/jobs/demo.h"
+#include "kiln/jobs/features.h"
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -88,6 +89,7 @@ int main(int argc, char** argv) {
   infoCmd->add_option("FILE", infoFiles, "Dump files (*.kiln)")->required();
 
   app.add_subcommand("renderers", "List the registered renderer plugins");
+  app.add_subcommand("features", "Print what this build has in it, with library versions");
 
   CLI11_PARSE(app, argc, argv);
 
@@ -136,6 +138,11 @@ int main(int argc, char** argv) {
       return reportFinish(s, finish.outputFolder, elapsed());
     }
     if (infoCmd->parsed()) return runInfo(infoFiles);
+    if (app.got_subcommand("features")) {
+      for (const kiln::jobs::Feature& f : kiln::jobs::builtFeatures())
+        fmt::print("{:<15} {:<4} {}\n", f.name, f.built ? "yes" : "no", f.detail);
+      return 0;
+    }
     if (app.got_subcommand("renderers")) {
       for (const std::string& name : kiln::render::rendererNames()) fmt::print("{}\n", name);
       return 0;

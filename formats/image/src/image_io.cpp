@@ -42,6 +42,8 @@ std::vector<float> interleave(const RgbaImage& image, int channels) {
 
 }  // namespace
 
+std::string imageLibraryVersion() { return std::string("OpenImageIO ") + OIIO_VERSION_STRING; }
+
 const std::vector<std::string>& imageExtensions() {
   static const std::vector<std::string> extensions{"png", "ppm", "exr"};
   return extensions;

@@ -13,6 +13,9 @@
 
 namespace kiln::formats {
 
+// "OpenImageIO X.Y.Z", for `kiln features`.
+std::string imageLibraryVersion();
+
 // Extensions writeImage accepts, without the dot.
 const std::vector<std::string>& imageExtensions();
 

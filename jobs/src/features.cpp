@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: Apache-2.0
+// Reports the libraries this build links, with the versions they report at
+// run time, so a user on a cluster can see what a kiln binary can do.
+#include "kiln/jobs/features.h"
+
+#include <fmt/format.h>
+#include <omp.h>
+#include <zlib.h>
+
+#include "kiln/formats/image_io.h"
+#include "kiln/render/renderer.h"
+
+#if KILN_HAVE_MPI
+#include <mpi.h>
+#endif
+#if KILN_HAVE_HDF5
+#include <hdf5.h>
+#endif
+#if KILN_HAVE_NETCDF
+#include <netcdf.h>
+#endif
+#if KILN_HAVE_FFMPEG
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/avutil.h>
+}
+#endif
+
+namespace kiln::jobs {
+
+std::vector<Feature> builtFeatures() {
+  std::vector<Feature> f;
+  std::string renderers;
+  for (const std::string& name : render::rendererNames()) renderers += (renderers.empty() ? "" : ", ") + name;
+  f.push_back({"renderers", true, renderers});
+  f.push_back({"threads", true, fmt::format("OpenMP {}, {} threads available", _OPENMP, omp_get_max_threads())});
+  f.push_back({"dump checksums", true, fmt::format("zlib {}", zlibVersion())});
+  f.push_back({"images", true, formats::imageLibraryVersion()});
+#if KILN_HAVE_MPI
+  char mpi[MPI_MAX_LIBRARY_VERSION_STRING];
+  int length = 0;
+  MPI_Get_library_version(mpi, &length);
+  std::string mpiText(mpi, static_cast<std::size_t>(length));
+  f.push_back({"MPI", true, mpiText.substr(0, mpiText.find(',')) + fmt::format(" (MPI {}.{})", MPI_VERSION, MPI_SUBVERSION)});
+#else
+  f.push_back({"MPI", false, "built with KILN_WITH_MPI=OFF"});
+#endif
+#if KILN_HAVE_HDF5
+  unsigned major = 0, minor = 0, release = 0;
+  H5get_libversion(&major, &minor, &release);
+  f.push_back({"HDF5", true, fmt::format("HDF5 {}.{}.{}", major, minor, release)});
+#else
+  f.push_back({"HDF5", false, "built with KILN_WITH_HDF5=OFF"});
+#endif
+#if KILN_HAVE_NETCDF
+  const std::string nc = nc_inq_libvers();
+  f.push_back({"netCDF", true, "netCDF " + nc.substr(0, nc.find(' '))});
+#else
+  f.push_back({"netCDF", false, "built with KILN_WITH_NETCDF=OFF"});
+#endif
+#if KILN_HAVE_FFMPEG
+  f.push_back({"movies", true, fmt::format("FFmpeg {} (libavcodec {}.{})", av_version_info(), avcodec_version() >> 16,
+                                           (avcodec_version() >> 8) & 0xff)});
+#else
+  f.push_back({"movies", false, "built with KILN_WITH_FFMPEG=OFF"});
+#endif
+  return f;
+}
+
+}  // namespace kiln::jobs

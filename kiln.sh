@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# kiln.sh: set up, build and run kiln on Debian 12.
+#   ./kiln.sh demo [kiln demo flags]   install what is missing, build, run the demo
+#   ./kiln.sh test                     install what is missing, build, run the test suite
+#   ./kiln.sh build | setup | bench
+# Environment: KILN_BUILD_DIR (default build), KILN_LONG_TESTS=1 also runs tests labelled "long".
+set -euo pipefail
+cd "$(dirname "$0")"
+
+BUILD_DIR=${KILN_BUILD_DIR:-build}
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config ccache
+  libfmt-dev zlib1g-dev libcli11-dev libopenimageio-dev
+  libhdf5-dev libnetcdf-dev libopenmpi-dev openmpi-bin
+  libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+say() { printf 'kiln.sh: %s\n' "$*" >&2; }
+
+setup() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then say "all ${#PACKAGES[@]} Debian packages present"; return; fi
+  say "installing ${#missing[@]} Debian packages: ${missing[*]}"
+  local sudo=()
+  [ "$(id -u)" -eq 0 ] || sudo=(sudo)
+  "${sudo[@]}" apt-get update -q
+  DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
+
+build() {
+  if [ ! -f "$BUILD_DIR/build.ninja" ]; then
+    cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  fi
+  cmake --build "$BUILD_DIR"
+}
+
+cmd=${1:-demo}
+[ $# -gt 0 ] && shift
+case "$cmd" in
+  setup) setup ;;
+  build) setup; build ;;
+  demo)
+    setup; build
+    "$BUILD_DIR/jobs/kiln" demo --out kiln-demo "$@"
+    ;;
+  test)
+    setup; build
+    labels=(-LE long)
+    [ "${KILN_LONG_TESTS:-0}" = 1 ] && labels=()
+    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${labels[@]}"
+    ;;
+  bench)
+    setup; build
+    "$BUILD_DIR/bench/bench_pipeline" "$@"
+    ;;
+  *) say "unknown command '$cmd'; expected demo, test, build, setup or bench"; exit 2 ;;
+esac

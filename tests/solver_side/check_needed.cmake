@@ -1,0 +1,11 @@
+# Fails when the solver-side binary needs a finish-side library.
+execute_process(COMMAND readelf -d ${BINARY} OUTPUT_VARIABLE dynamic RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "readelf -d ${BINARY} failed")
+endif()
+foreach(forbidden OpenImageIO hdf5 netcdf avcodec avformat swscale mpi)
+  if(dynamic MATCHES "NEEDED[^\n]*${forbidden}")
+    message(FATAL_ERROR "solver-side binary ${BINARY} needs ${forbidden}:\n${dynamic}")
+  endif()
+endforeach()
+message(STATUS "solver side links none of OpenImageIO, HDF5, netCDF, FFmpeg, MPI")

@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: Apache-2.0
+// What a solver links: render its brick, write its dump. Built against
+// kiln::render and kiln::dump only; the ctest beside it checks that the
+// binary needs none of HDF5, netCDF, OpenImageIO or FFmpeg, and that the
+// dump it writes is readable.
+#include <cstdio>
+#include <vector>
+
+#include "kiln/formats/dump.h"
+#include "kiln/render/renderer.h"
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: solver_loop DUMPDIR\n");
+    return 2;
+  }
+  std::vector<std::uint8_t> cells(10 * 10 * 10, 128);
+  kiln::render::ColorTable table{};
+  table[128] = {1.0f, 0.5f, 0.25f, 0.2f};
+  kiln::render::Brick brick;
+  brick.cells = kiln::render::ScaledByteCells{cells.data(), &table};
+  brick.size = {8, 8, 8};
+  brick.ghostWidth = 1;
+  brick.grid = {{-1, -1, -1}, {0.25, 0.25, 0.25}};
+  kiln::View view;
+  view.width = view.height = 32;
+  view.step = 0.125;
+  view.opacityUnitLength = 0.25;
+  try {
+    kiln::formats::DumpContents dump;
+    dump.views = {view};
+    dump.partials = {kiln::render::createRenderer("raycast")->render({brick, view, 1})};
+    const auto path = kiln::formats::dumpFilePath(argv[1], 7, 0);
+    kiln::formats::writeDumpFile(path, dump);
+    const auto back = kiln::formats::readDumpFile(path);
+    const bool same = back.partials == dump.partials && back.views == dump.views;
+    std::printf("solver_loop: wrote %s (%s)\n", path.c_str(), same ? "verified" : "MISMATCH");
+    return same ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "solver_loop: %s\n", e.what());
+    return 1;
+  }
+}
