@@ -52,6 +52,12 @@ case "$cmd" in
     labels=(-LE long)
     [ "${KILN_LONG_TESTS:-0}" = 1 ] && labels=()
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${labels[@]}"
+    # The solver side alone must build without OpenImageIO, HDF5, netCDF, FFmpeg and MPI.
+    say "solver-side build (KILN_WITH_OIIO/MPI/HDF5/NETCDF/FFMPEG=OFF) in $BUILD_DIR-solver"
+    cmake -S . -B "$BUILD_DIR-solver" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKILN_WITH_OIIO=OFF -DKILN_WITH_MPI=OFF \
+      -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF >/dev/null
+    cmake --build "$BUILD_DIR-solver" >/dev/null
+    say "solver-side build OK"
     ;;
   bench)
     setup; build

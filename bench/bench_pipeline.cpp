@@ -20,8 +20,7 @@ using namespace kiln;
 constexpr int kGrid = 96;
 
 struct Prepared {
-  std::vector<std::vector<float>> cells;
-  std::vector<render::Brick> bricks;
+  std::vector<jobs::SampledBrick> bricks;
 };
 
 const render::TransferFunction& transfer() {
@@ -33,18 +32,8 @@ Prepared prepare(int split) {
   Prepared p;
   const auto grid = jobs::unitCubeGrid(kGrid);
   const auto extents = jobs::decompose({jobs::evenCuts(kGrid, split), jobs::evenCuts(kGrid, split), jobs::evenCuts(kGrid, split)});
-  p.cells.reserve(extents.size());
-  for (std::size_t b = 0; b < extents.size(); ++b) {
-    p.cells.push_back(jobs::sampleCells(jobs::StarField{0.5}, grid, extents[b], 1));
-    render::Brick brick;
-    brick.id = static_cast<std::uint32_t>(b);
-    brick.cells = render::Float32Cells{p.cells.back().data(), 0.0f, 1.0f, &transfer()};
-    brick.size = extents[b].size;
-    brick.ghostWidth = 1;
-    brick.cellOrigin = extents[b].origin;
-    brick.grid = grid;
-    p.bricks.push_back(brick);
-  }
+  for (std::size_t b = 0; b < extents.size(); ++b)
+    p.bricks.push_back(jobs::sampleBrick(jobs::StarField{0.5}, grid, extents[b], 1, static_cast<std::uint32_t>(b), transfer()));
   return p;
 }
 
@@ -62,7 +51,7 @@ View benchView() {
 void renderAndFinish(const Prepared& p, const View& view) {
   const auto renderer = render::createRenderer("raycast");
   std::vector<PartialPlane> partials;
-  for (const render::Brick& b : p.bricks) partials.push_back(renderer->render({b, view}));
+  for (const jobs::SampledBrick& b : p.bricks) partials.push_back(renderer->render({b.brick, view}));
   RgbaImage image = finish::finishView(view, partials);
   benchmark::DoNotOptimize(image.pixels.data());
 }

@@ -50,14 +50,8 @@ void renderDemoStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int grid
   std::filesystem::remove_all(formats::dumpStepFolder(dumpRoot, dumpNumber));
   for (std::size_t b = 0; b < extents.size(); ++b) {
     // What one solver rank does in its time loop.
-    const std::vector<float> cells = sampleCells(field, grid, extents[b], kGhost);
-    render::Brick brick;
-    brick.id = static_cast<std::uint32_t>(b);
-    brick.cells = render::Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
-    brick.size = extents[b].size;
-    brick.ghostWidth = kGhost;
-    brick.cellOrigin = extents[b].origin;
-    brick.grid = grid;
+    const SampledBrick sampled = sampleBrick(field, grid, extents[b], kGhost, static_cast<std::uint32_t>(b), transfer);
+    const render::Brick& brick = sampled.brick;
 
     formats::DumpContents dump;
     dump.header = {dumpNumber, static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(extents.size())};

@@ -59,4 +59,17 @@ std::vector<float> sampleCells(const StarField& field, const render::GridFrame& 
   return cells;
 }
 
+SampledBrick sampleBrick(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+                         int ghostWidth, std::uint32_t id, const render::TransferFunction& transfer) {
+  SampledBrick b;
+  b.cells = sampleCells(field, grid, extent, ghostWidth);
+  b.brick.id = id;
+  b.brick.cells = render::Float32Cells{b.cells.data(), 0.0f, 1.0f, &transfer};
+  b.brick.size = extent.size;
+  b.brick.ghostWidth = ghostWidth;
+  b.brick.cellOrigin = extent.origin;
+  b.brick.grid = grid;
+  return b;
+}
+
 }  // namespace kiln::jobs

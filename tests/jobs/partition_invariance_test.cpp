@@ -24,15 +24,8 @@ RgbaImage renderSplit(const View& view, const AxisCuts& cuts) {
   std::vector<PartialPlane> partials;
   const std::vector<BrickExtent> extents = decompose(cuts);
   for (std::size_t b = 0; b < extents.size(); ++b) {
-    const std::vector<float> cells = sampleCells(field, grid, extents[b], 1);
-    render::Brick brick;
-    brick.id = static_cast<std::uint32_t>(b);
-    brick.cells = render::Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
-    brick.size = extents[b].size;
-    brick.ghostWidth = 1;
-    brick.cellOrigin = extents[b].origin;
-    brick.grid = grid;
-    partials.push_back(renderer->render({brick, view}));
+    const SampledBrick sampled = sampleBrick(field, grid, extents[b], 1, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render({sampled.brick, view}));
   }
   return finish::finishView(view, partials);
 }

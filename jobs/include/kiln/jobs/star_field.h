@@ -31,4 +31,21 @@ render::GridFrame unitCubeGrid(int cellsPerSide);
 std::vector<float> sampleCells(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
                                int ghostWidth);
 
+// One solver rank's share of the star: its cells (ghosts included) and the
+// Brick that views them. Movable, not copyable (the Brick points into cells).
+struct SampledBrick {
+  std::vector<float> cells;
+  render::Brick brick;
+
+  SampledBrick() = default;
+  SampledBrick(SampledBrick&&) = default;
+  SampledBrick& operator=(SampledBrick&&) = default;
+  SampledBrick(const SampledBrick&) = delete;
+  SampledBrick& operator=(const SampledBrick&) = delete;
+};
+
+// Float32 cells over [0, 1], classified by `transfer` (which must outlive it).
+SampledBrick sampleBrick(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+                         int ghostWidth, std::uint32_t id, const render::TransferFunction& transfer);
+
 }  // namespace kiln::jobs
