@@ -51,13 +51,13 @@ case "$cmd" in
     setup; build
     labels=(-LE long)
     [ "${KILN_LONG_TESTS:-0}" = 1 ] && labels=()
-    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${labels[@]}"
     # The solver side alone must build without OpenImageIO, HDF5, netCDF, FFmpeg and MPI.
     say "solver-side build (KILN_WITH_OIIO/MPI/HDF5/NETCDF/FFMPEG=OFF) in $BUILD_DIR-solver"
     cmake -S . -B "$BUILD_DIR-solver" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKILN_WITH_OIIO=OFF -DKILN_WITH_MPI=OFF \
-      -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF >/dev/null
-    cmake --build "$BUILD_DIR-solver" >/dev/null
+      -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF >"$BUILD_DIR-solver.log" 2>&1 &&
+      cmake --build "$BUILD_DIR-solver" >>"$BUILD_DIR-solver.log" 2>&1 || { cat "$BUILD_DIR-solver.log"; exit 1; }
     say "solver-side build OK"
+    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${labels[@]}"
     ;;
   bench)
     setup; build

@@ -1,7 +1,9 @@
 # Every find_package, through imported targets only. The solver side
-# (kiln::core, kiln::dump, kiln::render) needs only fmt, zlib and OpenMP.
+# (kiln::core, kiln::dump, kiln::render) needs only fmt, zstd, xxHash and OpenMP.
 find_package(fmt CONFIG REQUIRED)
-find_package(ZLIB REQUIRED)
+find_package(zstd CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)  # Debian ships no CMake config for it
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 if(KILN_WITH_OIIO)
@@ -29,7 +31,6 @@ if(KILN_WITH_NETCDF)
   find_package(netCDF CONFIG REQUIRED)
 endif()
 if(KILN_WITH_FFMPEG)
-  find_package(PkgConfig REQUIRED)
   pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 endif()
 

@@ -1,7 +1,7 @@
 # kiln::jobs: the demo pipeline and job-level helpers; on top of render and finish.
 kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/star_field.cpp src/demo.cpp src/features.cpp)
 target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::render kiln::finish
-  PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX ZLIB::ZLIB)
+  PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX zstd::libzstd_shared PkgConfig::XXHASH)
 # Optional libraries: only `kiln features` uses them so far; later components
 # (solver-output readers, MPI drivers, movies) get targets of their own.
 foreach(_dep MPI HDF5 NETCDF FFMPEG)

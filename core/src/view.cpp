@@ -51,19 +51,30 @@ void validate(const View& view) {
   if (cam.projection == Projection::Orthographic &&
       !(cam.orthoHeight > 0 && std::isfinite(cam.orthoHeight)))
     fail(view, fmt::format("orthoHeight {}; expected a positive finite length", cam.orthoHeight));
+  if (static_cast<unsigned>(view.precision) > 3)
+    fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   const PremultipliedRgba& bg = view.background;
   if (!isFinite(bg) || bg.a < 0 || bg.a > 1 || bg.r > bg.a || bg.g > bg.a || bg.b > bg.a ||
       bg.r < 0 || bg.g < 0 || bg.b < 0)
     fail(view, "background must be premultiplied RGBA with 0 <= r,g,b <= a <= 1");
 }
 
+const char* toString(PixelPrecision precision) {
+  switch (precision) {
+    case PixelPrecision::U8: return "u8";
+    case PixelPrecision::U16: return "u16";
+    case PixelPrecision::F16: return "f16";
+    case PixelPrecision::F32: return "f32";
+  }
+  return "unknown";
+}
+
 std::string toString(const View& view) {
   const Camera& c = view.camera;
-  return fmt::format("view {} '{}': {} {}x{}, eye {}, lookAt {}, step {:g}, renderer {}", view.id,
-                     view.name,
-                     c.projection == Projection::Perspective ? "perspective" : "orthographic",
-                     view.width, view.height, toString(c.eye), toString(c.lookAt), view.step,
-                     view.renderer);
+  return fmt::format("view {} '{}': {} {}x{}, eye {}, lookAt {}, step {:g}, renderer {}, {} partials", view.id,
+                     view.name, c.projection == Projection::Perspective ? "perspective" : "orthographic",
+                     view.width, view.height, toString(c.eye), toString(c.lookAt), view.step, view.renderer,
+                     toString(view.precision));
 }
 
 }  // namespace kiln

@@ -5,8 +5,10 @@
 
 #include <fmt/format.h>
 #include <omp.h>
-#include <zlib.h>
+#include <xxhash.h>
+#include <zstd.h>
 
+#include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
 #include "kiln/render/renderer.h"
 
@@ -35,7 +37,9 @@ std::vector<Feature> builtFeatures() {
   for (const std::string& name : render::rendererNames()) renderers += (renderers.empty() ? "" : ", ") + name;
   f.push_back({"renderers", true, renderers});
   f.push_back({"threads", true, fmt::format("OpenMP {}, {} threads available", _OPENMP, omp_get_max_threads())});
-  f.push_back({"dump checksums", true, fmt::format("zlib {}", zlibVersion())});
+  f.push_back({"dumps", true, fmt::format("format {}.{}, zstd {}, xxHash {}.{}.{}", formats::kDumpFormatMajor,
+                                          formats::kDumpFormatMinor, ZSTD_versionString(), XXH_VERSION_MAJOR,
+                                          XXH_VERSION_MINOR, XXH_VERSION_RELEASE)});
   f.push_back({"images", true, formats::imageLibraryVersion()});
 #if KILN_HAVE_MPI
   char mpi[MPI_MAX_LIBRARY_VERSION_STRING];

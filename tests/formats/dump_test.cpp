@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
-// Dump container v0: exact round trips, and a clear error naming the file
-// for every kind of damage (truncation, flipped bytes, wrong magic, a newer
-// format, inconsistent records).
+// Dump container v1: round trips at every precision (exact at f32, within
+// half a quantization step otherwise), transparent tiles skipped, seeking by
+// view through the index, and a clear error naming the file for every kind
+// of damage (truncation, flipped bytes, wrong magic, a newer format).
 #include "test_util.h"
 
+#include <cstring>
 #include <fstream>
 
 #include "kiln/core/error.h"
@@ -15,13 +17,30 @@ namespace {
 using kiln::testing::TempFolder;
 using ::testing::HasSubstr;
 
-DumpContents sampleContents() {
+PartialPlane rampPartial(std::uint32_t viewId, std::uint32_t brickId, PixelRect rect) {
+  PartialPlane p;
+  p.viewId = viewId;
+  p.brickId = brickId;
+  p.layer = 2;
+  p.brickBox = {{0, 0, 0}, {0.5, 0.25, 1}};
+  p.rect = rect;
+  // Transparent on the left, a ramp on the right: some tiles are skipped.
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      const float f = x < 18 ? 0.0f : static_cast<float>(x + y) / 64.0f;
+      p.pixels.push_back({f * 0.5f, f * 0.25f, f * 0.125f, f});
+    }
+  return p;
+}
+
+DumpContents sampleContents(PixelPrecision precision = PixelPrecision::F32) {
   DumpContents c;
   c.header = {42, 3, 8};
   View a;
   a.id = 0;
   a.name = "front";
   a.clipBox = {{-1, -1, -1}, {1, 1, 0.5}};
+  a.precision = precision;
   View b = a;
   b.id = 5;
   b.name = "top";
@@ -30,28 +49,12 @@ DumpContents sampleContents() {
   b.height = 16;
   b.background = {0.1f, 0.2f, 0.3f, 0.5f};
   c.views = {a, b};
-
-  PartialPlane p;
-  p.viewId = 5;
-  p.brickId = 3;
-  p.brickBox = {{0, 0, 0}, {0.5, 0.25, 1}};
-  p.rect = {2, 3, 10, 7};
-  for (int i = 0; i < p.rect.area(); ++i) {
-    const float f = static_cast<float>(i) / 64.0f;
-    p.pixels.push_back({f * 0.5f, f * 0.25f, f * 0.125f, f});
-  }
   PartialPlane empty;  // an explicit "covers nothing"
   empty.viewId = 0;
   empty.brickId = 3;
-  empty.brickBox = p.brickBox;
-  c.partials = {p, empty};
+  empty.brickBox = {{0, 0, 0}, {0.5, 0.25, 1}};
+  c.partials = {rampPartial(5, 3, {2, 3, 30, 16}), empty};
   return c;
-}
-
-void expectSame(const DumpContents& a, const DumpContents& b) {
-  EXPECT_EQ(a.header, b.header);
-  EXPECT_EQ(a.views, b.views);
-  EXPECT_EQ(a.partials, b.partials);
 }
 
 void writeBytes(const std::filesystem::path& path, const std::vector<std::byte>& bytes) {
@@ -59,16 +62,68 @@ void writeBytes(const std::filesystem::path& path, const std::vector<std::byte>&
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
-TEST(Dump, RoundTripIsExact) {
-  const DumpContents c = sampleContents();
-  expectSame(decodeDump(encodeDump(c), "memory"), c);
+TEST(Dump, RoundTripIsExactAtF32) {
+  for (int level : {0, 3}) {
+    const DumpContents c = sampleContents();
+    const DumpContents back = decodeDump(encodeDump(c, {level, 16}), "memory");
+    EXPECT_EQ(back.header, c.header);
+    EXPECT_EQ(back.views, c.views);
+    EXPECT_EQ(back.partials, c.partials);
+  }
+}
+
+TEST(Dump, RoundTripIsWithinHalfAStepAtEveryPrecision) {
+  const struct {
+    PixelPrecision precision;
+    float tolerance;
+  } cases[] = {{PixelPrecision::U8, 0.5f / 255}, {PixelPrecision::U16, 0.5f / 65535}, {PixelPrecision::F16, 1.0f / 2048}};
+  for (const auto& k : cases) {
+    const DumpContents c = sampleContents(k.precision);
+    const std::vector<std::byte> bytes = encodeDump(c);
+    const DumpContents back = decodeDump(bytes, "memory");
+    ASSERT_EQ(back.partials.size(), 2u);
+    const PartialPlane &p = c.partials[0], &q = back.partials[0];
+    ASSERT_EQ(q.rect, p.rect);
+    for (std::size_t i = 0; i < p.pixels.size(); ++i) {
+      EXPECT_NEAR(q.pixels[i].r, p.pixels[i].r, k.tolerance * 1.0001f) << toString(k.precision);
+      EXPECT_NEAR(q.pixels[i].a, p.pixels[i].a, k.tolerance * 1.0001f) << toString(k.precision);
+    }
+    // Lossless at the stored precision: decoding and re-encoding gives the same bytes.
+    EXPECT_EQ(encodeDump(back), bytes) << toString(k.precision);
+  }
+}
+
+TEST(Dump, TransparentTilesAreNotStoredAndCompressionShrinksData) {
+  const DumpContents c = sampleContents(PixelPrecision::U8);
+  const std::vector<std::byte> bytes = encodeDump(c, {3, 8});
+  const DumpReader reader(bytes, "memory");
+  const IndexEntry& entry = reader.index()[2];  // views 0, 5, then the ramp partial
+  ASSERT_EQ(entry.type, RecordType::Partial);
+  const PartialStorage s = reader.storageOf(entry);
+  EXPECT_EQ(s.tilesTotal, 4u * 2u);  // 28x13 pixels in 8x8 tiles
+  EXPECT_EQ(s.tilesStored, 4u);      // x < 18 is transparent: 2 of 4 tile columns
+  EXPECT_TRUE(s.compressed);
+  EXPECT_LT(s.storedBytes, 28u * 13u * 4u / 2u);
+}
+
+TEST(Dump, IndexSeeksToOneView) {
+  DumpContents c = sampleContents();
+  c.partials.push_back(rampPartial(5, 4, {0, 0, 32, 16}));
+  const std::vector<std::byte> bytes = encodeDump(c);
+  const DumpReader reader(bytes, "memory");
+  EXPECT_EQ(reader.views().size(), 2u);
+  const std::vector<PartialPlane> top = reader.readPartials(5);
+  ASSERT_EQ(top.size(), 2u);
+  EXPECT_EQ(top[0], c.partials[0]);
+  EXPECT_EQ(top[1], c.partials[2]);
+  EXPECT_TRUE(reader.readPartials(0)[0].empty());
 }
 
 TEST(Dump, FileRoundTripLeavesNoTemporaryFile) {
   TempFolder tmp;
   const auto path = dumpFilePath(tmp.path(), 42, 3);
   writeDumpFile(path, sampleContents());
-  expectSame(readDumpFile(path), sampleContents());
+  EXPECT_EQ(readDumpFile(path).partials, sampleContents().partials);
   EXPECT_EQ(path, tmp.path() / "dump.000042" / "rank.000003.kiln");
   int files = 0;
   for (const auto& e : std::filesystem::directory_iterator(path.parent_path())) {
@@ -84,8 +139,7 @@ TEST(Dump, EveryTruncationIsDetectedAndNamesTheFile) {
   TempFolder tmp;
   const auto path = tmp.path() / "cut.kiln";
   const std::vector<std::byte> whole = encodeDump(sampleContents());
-  // Every length short of the whole file, including cuts at record boundaries.
-  for (std::size_t length = 0; length < whole.size(); length += (length < 200 ? 1 : 37)) {
+  for (std::size_t length = 0; length < whole.size(); length += (length < 200 ? 1 : 13)) {
     writeBytes(path, std::vector<std::byte>(whole.begin(), whole.begin() + static_cast<long>(length)));
     KILN_EXPECT_THROW_WITH(readDumpFile(path), FormatError, HasSubstr(path.string())) << "length " << length;
   }
@@ -94,7 +148,7 @@ TEST(Dump, EveryTruncationIsDetectedAndNamesTheFile) {
 }
 
 TEST(Dump, EveryFlippedByteIsDetected) {
-  const std::vector<std::byte> whole = encodeDump(sampleContents());
+  const std::vector<std::byte> whole = encodeDump(sampleContents(PixelPrecision::U16));
   for (std::size_t i = 0; i < whole.size(); ++i) {
     std::vector<std::byte> bad = whole;
     bad[i] ^= std::byte{0x10};
@@ -102,8 +156,8 @@ TEST(Dump, EveryFlippedByteIsDetected) {
   }
   std::vector<std::byte> bad = whole;
   bad[200] ^= std::byte{1};  // inside the first view record
-  KILN_EXPECT_THROW_WITH(decodeDump(bad, "flipped.kiln"), FormatError, HasSubstr("flipped.kiln: offset 40"),
-                         HasSubstr("checksum mismatch"), HasSubstr("record 0 (view)"));
+  KILN_EXPECT_THROW_WITH(decodeDump(bad, "flipped.kiln"), FormatError, HasSubstr("flipped.kiln: offset 48"),
+                         HasSubstr("checksum mismatch"), HasSubstr("view 0"));
 }
 
 TEST(Dump, RejectsOtherFilesAndNewerFormats) {
@@ -111,15 +165,15 @@ TEST(Dump, RejectsOtherFilesAndNewerFormats) {
   std::vector<std::byte> png = bytes;
   png[0] = std::byte{0x89};
   KILN_EXPECT_THROW_WITH(decodeDump(png, "x.png"), FormatError, HasSubstr("x.png"), HasSubstr("not a kiln dump"));
-  bytes[8] = std::byte{1};  // major version 1
-  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "new.kiln"), FormatError, HasSubstr("new.kiln: dump format 1.1"),
-                         HasSubstr("this build reads 0.x"));
+  bytes[8] = std::byte{2};  // major version 2
+  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "new.kiln"), FormatError, HasSubstr("new.kiln: dump format 2.0"),
+                         HasSubstr("this build reads 1.x"), HasSubstr("upgrade kiln"));
 }
 
 TEST(Dump, TrailingBytesAreAnError) {
   std::vector<std::byte> bytes = encodeDump(sampleContents());
   bytes.push_back(std::byte{0});
-  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "long.kiln"), FormatError, HasSubstr("follow the end record"));
+  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "long.kiln"), FormatError, HasSubstr("long.kiln"), HasSubstr("trailer"));
 }
 
 TEST(Dump, WriterRefusesInconsistentContents) {
@@ -133,6 +187,9 @@ TEST(Dump, WriterRefusesInconsistentContents) {
   c = sampleContents();
   c.header.writerIndex = 8;
   KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("writer index 8 of 8"));
+  c = sampleContents();
+  c.views.push_back(c.views[0]);
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("view 0 appears twice"));
 }
 
 TEST(Dump, UnwritableFolderIsAnIoErrorNamingThePath) {

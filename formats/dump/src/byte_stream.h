@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -75,6 +76,7 @@ class ByteReader {
     const std::byte* p = getBytes(length, what);
     return std::string(reinterpret_cast<const char*>(p), length);
   }
+  std::span<const std::byte> getSpan(std::size_t size, std::string_view what) { return {getBytes(size, what), size}; }
   std::size_t offset() const { return base_ + pos_; }
   std::size_t remaining() const { return size_ - pos_; }
 

@@ -15,6 +15,7 @@ namespace kiln {
 struct PartialPlane {
   std::uint32_t viewId = 0;
   std::uint32_t brickId = 0;  // unique within one dump step (the rank, for one brick per rank)
+  std::uint32_t layer = 0;    // shell layer of a layered view; 0 otherwise
   Box3 brickBox;              // world box of the cells the brick owns (ghosts excluded)
   PixelRect rect;             // where the pixels go in the full image
   std::vector<PremultipliedRgba> pixels;  // rect.width() x rect.height(), row-major, top row first

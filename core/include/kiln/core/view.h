@@ -15,6 +15,12 @@ namespace kiln {
 
 enum class Projection : std::uint8_t { Perspective = 0, Orthographic = 1 };
 
+// How partial-plane pixels are stored in dumps. 8-bit partials bias every
+// later composite (each of many layers rounds), so half float is the default.
+enum class PixelPrecision : std::uint8_t { U8 = 0, U16 = 1, F16 = 2, F32 = 3 };
+
+const char* toString(PixelPrecision precision);
+
 struct Camera {
   Projection projection = Projection::Perspective;
   Vec3 eye{0, -3.5, 1.2};
@@ -49,6 +55,8 @@ struct View {
   double earlyTermination = 0.999;
   // The finish job composites the image over this background.
   PremultipliedRgba background{0, 0, 0, 1};
+  // Storage precision of this view's partials in dumps.
+  PixelPrecision precision = PixelPrecision::F16;
 
   friend bool operator==(const View&, const View&) = default;
 };

@@ -1,0 +1,217 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pixel_codec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <fmt/format.h>
+#include <zstd.h>
+
+namespace kiln::formats::detail {
+namespace {
+
+// Visits the pixels of the stored tiles in storage order.
+template <class F>
+void forEachStoredPixel(const PixelRect& rect, int tileSize, const std::vector<bool>& stored, F&& f) {
+  const int tilesX = (rect.width() + tileSize - 1) / tileSize;
+  for (std::size_t t = 0; t < stored.size(); ++t) {
+    if (!stored[t]) continue;
+    const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
+    const int x0 = rect.x0 + tx * tileSize, y0 = rect.y0 + ty * tileSize;
+    const int x1 = std::min(x0 + tileSize, rect.x1), y1 = std::min(y0 + tileSize, rect.y1);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) f(x, y);
+  }
+}
+
+template <class Word>
+Word quantize(float v, PixelPrecision precision) {
+  if (!std::isfinite(v)) v = 0.0f;
+  switch (precision) {
+    case PixelPrecision::U8: return static_cast<Word>(std::lrint(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+    case PixelPrecision::U16: return static_cast<Word>(std::lrint(std::clamp(v, 0.0f, 1.0f) * 65535.0f));
+    case PixelPrecision::F16: {
+      const _Float16 h = static_cast<_Float16>(v);
+      std::uint16_t bits;
+      std::memcpy(&bits, &h, 2);
+      return static_cast<Word>(bits);
+    }
+    case PixelPrecision::F32: {
+      std::uint32_t bits;
+      std::memcpy(&bits, &v, 4);
+      return static_cast<Word>(bits);
+    }
+  }
+  return 0;
+}
+
+template <class Word>
+float dequantize(Word w, PixelPrecision precision) {
+  switch (precision) {
+    case PixelPrecision::U8: return static_cast<float>(w) / 255.0f;
+    case PixelPrecision::U16: return static_cast<float>(w) / 65535.0f;
+    case PixelPrecision::F16: {
+      const auto bits = static_cast<std::uint16_t>(w);
+      _Float16 h;
+      std::memcpy(&h, &bits, 2);
+      return static_cast<float>(h);
+    }
+    case PixelPrecision::F32: {
+      const auto bits = static_cast<std::uint32_t>(w);
+      float f;
+      std::memcpy(&f, &bits, 4);
+      return f;
+    }
+  }
+  return 0;
+}
+
+float channel(const PremultipliedRgba& p, int c) { return c == 0 ? p.r : c == 1 ? p.g : c == 2 ? p.b : p.a; }
+float& channel(PremultipliedRgba& p, int c) { return c == 0 ? p.r : c == 1 ? p.g : c == 2 ? p.b : p.a; }
+
+template <class Word>
+EncodedPixels encodeAs(const PartialPlane& partial, PixelPrecision precision, int tileSize, int zstdLevel) {
+  EncodedPixels out;
+  const PixelRect& rect = partial.rect;
+  out.tilesTotal = tileCount(rect, tileSize);
+  // A tile is stored unless every channel of every pixel quantizes to zero.
+  std::vector<bool> stored(out.tilesTotal, false);
+  const int tilesX = rect.empty() ? 0 : (rect.width() + tileSize - 1) / tileSize;
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      const std::size_t t = static_cast<std::size_t>((y - rect.y0) / tileSize) * tilesX + (x - rect.x0) / tileSize;
+      if (stored[t]) continue;
+      const PremultipliedRgba& p = partial.at(x, y);
+      for (int c = 0; c < 4; ++c)
+        if (quantize<Word>(channel(p, c), precision) != 0) stored[t] = true;
+    }
+  out.tileMask.assign((out.tilesTotal + 7) / 8, 0);
+  for (std::size_t t = 0; t < stored.size(); ++t)
+    if (stored[t]) {
+      out.tileMask[t / 8] = static_cast<std::uint8_t>(out.tileMask[t / 8] | (1u << (t % 8)));
+      ++out.tilesStored;
+    }
+
+  // Planes of delta-coded words: r..., g..., b..., a...
+  std::size_t count = 0;
+  forEachStoredPixel(rect, tileSize, stored, [&](int, int) { ++count; });
+  std::vector<Word> planes(count * 4);
+  for (int c = 0; c < 4; ++c) {
+    Word previous = 0;
+    std::size_t i = 0;
+    Word* plane = planes.data() + static_cast<std::size_t>(c) * count;
+    forEachStoredPixel(rect, tileSize, stored, [&](int x, int y) {
+      const Word w = quantize<Word>(channel(partial.at(x, y), c), precision);
+      plane[i++] = static_cast<Word>(w - previous);
+      previous = w;
+    });
+  }
+  // Byte shuffle: all first bytes, then all second bytes, ...
+  std::vector<std::byte> raw(planes.size() * sizeof(Word));
+  for (std::size_t i = 0; i < planes.size(); ++i)
+    for (std::size_t b = 0; b < sizeof(Word); ++b)
+      raw[b * planes.size() + i] = static_cast<std::byte>((planes[i] >> (8 * b)) & 0xff);
+  out.rawBytes = raw.size();
+
+  if (zstdLevel > 0 && !raw.empty()) {
+    std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
+    const std::size_t n = ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
+    if (!ZSTD_isError(n) && n < raw.size()) {
+      packed.resize(n);
+      out.data = std::move(packed);
+      out.compressed = true;
+      return out;
+    }
+  }
+  out.data = std::move(raw);
+  return out;
+}
+
+template <class Word>
+std::string decodeAs(PartialPlane& partial, PixelPrecision precision, int tileSize, std::span<const std::uint8_t> mask,
+                     std::uint32_t tilesStored, std::uint64_t rawBytes, bool compressed, std::span<const std::byte> data) {
+  const PixelRect& rect = partial.rect;
+  const std::uint32_t total = tileCount(rect, tileSize);
+  if (mask.size() != (total + 7) / 8) return fmt::format("tile mask has {} bytes; expected {}", mask.size(), (total + 7) / 8);
+  std::vector<bool> stored(total);
+  std::uint32_t set = 0;
+  for (std::uint32_t t = 0; t < total; ++t)
+    if ((stored[t] = (mask[t / 8] >> (t % 8)) & 1u)) ++set;
+  if (set != tilesStored) return fmt::format("tile mask marks {} tiles; the record says {}", set, tilesStored);
+  std::size_t count = 0;
+  forEachStoredPixel(rect, tileSize, stored, [&](int, int) { ++count; });
+  if (rawBytes != count * 4 * sizeof(Word))
+    return fmt::format("pixel data is {} bytes; {} stored pixels need {}", rawBytes, count, count * 4 * sizeof(Word));
+
+  std::vector<std::byte> inflated;
+  std::span<const std::byte> raw = data;
+  if (compressed) {
+    const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
+    if (size != rawBytes) return fmt::format("zstd frame holds {} bytes; expected {}", size, rawBytes);
+    inflated.resize(rawBytes);
+    const std::size_t n = ZSTD_decompress(inflated.data(), inflated.size(), data.data(), data.size());
+    if (ZSTD_isError(n) || n != rawBytes)
+      return fmt::format("zstd decompression failed: {}", ZSTD_isError(n) ? ZSTD_getErrorName(n) : "short frame");
+    raw = inflated;
+  } else if (data.size() != rawBytes) {
+    return fmt::format("pixel data is {} bytes; expected {}", data.size(), rawBytes);
+  }
+
+  const std::size_t words = count * 4;
+  partial.pixels.assign(static_cast<std::size_t>(rect.area()), PremultipliedRgba{});
+  for (int c = 0; c < 4; ++c) {
+    Word value = 0;
+    std::size_t i = static_cast<std::size_t>(c) * count;
+    forEachStoredPixel(rect, tileSize, stored, [&](int x, int y) {
+      Word delta = 0;
+      for (std::size_t b = 0; b < sizeof(Word); ++b)
+        delta = static_cast<Word>(delta | (static_cast<Word>(std::to_integer<std::uint8_t>(raw[b * words + i])) << (8 * b)));
+      value = static_cast<Word>(value + delta);
+      channel(partial.at(x, y), c) = dequantize<Word>(value, precision);
+      ++i;
+    });
+  }
+  for (const PremultipliedRgba& p : partial.pixels)
+    if (!isFinite(p)) return "pixel data holds a non-finite value";
+  return {};
+}
+
+}  // namespace
+
+std::size_t bytesPerChannel(PixelPrecision precision) {
+  switch (precision) {
+    case PixelPrecision::U8: return 1;
+    case PixelPrecision::U16:
+    case PixelPrecision::F16: return 2;
+    case PixelPrecision::F32: return 4;
+  }
+  return 0;
+}
+
+std::uint32_t tileCount(const PixelRect& rect, int tileSize) {
+  if (rect.empty()) return 0;
+  const auto across = static_cast<std::uint32_t>((rect.width() + tileSize - 1) / tileSize);
+  const auto down = static_cast<std::uint32_t>((rect.height() + tileSize - 1) / tileSize);
+  return across * down;
+}
+
+EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision, int tileSize, int zstdLevel) {
+  switch (bytesPerChannel(precision)) {
+    case 1: return encodeAs<std::uint8_t>(partial, precision, tileSize, zstdLevel);
+    case 2: return encodeAs<std::uint16_t>(partial, precision, tileSize, zstdLevel);
+    default: return encodeAs<std::uint32_t>(partial, precision, tileSize, zstdLevel);
+  }
+}
+
+std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int tileSize,
+                         std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
+                         bool compressed, std::span<const std::byte> data) {
+  switch (bytesPerChannel(precision)) {
+    case 1: return decodeAs<std::uint8_t>(partial, precision, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+    case 2: return decodeAs<std::uint16_t>(partial, precision, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+    default: return decodeAs<std::uint32_t>(partial, precision, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+  }
+}
+
+}  // namespace kiln::formats::detail
