@@ -45,6 +45,10 @@ void validate(const Brick& brick) {
         if (cells.values == nullptr) fail("cell array is null");
         if constexpr (std::is_same_v<T, ScaledByteCells>) {
           if (cells.colorTable == nullptr) fail("1-byte cells need a color table");
+        } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
+          if (!(cells.opacity >= 0 && cells.opacity <= 1))
+            fail(fmt::format("RGB cells have opacity {}; expected 0 <= opacity <= 1", cells.opacity));
+        } else if constexpr (std::is_same_v<T, Rgba8Cells>) {
         } else {
           if (cells.transfer == nullptr) fail("float32 cells need a transfer function");
           if (!(cells.valueMax > cells.valueMin) || !std::isfinite(cells.valueMin) || !std::isfinite(cells.valueMax))

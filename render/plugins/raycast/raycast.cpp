@@ -23,37 +23,22 @@
 namespace kiln::render {
 namespace {
 
-// Premultiplied, step-corrected classification table, linearly interpolated.
-class ClassificationTable {
- public:
-  ClassificationTable(const BrickCells& cells, const View& view) {
-    const double exponent = view.step / view.opacityUnitLength;
-    // Exact for tiny and huge steps: 1 - (1 - a)^e = -expm1(e * log1p(-a)).
-    const auto corrected = [&](StraightRgba c) {
-      const double a = std::clamp(static_cast<double>(c.a), 0.0, 1.0);
-      const float alpha = a >= 1.0 ? 1.0f : static_cast<float>(-std::expm1(exponent * std::log1p(-a)));
-      return PremultipliedRgba{alpha * c.r, alpha * c.g, alpha * c.b, alpha};
-    };
-    if (const auto* bytes = std::get_if<ScaledByteCells>(&cells)) {
-      entries_.reserve(256);
-      for (const StraightRgba& c : *bytes->colorTable) entries_.push_back(corrected(c));
-      offset_ = 0.0f;
-      scale_ = 1.0f;
-    } else {
-      const auto& floats = std::get<Float32Cells>(cells);
-      constexpr int kEntries = 4096;
-      entries_.reserve(kEntries);
-      for (int i = 0; i < kEntries; ++i)
-        entries_.push_back(corrected(floats.transfer->evaluate(static_cast<float>(i) / (kEntries - 1))));
-      scale_ = static_cast<float>(kEntries - 1) / (floats.valueMax - floats.valueMin);
-      offset_ = -floats.valueMin * scale_;
-    }
-  }
+// 1 - (1 - a)^e, exact for tiny and huge e: -expm1(e * log1p(-a)).
+float correctedAlpha(double a, double exponent) {
+  a = std::clamp(a, 0.0, 1.0);
+  return a >= 1.0 ? 1.0f : static_cast<float>(-std::expm1(exponent * std::log1p(-a)));
+}
 
-  // value is a cell value (already interpolated); NaN has been rejected.
-  PremultipliedRgba lookup(float value) const {
-    const float last = static_cast<float>(entries_.size() - 1);
-    const float pos = std::clamp(value * scale_ + offset_, 0.0f, last);
+// Premultiplied, step-corrected entries, linearly interpolated by position.
+class CorrectedTable {
+ public:
+  void add(StraightRgba c, double exponent) {
+    const float alpha = correctedAlpha(c.a, exponent);
+    entries_.push_back({alpha * c.r, alpha * c.g, alpha * c.b, alpha});
+  }
+  std::size_t size() const { return entries_.size(); }
+  // pos in [0, size - 1]
+  PremultipliedRgba at(float pos) const {
     const auto i = static_cast<std::size_t>(pos);
     const std::size_t j = std::min(i + 1, entries_.size() - 1);
     const float w = pos - static_cast<float>(i);
@@ -63,14 +48,14 @@ class ClassificationTable {
 
  private:
   std::vector<PremultipliedRgba> entries_;
-  float scale_ = 1, offset_ = 0;
 };
 
-// Trilinear reconstruction over one brick's cells (ghosts included).
-template <class T>
+// Trilinear reconstruction over one brick's cells (ghosts included), for
+// cells of `Channels` interleaved values of type T.
+template <class T, int Channels>
 class TrilinearSampler {
  public:
-  // Cell values are clamped to [lowest, highest] before interpolation, so an
+  // Values are clamped to [lowest, highest] before interpolation, so an
   // infinite cell classifies as the end of the range instead of poisoning its
   // neighbours with inf - inf = NaN. NaN stays NaN (and is skipped).
   TrilinearSampler(const T* values, const Brick& brick, float lowest, float highest)
@@ -89,7 +74,7 @@ class TrilinearSampler {
     strideZ_ = alloc[0] * alloc[1];
   }
 
-  float operator()(Vec3 p) const {
+  void operator()(Vec3 p, float (&out)[Channels]) const {
     std::int64_t i0[3], i1[3];
     float w[3];
     for (int a = 0; a < 3; ++a) {
@@ -104,17 +89,19 @@ class TrilinearSampler {
       i1[a] = std::min(i + 1, last_[a]);
       w[a] = frac;
     }
-    const auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
-      const float v = static_cast<float>(values_[x + y * strideY_ + z * strideZ_]);
-      return v < lowest_ ? lowest_ : (v > highest_ ? highest_ : v);
-    };
-    const float c00 = at(i0[0], i0[1], i0[2]) + w[0] * (at(i1[0], i0[1], i0[2]) - at(i0[0], i0[1], i0[2]));
-    const float c10 = at(i0[0], i1[1], i0[2]) + w[0] * (at(i1[0], i1[1], i0[2]) - at(i0[0], i1[1], i0[2]));
-    const float c01 = at(i0[0], i0[1], i1[2]) + w[0] * (at(i1[0], i0[1], i1[2]) - at(i0[0], i0[1], i1[2]));
-    const float c11 = at(i0[0], i1[1], i1[2]) + w[0] * (at(i1[0], i1[1], i1[2]) - at(i0[0], i1[1], i1[2]));
-    const float c0 = c00 + w[1] * (c10 - c00);
-    const float c1 = c01 + w[1] * (c11 - c01);
-    return c0 + w[2] * (c1 - c0);
+    for (int c = 0; c < Channels; ++c) {
+      const auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+        const float v = static_cast<float>(values_[(x + y * strideY_ + z * strideZ_) * Channels + c]);
+        return v < lowest_ ? lowest_ : (v > highest_ ? highest_ : v);
+      };
+      const float c00 = at(i0[0], i0[1], i0[2]) + w[0] * (at(i1[0], i0[1], i0[2]) - at(i0[0], i0[1], i0[2]));
+      const float c10 = at(i0[0], i1[1], i0[2]) + w[0] * (at(i1[0], i1[1], i0[2]) - at(i0[0], i1[1], i0[2]));
+      const float c01 = at(i0[0], i0[1], i1[2]) + w[0] * (at(i1[0], i0[1], i1[2]) - at(i0[0], i0[1], i1[2]));
+      const float c11 = at(i0[0], i1[1], i1[2]) + w[0] * (at(i1[0], i1[1], i1[2]) - at(i0[0], i1[1], i1[2]));
+      const float c0 = c00 + w[1] * (c10 - c00);
+      const float c1 = c01 + w[1] * (c11 - c01);
+      out[c] = c0 + w[2] * (c1 - c0);
+    }
   }
 
  private:
@@ -125,30 +112,91 @@ class TrilinearSampler {
   std::int64_t strideY_, strideZ_;
 };
 
+// Scalar cells: interpolate the value, then classify through a table
+// (post-classification). 1-byte cells index their 256-entry color table;
+// float cells map [valueMin, valueMax] onto 4096 samples of the transfer function.
+template <class T>
+class ScalarClassifier {
+ public:
+  ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax, CorrectedTable table)
+      : sample_(values, brick, valueMin, valueMax), table_(std::move(table)) {
+    scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
+    offset_ = -valueMin * scale_;
+  }
+  // False when the sample is missing data (NaN): it is skipped.
+  bool operator()(Vec3 p, PremultipliedRgba& out) const {
+    float v[1];
+    sample_(p, v);
+    if (std::isnan(v[0])) return false;
+    out = table_.at(std::clamp(v[0] * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)));
+    return true;
+  }
+
+ private:
+  TrilinearSampler<T, 1> sample_;
+  CorrectedTable table_;
+  float scale_, offset_;
+};
+
+// RGB and RGBA byte cells: interpolate the straight colour, correct alpha
+// through a 256-entry table.
+template <int Channels>
+class ColorClassifier {
+ public:
+  ColorClassifier(const std::uint8_t* values, const Brick& brick, float opacity, double exponent)
+      : sample_(values, brick, 0.0f, 255.0f) {
+    for (int i = 0; i < 256; ++i)
+      alpha_.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
+  }
+  bool operator()(Vec3 p, PremultipliedRgba& out) const {
+    float v[Channels];
+    sample_(p, v);
+    const float a = alpha_.at(Channels == 4 ? v[3] : 0.0f).a;
+    const float k = a / 255.0f;
+    out = {k * v[0], k * v[1], k * v[2], a};
+    return true;
+  }
+
+ private:
+  TrilinearSampler<std::uint8_t, Channels> sample_;
+  CorrectedTable alpha_;
+};
+
 class RaycastRenderer final : public Renderer {
  public:
   std::string_view name() const override { return "raycast"; }
 
  protected:
   void renderInto(const RenderRequest& request, PartialPlane& partial) const override {
+    const Brick& brick = request.brick;
+    const double exponent = request.view.step / request.view.opacityUnitLength;
     std::visit(
         [&](const auto& cells) {
           using T = std::decay_t<decltype(cells)>;
-          if constexpr (std::is_same_v<T, Float32Cells>) {
-            castRays(request, TrilinearSampler<float>(cells.values, request.brick, cells.valueMin, cells.valueMax),
-                     ClassificationTable(request.brick.cells, request.view), partial);
+          if constexpr (std::is_same_v<T, ScaledByteCells>) {
+            CorrectedTable table;
+            for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent);
+            castRays(request, ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, std::move(table)),
+                     partial);
+          } else if constexpr (std::is_same_v<T, Float32Cells>) {
+            constexpr int kEntries = 4096;
+            CorrectedTable table;
+            for (int i = 0; i < kEntries; ++i)
+              table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
+            castRays(request, ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, std::move(table)),
+                     partial);
+          } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
+            castRays(request, ColorClassifier<3>(cells.values, brick, cells.opacity, exponent), partial);
           } else {
-            castRays(request, TrilinearSampler<std::uint8_t>(cells.values, request.brick, 0.0f, 255.0f),
-                     ClassificationTable(request.brick.cells, request.view), partial);
+            castRays(request, ColorClassifier<4>(cells.values, brick, 0.0f, exponent), partial);
           }
         },
-        request.brick.cells);
+        brick.cells);
   }
 
  private:
-  template <class Sampler>
-  static void castRays(const RenderRequest& request, const Sampler& sample, const ClassificationTable& table,
-                       PartialPlane& partial) {
+  template <class Classifier>
+  static void castRays(const RenderRequest& request, const Classifier& classify, PartialPlane& partial) {
     const View& view = request.view;
     const CameraRays rays(view);
     const Box3 owned = intersect(partial.brickBox, view.clipBox);
@@ -174,9 +222,9 @@ class RaycastRenderer final : public Renderer {
           if (t < view.nearDistance || t >= view.farDistance) continue;
           const Vec3 p = ray.origin + t * ray.direction;
           if (!owned.contains(p)) continue;
-          const float value = sample(p);
-          if (std::isnan(value)) continue;  // missing data is transparent
-          acc = over(acc, table.lookup(value));
+          PremultipliedRgba sample;
+          if (!classify(p, sample)) continue;  // missing data is transparent
+          acc = over(acc, sample);
           if (acc.a >= stopAt) break;
         }
         partial.at(x, y) = acc;

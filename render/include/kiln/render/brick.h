@@ -26,7 +26,19 @@ struct Float32Cells {
   const TransferFunction* transfer = nullptr;
 };
 
-using BrickCells = std::variant<ScaledByteCells, Float32Cells>;
+// 3 bytes per cell: straight RGB (imagery, embedded solids), one opacity for
+// all cells (per opacityUnitLength; 1 makes an opaque solid).
+struct Rgb8Cells {
+  const std::uint8_t* values = nullptr;  // r, g, b interleaved
+  float opacity = 1;
+};
+
+// 4 bytes per cell: straight RGBA, alpha per opacityUnitLength.
+struct Rgba8Cells {
+  const std::uint8_t* values = nullptr;  // r, g, b, a interleaved
+};
+
+using BrickCells = std::variant<ScaledByteCells, Float32Cells, Rgb8Cells, Rgba8Cells>;
 
 // Where the global level-0 grid sits in world space: cell (i, j, k) of level
 // 0 covers origin + [i, i+1) * cellSize.x, and so on.
