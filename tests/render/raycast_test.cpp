@@ -98,10 +98,10 @@ TEST(Raycast, ScaledByteCellsUseTheColorTable) {
   EXPECT_EQ(p.pixels[0].r, 0.0f);
 }
 
-Brick byteBrick(const std::vector<std::uint8_t>& cells, BrickCells kind) {
+// A 4x4x4 brick over [0,1)^3 with one ghost layer, for byte cells.
+Brick byteBrick(BrickCells kind) {
   Brick brick;
   brick.cells = kind;
-  (void)cells;
   brick.size = {4, 4, 4};
   brick.ghostWidth = 1;
   brick.grid = {{0, 0, 0}, {0.25, 0.25, 0.25}};
@@ -111,7 +111,7 @@ Brick byteBrick(const std::vector<std::uint8_t>& cells, BrickCells kind) {
 TEST(Raycast, RgbaCellsCarryTheirOwnOpacity) {
   std::vector<std::uint8_t> cells;
   for (int i = 0; i < 6 * 6 * 6; ++i) cells.insert(cells.end(), {255, 51, 0, 128});
-  const Brick brick = byteBrick(cells, Rgba8Cells{cells.data()});
+  const Brick brick = byteBrick(Rgba8Cells{cells.data()});
   const PartialPlane p = createRenderer("raycast")->render({brick, headOnView(0.125)});
   const float expected = 1.0f - std::pow(1.0f - 128.0f / 255.0f, 4.0f);
   EXPECT_NEAR(p.pixels[0].a, expected, 1e-5);
@@ -123,13 +123,13 @@ TEST(Raycast, RgbaCellsCarryTheirOwnOpacity) {
 TEST(Raycast, RgbCellsUseOneOpacity) {
   std::vector<std::uint8_t> cells;
   for (int i = 0; i < 6 * 6 * 6; ++i) cells.insert(cells.end(), {0, 255, 255});
-  const Brick brick = byteBrick(cells, Rgb8Cells{cells.data(), 0.5f});
+  const Brick brick = byteBrick(Rgb8Cells{cells.data(), 0.5f});
   const PartialPlane p = createRenderer("raycast")->render({brick, headOnView(0.125)});
   EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);
   EXPECT_NEAR(p.pixels[0].b, 0.9375f, 1e-6);
   EXPECT_EQ(p.pixels[0].r, 0.0f);
   // Opacity 1 makes an opaque solid whatever the step.
-  const Brick solid = byteBrick(cells, Rgb8Cells{cells.data(), 1.0f});
+  const Brick solid = byteBrick(Rgb8Cells{cells.data(), 1.0f});
   EXPECT_EQ(createRenderer("raycast")->render({solid, headOnView(1.0 / 1024)}).pixels[0].a, 1.0f);
 }
 
