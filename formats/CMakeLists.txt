@@ -1,4 +1,7 @@
 add_subdirectory(dump)
+if(KILN_WITH_MPI)
+  add_subdirectory(team)
+endif()
 if(KILN_WITH_OIIO)
   add_subdirectory(image)
 endif()

@@ -23,3 +23,16 @@ add_test(NAME SolverSide.LinksOnlyTheLightLibraries
 add_test(NAME SolverSide.RendersAndWritesADump
          COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:solver_loop>)
 set_tests_properties(SolverSide.LinksOnlyTheLightLibraries SolverSide.RendersAndWritesADump PROPERTIES LABELS "unit")
+
+# MPI: one binary run at several rank counts (odd ones find bugs).
+if(KILN_WITH_MPI)
+  add_executable(team_writer_test mpi/team_writer_test.cpp)
+  target_link_libraries(team_writer_test PRIVATE kiln::team kiln_warnings fmt::fmt GTest::gtest)
+  foreach(ranks 1 3 4)
+    add_test(NAME TeamDumpWriter.Ranks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:team_writer_test> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(TeamDumpWriter.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks}
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+  endforeach()
+endif()
