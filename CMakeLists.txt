@@ -3,6 +3,9 @@ cmake_minimum_required(VERSION 3.25)
 project(kiln VERSION 0.1.0 DESCRIPTION "In-situ volume rendering of Cartesian-grid simulations" LANGUAGES C CXX)
 
 include(cmake/options.cmake)
+if(KILN_BUILD_FORTRAN)
+  enable_language(Fortran)  # fails loudly without a Fortran compiler; -DKILN_BUILD_FORTRAN=OFF to skip
+endif()
 include(cmake/dependencies.cmake)
 include(cmake/warnings.cmake)
 
@@ -12,6 +15,8 @@ add_subdirectory(core)
 add_subdirectory(formats)
 # Renderer and its plugins; finish never links it.
 add_subdirectory(render)
+# The C and Fortran interfaces a solver links.
+add_subdirectory(api)
 if(KILN_WITH_OIIO)
   # Visibility order and compositing; knows nothing of the solver.
   add_subdirectory(finish)
@@ -19,6 +24,9 @@ if(KILN_WITH_OIIO)
   add_subdirectory(jobs)
 endif()
 
+if(KILN_BUILD_EXAMPLES AND KILN_WITH_MPI)
+  add_subdirectory(examples)
+endif()
 if(KILN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -24,5 +24,5 @@ endif()
 
 # The `kiln` command-line tool: one binary, sub-commands.
 add_executable(kiln cli/main.cpp)
-target_link_libraries(kiln PRIVATE kiln::jobs kiln::finish kiln::dump kiln::render kiln_warnings fmt::fmt CLI11::CLI11)
+target_link_libraries(kiln PRIVATE kiln::jobs kiln::finish kiln::dump kiln::image_io kiln::render kiln_warnings fmt::fmt CLI11::CLI11)
 target_compile_definitions(kiln PRIVATE KILN_VERSION="${PROJECT_VERSION}")

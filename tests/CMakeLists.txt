@@ -36,3 +36,16 @@ if(KILN_WITH_MPI)
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
   endforeach()
 endif()
+
+# The example solvers (C and Fortran, MPI) against the demo's images.
+if(KILN_BUILD_EXAMPLES AND KILN_WITH_MPI)
+  if(KILN_BUILD_FORTRAN)
+    set(_fortran_solver $<TARGET_FILE:fortran_solver>)
+  else()
+    set(_fortran_solver none)
+  endif()
+  add_test(NAME Examples.SolversUnderMpirunMatchTheDemo
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_examples.sh $<TARGET_FILE:kiln>
+                   $<TARGET_FILE:c_solver> ${_fortran_solver} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(Examples.SolversUnderMpirunMatchTheDemo PROPERTIES LABELS "mpi" PROCESSORS 2)
+endif()

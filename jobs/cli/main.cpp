@@ -2,7 +2,9 @@
 // `kiln`: one binary, sub-commands. Each sub-command validates all of its
 // arguments before doing any work. CLI11 lives in this file only (it is slow
 // to compile).
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -13,6 +15,7 @@
 #include "kiln/core/error.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump.h"
+#include "kiln/formats/image_io.h"
 #include "kiln/jobs/demo.h"
 #include "kiln/jobs/features.h"
 #include "kiln/render/renderer.h"
@@ -33,24 +36,69 @@ int reportFinish(const kiln::finish::FinishSummary& s, const std::filesystem::pa
   return 0;
 }
 
-int runInfo(const std::vector<std::string>& files) {
+int runDumpInfo(const std::vector<std::string>& files) {
   int status = 0;
   for (const std::string& file : files) {
     try {
-      const kiln::formats::DumpContents dump = kiln::formats::readDumpFile(file);
-      fmt::print("{}: kiln dump {}.{}, dump {}, writer {} of {}, {} views, {} partials\n", file,
-                 kiln::formats::kDumpFormatMajor, kiln::formats::kDumpFormatMinor, dump.header.dumpNumber,
-                 dump.header.writerIndex, dump.header.writerCount, dump.views.size(), dump.partials.size());
-      for (const kiln::View& v : dump.views) fmt::print("  {}\n", kiln::toString(v));
-      for (const kiln::PartialPlane& p : dump.partials)
-        fmt::print("  partial: view {}, brick {}, box {}, rect {}{}\n", p.viewId, p.brickId, kiln::toString(p.brickBox),
-                   kiln::toString(p.rect), p.empty() ? " (empty)" : "");
+      const kiln::formats::DumpReader dump(file);
+      const auto& h = dump.header();
+      std::size_t partials = 0;
+      for (const auto& e : dump.index()) partials += e.type == kiln::formats::RecordType::Partial;
+      fmt::print("{}: kiln dump {}.{}, dump {}, writer {} of {}, {} views, {} partials, {} bytes\n", file,
+                 kiln::formats::kDumpFormatMajor, kiln::formats::kDumpFormatMinor, h.dumpNumber, h.writerIndex,
+                 h.writerCount, dump.views().size(), partials, dump.fileBytes());
+      for (const kiln::View& v : dump.views()) fmt::print("  {}\n", kiln::toString(v));
+      std::uint64_t raw8 = 0;
+      for (const auto& e : dump.index()) {
+        if (e.type != kiln::formats::RecordType::Partial) continue;
+        const kiln::PartialPlane p = dump.readPartial(e);
+        const kiln::formats::PartialStorage s = dump.storageOf(e);
+        raw8 += static_cast<std::uint64_t>(p.rect.area()) * 4;
+        fmt::print("  partial: view {}, brick {}, layer {}, rect {}, {} of {} tiles stored, {}{}, {} pixel bytes{}\n",
+                   p.viewId, p.brickId, p.layer, kiln::toString(p.rect), s.tilesStored, s.tilesTotal,
+                   kiln::toString(s.precision), s.compressed ? "+zstd" : "", s.storedBytes, p.empty() ? " (empty)" : "");
+      }
+      if (raw8 > 0)
+        fmt::print("  file / raw 8-bit RGBA rectangles ({} bytes): {:.3f}\n", raw8,
+                   static_cast<double>(dump.fileBytes()) / static_cast<double>(raw8));
     } catch (const kiln::Error& e) {
-      fmt::print(stderr, "kiln info: {}\n", e.what());
+      fmt::print(stderr, "kiln dump info: {}\n", e.what());
       status = 1;
     }
   }
   return status;
+}
+
+int runDumpVerify(const std::vector<std::string>& files) {
+  int bad = 0;
+  for (const std::string& file : files) {
+    try {
+      kiln::formats::DumpReader(file).verify();
+      fmt::print("ok {}\n", file);
+    } catch (const kiln::Error& e) {
+      fmt::print("BAD {}\n", e.what());
+      ++bad;
+    }
+  }
+  fmt::print("{} of {} dump files verified\n", files.size() - static_cast<std::size_t>(bad), files.size());
+  return bad == 0 ? 0 : 1;
+}
+
+int runCompare(const std::string& a, const std::string& b, double tolerance) {
+  const kiln::RgbaImage x = kiln::formats::readImage(a), y = kiln::formats::readImage(b);
+  if (x.width != y.width || x.height != y.height)
+    throw kiln::InvalidArgument(fmt::format("{} is {}x{} but {} is {}x{}", a, x.width, x.height, b, y.width, y.height));
+  double worst = 0;
+  long long over = 0;
+  for (std::size_t i = 0; i < x.pixels.size(); ++i) {
+    const kiln::PremultipliedRgba &p = x.pixels[i], &q = y.pixels[i];
+    const double d = std::max({std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+    worst = std::max(worst, d);
+    over += d > tolerance + 1e-6;  // 8-bit files: allow for float rounding of a whole step
+  }
+  fmt::print("{} vs {}: max channel difference {:.5f} ({:.2f}/255), {} of {} pixels above {:.5f}\n", a, b, worst,
+             worst * 255, over, x.pixels.size(), tolerance);
+  return worst <= tolerance + 1e-6 ? 0 : 1;
 }
 
 }  // namespace
@@ -83,10 +131,22 @@ int main(int argc, char** argv) {
   finishCmd->add_option("--format", finishFormats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
   finishCmd->add_flag("--overwrite", finish.overwrite, "Rewrite images that already exist");
 
-  // kiln info
-  std::vector<std::string> infoFiles;
-  auto* infoCmd = app.add_subcommand("info", "Verify dump files and print what they hold");
-  infoCmd->add_option("FILE", infoFiles, "Dump files (*.kiln)")->required();
+  // kiln dump info | verify
+  std::vector<std::string> dumpFiles;
+  auto* dumpCmd = app.add_subcommand("dump", "Inspect dump files");
+  dumpCmd->require_subcommand(1);
+  auto* dumpInfo = dumpCmd->add_subcommand("info", "Views, partials, sizes, precision and compression ratio");
+  dumpInfo->add_option("FILE", dumpFiles, "Dump files (*.kiln)")->required();
+  auto* dumpVerify = dumpCmd->add_subcommand("verify", "Check structure and every checksum; exit 1 if any file is bad");
+  dumpVerify->add_option("FILE", dumpFiles, "Dump files (*.kiln)")->required();
+
+  // kiln compare
+  std::string compareA, compareB;
+  double tolerance = 1.0 / 255;
+  auto* compareCmd = app.add_subcommand("compare", "Largest per-channel difference of two images; exit 1 above the tolerance");
+  compareCmd->add_option("A", compareA, "Image")->required();
+  compareCmd->add_option("B", compareB, "Image")->required();
+  compareCmd->add_option("--tolerance", tolerance, "Largest allowed difference (0..1)")->capture_default_str();
 
   app.add_subcommand("renderers", "List the registered renderer plugins");
   app.add_subcommand("features", "Print what this build has in it, with library versions");
@@ -137,7 +197,9 @@ int main(int argc, char** argv) {
       const kiln::finish::FinishSummary s = kiln::finish::finishSpan(finish);
       return reportFinish(s, finish.outputFolder, elapsed());
     }
-    if (infoCmd->parsed()) return runInfo(infoFiles);
+    if (dumpInfo->parsed()) return runDumpInfo(dumpFiles);
+    if (dumpVerify->parsed()) return runDumpVerify(dumpFiles);
+    if (compareCmd->parsed()) return runCompare(compareA, compareB, tolerance);
     if (app.got_subcommand("features")) {
       for (const kiln::jobs::Feature& f : kiln::jobs::builtFeatures())
         fmt::print("{:<15} {:<4} {}\n", f.name, f.built ? "yes" : "no", f.detail);

@@ -25,14 +25,24 @@ float StarField::valueAt(Vec3 p) const {
   return static_cast<float>(std::clamp(value, 0.0, 1.0));
 }
 
+// (f, r, g, b, a): dark red through orange and yellow to white. The example
+// solvers in examples/ carry the same table, so their images match the demo's.
+constexpr float kStarTransfer[][5] = {
+    {0.00f, 0.25f, 0.02f, 0.00f, 0.000f}, {0.10f, 0.49f, 0.08f, 0.01f, 0.000f},
+    {0.25f, 0.85f, 0.18f, 0.02f, 0.019f}, {0.30f, 0.88f, 0.25f, 0.04f, 0.025f},
+    {0.50f, 1.00f, 0.55f, 0.08f, 0.075f}, {0.60f, 1.00f, 0.68f, 0.23f, 0.100f},
+    {0.75f, 1.00f, 0.88f, 0.45f, 0.280f}, {0.85f, 1.00f, 0.93f, 0.65f, 0.400f},
+    {1.00f, 1.00f, 1.00f, 0.95f, 0.800f},
+};
+
 render::TransferFunction StarField::transferFunction() {
-  return render::TransferFunction(
-      {{0.00f, 0.25f, 0.02f, 0.00f},
-       {0.25f, 0.85f, 0.18f, 0.02f},
-       {0.50f, 1.00f, 0.55f, 0.08f},
-       {0.75f, 1.00f, 0.88f, 0.45f},
-       {1.00f, 1.00f, 1.00f, 0.95f}},
-      {{0.00f, 0.0f}, {0.10f, 0.0f}, {0.30f, 0.025f}, {0.60f, 0.10f}, {0.85f, 0.40f}, {1.00f, 0.80f}});
+  std::vector<render::TransferFunction::ColorPoint> color;
+  std::vector<render::TransferFunction::OpacityPoint> opacity;
+  for (const auto& p : kStarTransfer) {
+    color.push_back({p[0], p[1], p[2], p[3]});
+    opacity.push_back({p[0], p[4]});
+  }
+  return render::TransferFunction(std::move(color), std::move(opacity));
 }
 
 render::GridFrame unitCubeGrid(int cellsPerSide) {

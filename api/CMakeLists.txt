@@ -1,0 +1,23 @@
+# kiln::capi: the C API over render + dump (+ MPI teams). What a C or
+# Fortran solver links; never HDF5, netCDF, OpenImageIO or FFmpeg.
+kiln_add_library(kiln_capi kiln::capi src/kiln_c.cpp)
+target_include_directories(kiln_capi PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(kiln_capi PRIVATE kiln::render kiln::dump fmt::fmt)
+target_compile_definitions(kiln_capi PRIVATE KILN_VERSION="${PROJECT_VERSION}")
+if(KILN_WITH_MPI)
+  target_link_libraries(kiln_capi PRIVATE kiln::team)
+  target_compile_definitions(kiln_capi PRIVATE KILN_HAVE_MPI=1)
+  # A static C++ library used from C or Fortran: its users' link step needs these.
+  target_link_libraries(kiln_capi INTERFACE MPI::MPI_C)
+endif()
+# C and Fortran programs link with their own driver: bring the C++ runtime and OpenMP.
+target_link_libraries(kiln_capi INTERFACE stdc++ OpenMP::OpenMP_CXX)
+
+# kiln::fortran: `use kiln` (Fortran 2008, iso_c_binding) over the C API.
+if(KILN_BUILD_FORTRAN)
+  add_library(kiln_fortran fortran/kiln.f90)
+  add_library(kiln::fortran ALIAS kiln_fortran)
+  set_target_properties(kiln_fortran PROPERTIES Fortran_MODULE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/modules)
+  target_include_directories(kiln_fortran PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/modules>)
+  target_link_libraries(kiln_fortran PUBLIC kiln::capi)
+endif()
