@@ -49,3 +49,13 @@ if(KILN_BUILD_EXAMPLES AND KILN_WITH_MPI)
                    $<TARGET_FILE:c_solver> ${_fortran_solver} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(Examples.SolversUnderMpirunMatchTheDemo PROPERTIES LABELS "mpi" PROCESSORS 2)
 endif()
+
+# The C API from C.
+add_executable(capi_test capi/capi_test.c)
+target_link_libraries(capi_test PRIVATE kiln::capi m)
+set_target_properties(capi_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+if(KILN_WITH_MPI)
+  target_compile_definitions(capi_test PRIVATE KILN_TEST_HAVE_MPI=1)
+endif()
+add_test(NAME CApi.FromC COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:capi_test>)
+set_tests_properties(CApi.FromC PROPERTIES LABELS "unit")

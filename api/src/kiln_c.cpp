@@ -24,6 +24,12 @@ using namespace kiln;
 
 thread_local std::string lastError;
 
+// A feature this build lacks (e.g. MPI teams without KILN_WITH_MPI).
+class Unsupported : public kiln::Error {
+ public:
+  using kiln::Error::Error;
+};
+
 // Where finished steps go: one file per process, or an MPI team's writer.
 class StepSink {
  public:
@@ -116,6 +122,9 @@ kiln_status guarded(const char* function, F&& body) {
   } catch (const FormatError& e) {
     lastError = fmt::format("{}: {}", function, e.what());
     return KILN_ERROR_FORMAT;
+  } catch (const Unsupported& e) {
+    lastError = fmt::format("{}: {}", function, e.what());
+    return KILN_ERROR_UNSUPPORTED;
   } catch (const std::bad_alloc&) {
     lastError = fmt::format("{}: out of memory", function);
     return KILN_ERROR_OUT_OF_MEMORY;
@@ -241,7 +250,7 @@ kiln_status kiln_open_team(kiln_session** session, const char* dump_root, int64_
     *session = s.release();
 #else
     (void)comm, (void)team_size, (void)threads;
-    throw kiln::Error("this kiln was built without MPI (KILN_WITH_MPI=OFF); use kiln_open");
+    throw Unsupported("this kiln was built without MPI (KILN_WITH_MPI=OFF); use kiln_open");
 #endif
   });
 }
