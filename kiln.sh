@@ -2,7 +2,7 @@
 # kiln.sh: set up, build and run kiln on Debian 12.
 #   ./kiln.sh demo [kiln demo flags]   install what is missing, build, run the demo
 #   ./kiln.sh test                     install what is missing, build, run the test suite
-#   ./kiln.sh build | setup | bench
+#   ./kiln.sh build | setup | bench | fuzz [SECONDS]
 # Environment: KILN_BUILD_DIR (default build), KILN_LONG_TESTS=1 also runs tests labelled "long".
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -14,6 +14,8 @@ PACKAGES=(
   libhdf5-dev libnetcdf-dev libopenmpi-dev openmpi-bin
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libzstd-dev libxxhash-dev gfortran
+  clang libclang-rt-14-dev libomp-14-dev
 )
 
 say() { printf 'kiln.sh: %s\n' "$*" >&2; }
@@ -38,6 +40,25 @@ build() {
   cmake --build "$BUILD_DIR"
 }
 
+# The dump reader under libFuzzer (clang, ASan, UBSan) for a fixed time,
+# from a seed corpus of valid dumps.
+fuzz() {
+  local seconds=$1 dir="$BUILD_DIR-fuzz"
+  say "fuzzing the dump reader for ${seconds} s (clang, ASan, UBSan) in $dir"
+  CC=clang CXX=clang++ CFLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" \
+    CXXFLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+    LDFLAGS="-fsanitize=address,undefined" \
+    cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKILN_BUILD_FUZZERS=ON -DKILN_WITH_OIIO=OFF \
+      -DKILN_WITH_MPI=OFF -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF -DKILN_BUILD_FORTRAN=OFF \
+      -DKILN_BUILD_EXAMPLES=OFF >"$dir.log" 2>&1 &&
+    cmake --build "$dir" --target dump_reader_fuzz dump_fuzz_seeds >>"$dir.log" 2>&1 || { cat "$dir.log"; exit 1; }
+  rm -rf "$dir/corpus" && mkdir -p "$dir/corpus"
+  "$dir/tests/fuzz/dump_fuzz_seeds" "$dir/corpus"
+  "$dir/tests/fuzz/dump_reader_fuzz" -max_total_time="$seconds" -max_len=65536 -print_final_stats=1 \
+    "$dir/corpus" 2>"$dir/fuzz.log" || { tail -60 "$dir/fuzz.log"; say "the fuzzer found a crash"; exit 1; }
+  say "fuzzer: $(grep -E '^stat::number_of_executed_units' "$dir/fuzz.log" | awk '{print $2}') inputs, no crash"
+}
+
 cmd=${1:-demo}
 [ $# -gt 0 ] && shift
 case "$cmd" in
@@ -57,7 +78,12 @@ case "$cmd" in
       -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF >"$BUILD_DIR-solver.log" 2>&1 &&
       cmake --build "$BUILD_DIR-solver" >>"$BUILD_DIR-solver.log" 2>&1 || { cat "$BUILD_DIR-solver.log"; exit 1; }
     say "solver-side build OK"
+    fuzz "${KILN_FUZZ_SECONDS:-30}"
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${labels[@]}"
+    ;;
+  fuzz)
+    setup
+    fuzz "${1:-60}"
     ;;
   bench)
     setup; build

@@ -9,6 +9,7 @@ option(KILN_BUILD_FORTRAN "The Fortran 2008 module (use kiln) over the C API" ON
 option(KILN_BUILD_EXAMPLES "The example solvers (C, and Fortran with KILN_BUILD_FORTRAN; MPI)" ON)
 option(KILN_BUILD_TESTS "Build the GoogleTest suites" ${PROJECT_IS_TOP_LEVEL})
 option(KILN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
+option(KILN_BUILD_FUZZERS "libFuzzer targets (clang only)" OFF)
 option(KILN_WERROR "Treat compiler warnings as errors" OFF)
 
 if(NOT KILN_WITH_OIIO)

@@ -7,7 +7,7 @@ function(kiln_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 endfunction()
 
-kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp LIBS kiln::core)
+kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half_test.cpp LIBS kiln::core)
 kiln_add_test(render_test SOURCES render/raycast_test.cpp render/camera_test.cpp LIBS kiln::render)
 kiln_add_test(dump_test SOURCES formats/dump_test.cpp formats/dump_writer_test.cpp LIBS kiln::dump)
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp

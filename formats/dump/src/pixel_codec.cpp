@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 #include <zstd.h>
 
+#include "kiln/core/half.h"
+
 namespace kiln::formats::detail {
 namespace {
 
@@ -31,12 +33,7 @@ Word quantize(float v, PixelPrecision precision) {
   switch (precision) {
     case PixelPrecision::U8: return static_cast<Word>(std::lrint(std::clamp(v, 0.0f, 1.0f) * 255.0f));
     case PixelPrecision::U16: return static_cast<Word>(std::lrint(std::clamp(v, 0.0f, 1.0f) * 65535.0f));
-    case PixelPrecision::F16: {
-      const _Float16 h = static_cast<_Float16>(v);
-      std::uint16_t bits;
-      std::memcpy(&bits, &h, 2);
-      return static_cast<Word>(bits);
-    }
+    case PixelPrecision::F16: return static_cast<Word>(halfFromFloat(v));
     case PixelPrecision::F32: {
       std::uint32_t bits;
       std::memcpy(&bits, &v, 4);
@@ -51,12 +48,7 @@ float dequantize(Word w, PixelPrecision precision) {
   switch (precision) {
     case PixelPrecision::U8: return static_cast<float>(w) / 255.0f;
     case PixelPrecision::U16: return static_cast<float>(w) / 65535.0f;
-    case PixelPrecision::F16: {
-      const auto bits = static_cast<std::uint16_t>(w);
-      _Float16 h;
-      std::memcpy(&h, &bits, 2);
-      return static_cast<float>(h);
-    }
+    case PixelPrecision::F16: return floatFromHalf(static_cast<std::uint16_t>(w));
     case PixelPrecision::F32: {
       const auto bits = static_cast<std::uint32_t>(w);
       float f;
