@@ -10,7 +10,7 @@
 #include <cstdio>
 
 #include "kiln/finish/finish_span.h"
-#include "kiln/jobs/star_field.h"
+#include "kiln/jobs/analytic_fields.h"
 #include "kiln/render/renderer.h"
 
 namespace {

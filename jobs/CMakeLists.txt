@@ -1,7 +1,8 @@
 # kiln::jobs: the demo pipeline and job-level helpers; on top of render and finish.
-kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/star_field.cpp src/demo.cpp src/features.cpp)
+kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/analytic_fields.cpp src/demo.cpp src/features.cpp src/reference_scene.cpp)
 target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::render kiln::finish
-  PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX zstd::libzstd_shared PkgConfig::XXHASH)
+  PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX zstd::libzstd_shared PkgConfig::XXHASH
+  nlohmann_json::nlohmann_json)
 # Optional libraries: only `kiln features` uses them so far; later components
 # (solver-output readers, MPI drivers, movies) get targets of their own.
 foreach(_dep MPI HDF5 NETCDF FFMPEG)

@@ -7,7 +7,7 @@
 
 #include "kiln/core/error.h"
 #include "kiln/formats/dump.h"
-#include "kiln/jobs/star_field.h"
+#include "kiln/jobs/analytic_fields.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::jobs {

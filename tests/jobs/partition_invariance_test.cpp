@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "kiln/finish/finish_span.h"
-#include "kiln/jobs/star_field.h"
+#include "kiln/jobs/analytic_fields.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::jobs {

@@ -3,6 +3,9 @@
 
 #include <cstdio>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
@@ -91,6 +94,10 @@ void DumpWriter::run(Job& job) {
 }
 
 void DumpWriter::loop() {
+#ifdef __linux__
+  // Per-thread nice: setpriority on this thread's id affects only it.
+  if (options_.threadNice != 0) setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), options_.threadNice);
+#endif
   for (;;) {
     Job job;
     {

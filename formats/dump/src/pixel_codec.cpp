@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include <fmt/format.h>
 #include <zstd.h>
@@ -27,12 +28,13 @@ void forEachStoredPixel(const PixelRect& rect, int tileSize, const std::vector<b
   }
 }
 
-template <class Word>
-Word quantize(float v, PixelPrecision precision) {
+template <class Word, PixelPrecision precision>
+inline Word quantize(float v) {
   if (!std::isfinite(v)) v = 0.0f;
   switch (precision) {
-    case PixelPrecision::U8: return static_cast<Word>(std::lrint(std::clamp(v, 0.0f, 1.0f) * 255.0f));
-    case PixelPrecision::U16: return static_cast<Word>(std::lrint(std::clamp(v, 0.0f, 1.0f) * 65535.0f));
+    // v >= 0 after the clamp, so adding 0.5 and truncating rounds to nearest.
+    case PixelPrecision::U8: return static_cast<Word>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
+    case PixelPrecision::U16: return static_cast<Word>(std::clamp(v, 0.0f, 1.0f) * 65535.0f + 0.5f);
     case PixelPrecision::F16: return static_cast<Word>(halfFromFloat(v));
     case PixelPrecision::F32: {
       std::uint32_t bits;
@@ -43,8 +45,8 @@ Word quantize(float v, PixelPrecision precision) {
   return 0;
 }
 
-template <class Word>
-float dequantize(Word w, PixelPrecision precision) {
+template <class Word, PixelPrecision precision>
+inline float dequantize(Word w) {
   switch (precision) {
     case PixelPrecision::U8: return static_cast<float>(w) / 255.0f;
     case PixelPrecision::U16: return static_cast<float>(w) / 65535.0f;
@@ -59,56 +61,73 @@ float dequantize(Word w, PixelPrecision precision) {
   return 0;
 }
 
-float channel(const PremultipliedRgba& p, int c) { return c == 0 ? p.r : c == 1 ? p.g : c == 2 ? p.b : p.a; }
 float& channel(PremultipliedRgba& p, int c) { return c == 0 ? p.r : c == 1 ? p.g : c == 2 ? p.b : p.a; }
 
-template <class Word>
-EncodedPixels encodeAs(const PartialPlane& partial, PixelPrecision precision, int tileSize, int zstdLevel) {
+// zstd contexts are costly to create; each thread keeps one of each.
+ZSTD_CCtx* compressContext() {
+  thread_local std::unique_ptr<ZSTD_CCtx, decltype(&ZSTD_freeCCtx)> context(ZSTD_createCCtx(), ZSTD_freeCCtx);
+  return context.get();
+}
+ZSTD_DCtx* decompressContext() {
+  thread_local std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> context(ZSTD_createDCtx(), ZSTD_freeDCtx);
+  return context.get();
+}
+
+template <class Word, PixelPrecision precision>
+EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel) {
   EncodedPixels out;
   const PixelRect& rect = partial.rect;
   out.tilesTotal = tileCount(rect, tileSize);
-  // A tile is stored unless every channel of every pixel quantizes to zero.
-  std::vector<bool> stored(out.tilesTotal, false);
-  const int tilesX = rect.empty() ? 0 : (rect.width() + tileSize - 1) / tileSize;
-  for (int y = rect.y0; y < rect.y1; ++y)
-    for (int x = rect.x0; x < rect.x1; ++x) {
-      const std::size_t t = static_cast<std::size_t>((y - rect.y0) / tileSize) * tilesX + (x - rect.x0) / tileSize;
-      if (stored[t]) continue;
-      const PremultipliedRgba& p = partial.at(x, y);
-      for (int c = 0; c < 4; ++c)
-        if (quantize<Word>(channel(p, c), precision) != 0) stored[t] = true;
-    }
   out.tileMask.assign((out.tilesTotal + 7) / 8, 0);
-  for (std::size_t t = 0; t < stored.size(); ++t)
-    if (stored[t]) {
-      out.tileMask[t / 8] = static_cast<std::uint8_t>(out.tileMask[t / 8] | (1u << (t % 8)));
-      ++out.tilesStored;
-    }
+  if (out.tilesTotal == 0) return out;
+  const int width = rect.width(), tilesX = (width + tileSize - 1) / tileSize;
 
-  // Planes of delta-coded words: r..., g..., b..., a...
-  std::size_t count = 0;
-  forEachStoredPixel(rect, tileSize, stored, [&](int, int) { ++count; });
-  std::vector<Word> planes(count * 4);
+  // One pass: quantize each tile into scratch planes; keep it unless it is all zero.
+  std::vector<Word> planes[4], scratch[4];
+  for (int c = 0; c < 4; ++c) {
+    planes[c].reserve(static_cast<std::size_t>(rect.area()));
+    scratch[c].resize(static_cast<std::size_t>(tileSize) * tileSize);
+  }
+  for (std::uint32_t t = 0; t < out.tilesTotal; ++t) {
+    const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
+    const int x0 = tx * tileSize, y0 = ty * tileSize;
+    const int x1 = std::min(x0 + tileSize, width), y1 = std::min(y0 + tileSize, rect.height());
+    std::size_t count = 0;
+    Word any = 0;
+    for (int y = y0; y < y1; ++y) {
+      const PremultipliedRgba* row = partial.pixels.data() + static_cast<std::size_t>(y) * width;
+      for (int x = x0; x < x1; ++x, ++count) {
+        const Word r = quantize<Word, precision>(row[x].r), g = quantize<Word, precision>(row[x].g),
+                   b = quantize<Word, precision>(row[x].b), a = quantize<Word, precision>(row[x].a);
+        scratch[0][count] = r, scratch[1][count] = g, scratch[2][count] = b, scratch[3][count] = a;
+        any = static_cast<Word>(any | r | g | b | a);
+      }
+    }
+    if (any == 0) continue;
+    out.tileMask[t / 8] = static_cast<std::uint8_t>(out.tileMask[t / 8] | (1u << (t % 8)));
+    ++out.tilesStored;
+    for (int c = 0; c < 4; ++c) planes[c].insert(planes[c].end(), scratch[c].begin(), scratch[c].begin() + count);
+  }
+
+  // Delta-code each plane and byte-shuffle: all first bytes, then all second bytes, ...
+  const std::size_t count = planes[0].size(), words = count * 4;
+  std::vector<std::byte> raw(words * sizeof(Word));
   for (int c = 0; c < 4; ++c) {
     Word previous = 0;
-    std::size_t i = 0;
-    Word* plane = planes.data() + static_cast<std::size_t>(c) * count;
-    forEachStoredPixel(rect, tileSize, stored, [&](int x, int y) {
-      const Word w = quantize<Word>(channel(partial.at(x, y), c), precision);
-      plane[i++] = static_cast<Word>(w - previous);
+    const std::size_t base = static_cast<std::size_t>(c) * count;
+    for (std::size_t i = 0; i < count; ++i) {
+      const Word w = planes[c][i];
+      const auto delta = static_cast<Word>(w - previous);
       previous = w;
-    });
+      for (std::size_t b = 0; b < sizeof(Word); ++b)
+        raw[b * words + base + i] = static_cast<std::byte>((delta >> (8 * b)) & 0xff);
+    }
   }
-  // Byte shuffle: all first bytes, then all second bytes, ...
-  std::vector<std::byte> raw(planes.size() * sizeof(Word));
-  for (std::size_t i = 0; i < planes.size(); ++i)
-    for (std::size_t b = 0; b < sizeof(Word); ++b)
-      raw[b * planes.size() + i] = static_cast<std::byte>((planes[i] >> (8 * b)) & 0xff);
   out.rawBytes = raw.size();
 
   if (zstdLevel > 0 && !raw.empty()) {
     std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
-    const std::size_t n = ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
+    const std::size_t n = ZSTD_compressCCtx(compressContext(), packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
     if (!ZSTD_isError(n) && n < raw.size()) {
       packed.resize(n);
       out.data = std::move(packed);
@@ -120,8 +139,8 @@ EncodedPixels encodeAs(const PartialPlane& partial, PixelPrecision precision, in
   return out;
 }
 
-template <class Word>
-std::string decodeAs(PartialPlane& partial, PixelPrecision precision, int tileSize, std::span<const std::uint8_t> mask,
+template <class Word, PixelPrecision precision>
+std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::uint8_t> mask,
                      std::uint32_t tilesStored, std::uint64_t rawBytes, bool compressed, std::span<const std::byte> data) {
   const PixelRect& rect = partial.rect;
   const std::uint32_t total = tileCount(rect, tileSize);
@@ -142,7 +161,7 @@ std::string decodeAs(PartialPlane& partial, PixelPrecision precision, int tileSi
     const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
     if (size != rawBytes) return fmt::format("zstd frame holds {} bytes; expected {}", size, rawBytes);
     inflated.resize(rawBytes);
-    const std::size_t n = ZSTD_decompress(inflated.data(), inflated.size(), data.data(), data.size());
+    const std::size_t n = ZSTD_decompressDCtx(decompressContext(), inflated.data(), inflated.size(), data.data(), data.size());
     if (ZSTD_isError(n) || n != rawBytes)
       return fmt::format("zstd decompression failed: {}", ZSTD_isError(n) ? ZSTD_getErrorName(n) : "short frame");
     raw = inflated;
@@ -160,7 +179,7 @@ std::string decodeAs(PartialPlane& partial, PixelPrecision precision, int tileSi
       for (std::size_t b = 0; b < sizeof(Word); ++b)
         delta = static_cast<Word>(delta | (static_cast<Word>(std::to_integer<std::uint8_t>(raw[b * words + i])) << (8 * b)));
       value = static_cast<Word>(value + delta);
-      channel(partial.at(x, y), c) = dequantize<Word>(value, precision);
+      channel(partial.at(x, y), c) = dequantize<Word, precision>(value);
       ++i;
     });
   }
@@ -189,21 +208,27 @@ std::uint32_t tileCount(const PixelRect& rect, int tileSize) {
 }
 
 EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision, int tileSize, int zstdLevel) {
-  switch (bytesPerChannel(precision)) {
-    case 1: return encodeAs<std::uint8_t>(partial, precision, tileSize, zstdLevel);
-    case 2: return encodeAs<std::uint16_t>(partial, precision, tileSize, zstdLevel);
-    default: return encodeAs<std::uint32_t>(partial, precision, tileSize, zstdLevel);
+  using P = PixelPrecision;
+  switch (precision) {
+    case P::U8: return encodeAs<std::uint8_t, P::U8>(partial, tileSize, zstdLevel);
+    case P::U16: return encodeAs<std::uint16_t, P::U16>(partial, tileSize, zstdLevel);
+    case P::F16: return encodeAs<std::uint16_t, P::F16>(partial, tileSize, zstdLevel);
+    case P::F32: break;
   }
+  return encodeAs<std::uint32_t, P::F32>(partial, tileSize, zstdLevel);
 }
 
 std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int tileSize,
                          std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
                          bool compressed, std::span<const std::byte> data) {
-  switch (bytesPerChannel(precision)) {
-    case 1: return decodeAs<std::uint8_t>(partial, precision, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
-    case 2: return decodeAs<std::uint16_t>(partial, precision, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
-    default: return decodeAs<std::uint32_t>(partial, precision, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+  using P = PixelPrecision;
+  switch (precision) {
+    case P::U8: return decodeAs<std::uint8_t, P::U8>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+    case P::U16: return decodeAs<std::uint16_t, P::U16>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+    case P::F16: return decodeAs<std::uint16_t, P::F16>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+    case P::F32: break;
   }
+  return decodeAs<std::uint32_t, P::F32>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
 }
 
 }  // namespace kiln::formats::detail

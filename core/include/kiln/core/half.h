@@ -4,7 +4,6 @@
 // F16C instructions are not on every machine a solver runs on.
 #pragma once
 
-#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -19,11 +18,14 @@ inline std::uint16_t halfFromFloat(float f) {
     return static_cast<std::uint16_t>(sign | (magnitude > 0x7f800000u ? 0x7e00u : 0x7c00u));
   if (magnitude >= 0x477ff000u)  // 65520 and up round to infinity
     return static_cast<std::uint16_t>(sign | 0x7c00u);
-  if (magnitude < 0x38800000u) {  // below 2^-14: a subnormal half (or zero)
-    float a;
-    std::memcpy(&a, &magnitude, 4);
-    // a * 2^24 is exact; nearbyint rounds to nearest even.
-    return static_cast<std::uint16_t>(sign | static_cast<std::uint16_t>(std::nearbyint(a * 16777216.0f)));
+  if (magnitude < 0x38800000u) {   // below 2^-14: a subnormal half (or zero)
+    if (magnitude < 0x33000000u) return sign;  // below 2^-25: rounds to zero
+    // value = m * 2^(e - 150); in units of 2^-24 that is m >> (126 - e), rounded to nearest even.
+    const std::uint32_t e = magnitude >> 23, m = (magnitude & 0x7fffffu) | 0x800000u;
+    const std::uint32_t shift = 126 - e, halfway = 1u << (shift - 1), rest = m & ((1u << shift) - 1);
+    std::uint32_t h = m >> shift;
+    if (rest > halfway || (rest == halfway && (h & 1u))) ++h;
+    return static_cast<std::uint16_t>(sign | h);
   }
   const std::uint32_t exponent = (magnitude >> 23) - 127 + 15;
   const std::uint32_t mantissa = magnitude & 0x7fffffu;

@@ -33,6 +33,9 @@ struct DumpWriterOptions {
   std::uint32_t writerCount = 1;  // ... of how many
   std::size_t queueDepth = 2;     // dump steps that may wait to be written
   bool background = true;         // false: encode and write inside submit()
+  // The writer thread's nice value (Linux): it yields the cores to the
+  // solver's threads and catches up when they wait. 0 keeps the caller's.
+  int threadNice = 10;
   EncodeOptions encode;
   // Where failure lines go; default: stderr, "kiln[writer N]: ...".
   std::function<void(const std::string&)> log;

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-// An analytic, time-evolving star-like field on [-1, 1]^3: a hot core, an
-// envelope of concentric shells stirred by rotating convection cells, and
-// nothing outside r = 1. The demo and the tests render it; no data files.
+// Analytic fields that stand in for solver data (no data files): the demo's
+// time-evolving star, and the volumes of the reference scene in
+// ../shared/bench/scene.json (Marschner-Lobb and its "star").
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "kiln/core/geometry.h"
@@ -13,11 +14,14 @@
 
 namespace kiln::jobs {
 
+// The demo's star on [-1, 1]^3: a hot core, an envelope of concentric shells
+// stirred by rotating convection cells, nothing outside r = 1.
 struct StarField {
   double time = 0;  // the pattern rotates and the shells pulse with time
 
   // Value in [0, 1] at world point p.
   float valueAt(Vec3 p) const;
+  float operator()(Vec3 p) const { return valueAt(p); }
 
   // Dark red through orange and yellow to white; opacity rises with value.
   static render::TransferFunction transferFunction();
@@ -26,9 +30,15 @@ struct StarField {
 // World placement of an N^3 grid covering [-1, 1]^3.
 render::GridFrame unitCubeGrid(int cellsPerSide);
 
+// The reference scene's volumes, as scene.json defines them.
+float marschnerLobb(Vec3 p);  // fM = 6, alpha = 0.25
+float referenceStar(Vec3 p);  // r < 1: 0.5 + 0.5 sin(2 pi 8 r) cos(3 theta) cos(4 phi)
+
+using ScalarField = std::function<float(Vec3)>;
+
 // The brick's cells and `ghostWidth` ghost layers sampled at cell centres,
 // x fastest: what a solver rank would hold.
-std::vector<float> sampleCells(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+std::vector<float> sampleCells(const ScalarField& field, const render::GridFrame& grid, const BrickExtent& extent,
                                int ghostWidth);
 
 // One solver rank's share of the star: its cells (ghosts included) and the
@@ -45,7 +55,7 @@ struct SampledBrick {
 };
 
 // Float32 cells over [0, 1], classified by `transfer` (which must outlive it).
-SampledBrick sampleBrick(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+SampledBrick sampleBrick(const ScalarField& field, const render::GridFrame& grid, const BrickExtent& extent,
                          int ghostWidth, std::uint32_t id, const render::TransferFunction& transfer);
 
 }  // namespace kiln::jobs

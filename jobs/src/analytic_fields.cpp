@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "kiln/jobs/star_field.h"
+#include "kiln/jobs/analytic_fields.h"
 
 #include <cmath>
 #include <numbers>
@@ -50,7 +50,23 @@ render::GridFrame unitCubeGrid(int cellsPerSide) {
   return {{-1, -1, -1}, {h, h, h}};
 }
 
-std::vector<float> sampleCells(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+float marschnerLobb(Vec3 p) {
+  constexpr double pi = std::numbers::pi, fM = 6, alpha = 0.25;
+  const double r = std::sqrt(p.x * p.x + p.y * p.y);
+  const double rho = std::cos(2 * pi * fM * std::cos(pi * r / 2));
+  return static_cast<float>((1 - std::sin(pi * p.z / 2) + alpha * (1 + rho)) / (2 * (1 + alpha)));
+}
+
+float referenceStar(Vec3 p) {
+  constexpr double pi = std::numbers::pi;
+  const double r = length(p);
+  if (r >= 1) return 0.0f;
+  const double theta = std::acos(std::clamp(p.z / std::max(r, 1e-30), -1.0, 1.0));
+  const double phi = std::atan2(p.y, p.x);
+  return static_cast<float>(0.5 + 0.5 * std::sin(2 * pi * 8 * r) * std::cos(3 * theta) * std::cos(4 * phi));
+}
+
+std::vector<float> sampleCells(const ScalarField& field, const render::GridFrame& grid, const BrickExtent& extent,
                                int ghostWidth) {
   const std::int64_t nx = extent.size[0] + 2 * ghostWidth, ny = extent.size[1] + 2 * ghostWidth,
                      nz = extent.size[2] + 2 * ghostWidth;
@@ -64,12 +80,12 @@ std::vector<float> sampleCells(const StarField& field, const render::GridFrame& 
         for (int a = 0; a < 3; ++a)
           centre[a] = grid.origin[a] +
                       (static_cast<double>(extent.origin[a] + index[a] - ghostWidth) + 0.5) * grid.cellSize[a];
-        cells[static_cast<std::size_t>(i + nx * (j + ny * k))] = field.valueAt(centre);
+        cells[static_cast<std::size_t>(i + nx * (j + ny * k))] = field(centre);
       }
   return cells;
 }
 
-SampledBrick sampleBrick(const StarField& field, const render::GridFrame& grid, const BrickExtent& extent,
+SampledBrick sampleBrick(const ScalarField& field, const render::GridFrame& grid, const BrickExtent& extent,
                          int ghostWidth, std::uint32_t id, const render::TransferFunction& transfer) {
   SampledBrick b;
   b.cells = sampleCells(field, grid, extent, ghostWidth);

@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: Apache-2.0
+// What dumps cost: the reference scene (../shared/bench/scene.json) split into
+// 4x4x4 bricks, one dump file per brick as 64 ranks would write them.
+//  1. bytes on disk per precision, with and without zstd, against raw 8-bit
+//     RGBA of the same screen rectangles (the baseline a naive writer stores);
+//  2. encode throughput of the writer;
+//  3. the solver-visible time of render + hand-over to the background writer
+//     against render alone, measured in the same process.
+// Run: build/bench/bench_dump [--scene PATH] [--volume star|ml] [--opacity-scale S] [--repeat R]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "kiln/formats/dump.h"
+#include "kiln/formats/dump_writer.h"
+#include "kiln/jobs/reference_scene.h"
+#include "kiln/render/renderer.h"
+
+namespace {
+
+using namespace kiln;
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenePath = "../shared/bench/scene.json", volume = "star";
+  double opacityScale = 1.0;
+  int repeat = 5, split = 4;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--scene") scenePath = argv[i + 1];
+    else if (flag == "--volume") volume = argv[i + 1];
+    else if (flag == "--opacity-scale") opacityScale = std::atof(argv[i + 1]);
+    else if (flag == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
+    else if (flag == "--split") split = std::max(1, std::atoi(argv[i + 1]));
+  }
+  if (!std::filesystem::exists(scenePath)) {
+    std::fprintf(stderr, "bench_dump: %s not found; run from the repository root or pass --scene PATH\n", scenePath.c_str());
+    return 2;
+  }
+  const jobs::ReferenceScene scene = jobs::loadReferenceScene(scenePath, opacityScale);
+  const int n = scene.cellsPerSide;
+  const auto extents = jobs::decompose({jobs::evenCuts(n, split), jobs::evenCuts(n, split), jobs::evenCuts(n, split)});
+  std::vector<jobs::SampledBrick> bricks;
+  for (std::size_t b = 0; b < extents.size(); ++b)
+    bricks.push_back(jobs::sampleBrick(jobs::referenceField(volume), scene.grid, extents[b], 1,
+                                       static_cast<std::uint32_t>(b), scene.transfer));
+  const auto renderer = render::createRenderer("raycast");
+  View view = scene.view;
+
+  // Render once to get the partials the encoders work on.
+  std::vector<PartialPlane> partials;
+  for (const auto& b : bricks) partials.push_back(renderer->render({b.brick, view}));
+  std::uint64_t raw8 = 0, rawF32 = 0;
+  for (const PartialPlane& p : partials) {
+    raw8 += static_cast<std::uint64_t>(p.rect.area()) * 4;
+    rawF32 += static_cast<std::uint64_t>(p.rect.area()) * 16;
+  }
+  std::printf("reference scene '%s', volume %s, %d^3 cells in %zu bricks, %dx%d, opacity x%g\n", scene.name.c_str(),
+              volume.c_str(), n, bricks.size(), view.width, view.height, opacityScale);
+  std::printf("raw 8-bit RGBA of the 64 screen rectangles: %llu bytes\n\n", static_cast<unsigned long long>(raw8));
+
+  // 1 + 2. Bytes and encode throughput per precision.
+  std::printf("| precision | zstd | bytes (64 files) | / raw 8-bit RGBA | encode, M pixels/s |\n");
+  std::printf("|---|---|---:|---:|---:|\n");
+  for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
+    for (int level : {0, 1, 3}) {
+      view.precision = precision;
+      std::uint64_t bytes = 0;
+      double best = 1e30;
+      for (int r = 0; r < repeat; ++r) {
+        bytes = 0;
+        const auto t0 = Clock::now();
+        for (const PartialPlane& p : partials) {
+          formats::DumpContents c;
+          c.views = {view};
+          c.partials = {p};
+          bytes += formats::encodeDump(c, {level, 16}).size();
+        }
+        best = std::min(best, since(t0));
+      }
+      std::printf("| %s | %s | %llu | %.3f | %.0f |\n", toString(precision), level ? std::to_string(level).c_str() : "off",
+                  static_cast<unsigned long long>(bytes), static_cast<double>(bytes) / static_cast<double>(raw8),
+                  static_cast<double>(rawF32 / 16) / best * 1e-6);
+    }
+
+  // 3. Solver-visible time: render alone vs render + submit to a background writer per rank.
+  view.precision = PixelPrecision::F16;
+  const auto tmp = std::filesystem::temp_directory_path() / fmt::format("kiln-bench-dump-{}", ::getpid());
+  std::vector<std::unique_ptr<formats::DumpWriter>> writers;
+  for (std::size_t b = 0; b < bricks.size(); ++b) {
+    formats::DumpWriterOptions o;
+    o.root = tmp;
+    o.writerIndex = static_cast<std::uint32_t>(b);
+    o.writerCount = static_cast<std::uint32_t>(bricks.size());
+    writers.push_back(std::make_unique<formats::DumpWriter>(o));
+  }
+  double renderOnly = 1e30, renderAndSubmit = 1e30;
+  for (int r = 0; r < repeat; ++r) {
+    auto t0 = Clock::now();
+    for (const auto& b : bricks) {
+      PartialPlane p = renderer->render({b.brick, view});
+      if (p.pixels.data() == nullptr && !p.empty()) std::abort();
+    }
+    renderOnly = std::min(renderOnly, since(t0));
+    t0 = Clock::now();
+    for (std::size_t b = 0; b < bricks.size(); ++b) {
+      formats::DumpContents c;
+      c.header.dumpNumber = static_cast<std::uint64_t>(r);
+      c.views = {view};
+      c.partials = {renderer->render({bricks[b].brick, view})};
+      writers[b]->submit(std::move(c));
+    }
+    renderAndSubmit = std::min(renderAndSubmit, since(t0));
+    for (auto& w : writers) w->flush();
+  }
+  std::uint64_t written = 0;
+  double encode = 0, write = 0;
+  for (auto& w : writers) {
+    w->close();
+    written += w->stats().bytesWritten;
+    encode += w->stats().encodeSeconds;
+    write += w->stats().writeSeconds;
+  }
+  std::filesystem::remove_all(tmp);
+  std::printf("\nsolver-visible time per frame (best of %d): render alone %.3f s, render + dump hand-over %.3f s: %.3fx\n",
+              repeat, renderOnly, renderAndSubmit, renderAndSubmit / renderOnly);
+  std::printf("background writers: %.1f MB written, %.3f s encoding, %.3f s writing in all\n", written * 1e-6, encode, write);
+  return 0;
+}
