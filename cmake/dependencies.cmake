@@ -36,7 +36,7 @@ if(KILN_WITH_NETCDF)
   find_package(netCDF CONFIG REQUIRED)
 endif()
 if(KILN_WITH_FFMPEG)
-  pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+  pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libavutil libswscale)
 endif()
 
 if(KILN_BUILD_TESTS)

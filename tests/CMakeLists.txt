@@ -10,6 +10,9 @@ endfunction()
 kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half_test.cpp LIBS kiln::core)
 kiln_add_test(render_test SOURCES render/raycast_test.cpp render/camera_test.cpp LIBS kiln::render)
 kiln_add_test(dump_test SOURCES formats/dump_test.cpp formats/dump_writer_test.cpp LIBS kiln::dump)
+if(KILN_WITH_FFMPEG)
+  kiln_add_test(movie_test SOURCES formats/movie_test.cpp LIBS kiln::movie)
+endif()
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
