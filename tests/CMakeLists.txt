@@ -11,7 +11,8 @@ kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half
 kiln_add_test(render_test SOURCES render/raycast_test.cpp render/camera_test.cpp LIBS kiln::render)
 kiln_add_test(dump_test SOURCES formats/dump_test.cpp formats/dump_writer_test.cpp LIBS kiln::dump)
 if(KILN_WITH_FFMPEG)
-  kiln_add_test(movie_test SOURCES formats/movie_test.cpp LIBS kiln::movie)
+  kiln_add_test(movie_test SOURCES formats/movie_test.cpp jobs/movie_job_test.cpp
+    LIBS kiln::movie kiln::jobs kiln::finish kiln::image_io)
 endif()
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)

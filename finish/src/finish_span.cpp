@@ -136,6 +136,7 @@ FinishSummary finishSpan(const FinishOptions& options) {
       int written = 0, kept = 0;
       for (const auto& [view, image] : images)
         for (const std::string& ext : options.extensions) {
+          if (options.outputFolder.empty()) break;
           const fs::path path = options.outputFolder / imageFileName(*view, dump, ext);
           if (!options.overwrite && fs::exists(path)) {
             ++kept;
@@ -146,6 +147,11 @@ FinishSummary finishSpan(const FinishOptions& options) {
         }
       std::size_t partials = 0;
       for (const auto& [id, list] : step.partials) partials += list.size();
+      if (options.onStep) {
+        std::vector<FinishedImage> finished;
+        for (const auto& [view, image] : images) finished.push_back({view, &image});
+        options.onStep(dump, finished);
+      }
       summary.stepsFinished++;
       summary.imagesWritten += written;
       summary.imagesKept += kept;
@@ -154,6 +160,7 @@ FinishSummary finishSpan(const FinishOptions& options) {
     } catch (const Error& e) {
       summary.failures.push_back(e.what());
       say(fmt::format("{}: FAILED: {}", counter, e.what()));
+      if (options.onStep) options.onStep(dump, {});
     }
   }
   return summary;

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -18,6 +21,9 @@
 #include "kiln/formats/image_io.h"
 #include "kiln/jobs/demo.h"
 #include "kiln/jobs/features.h"
+#if KILN_HAVE_FFMPEG
+#include "kiln/jobs/movie_job.h"
+#endif
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -25,8 +31,8 @@ namespace {
 void progressLine(const std::string& line) { fmt::print(stderr, "kiln: {}\n", line); }
 
 int reportFinish(const kiln::finish::FinishSummary& s, const std::filesystem::path& folder, double seconds) {
-  fmt::print("finished {} dump steps in {:.2f} s: {} images written, {} already present, in {}\n", s.stepsFinished,
-             seconds, s.imagesWritten, s.imagesKept, folder.string());
+  fmt::print("finished {} dump steps in {:.2f} s: {} images written, {} already present{}\n", s.stepsFinished, seconds,
+             s.imagesWritten, s.imagesKept, folder.empty() ? "" : ", in " + folder.string());
   if (s.nonFinitePixels > 0) fmt::print("warning: {} non-finite pixels replaced by the background\n", s.nonFinitePixels);
   if (!s.ok()) {
     fmt::print(stderr, "kiln finish: {} dump steps failed; nothing of them was written:\n", s.failures.size());
@@ -101,6 +107,98 @@ int runCompare(const std::string& a, const std::string& b, double tolerance) {
   return worst <= tolerance + 1e-6 ? 0 : 1;
 }
 
+// "FIRST:LAST", either side may be empty.
+void parseSpan(const std::string& span, std::optional<std::uint64_t>& first, std::optional<std::uint64_t>& last) {
+  if (span.empty()) return;
+  const std::size_t colon = span.find(':');
+  if (colon == std::string::npos) throw kiln::InvalidArgument(fmt::format("--span '{}': expected FIRST:LAST", span));
+  try {
+    if (colon > 0) first = std::stoull(span.substr(0, colon));
+    if (colon + 1 < span.size()) last = std::stoull(span.substr(colon + 1));
+  } catch (const std::exception&) {
+    throw kiln::InvalidArgument(fmt::format("--span '{}': expected dump numbers FIRST:LAST", span));
+  }
+}
+
+std::vector<std::string> splitList(const std::string& text, char separator = ',') {
+  std::vector<std::string> items;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t at = text.find(separator, start);
+    const std::string item = text.substr(start, at == std::string::npos ? std::string::npos : at - start);
+    if (!item.empty()) items.push_back(item);
+    if (at == std::string::npos) break;
+    start = at + 1;
+  }
+  return items;
+}
+
+#if KILN_HAVE_FFMPEG
+struct MovieFlags {
+  std::string output, views, poster, missing = "error", chroma = "420", fit, background = "0,0,0", codec,
+                                      preset = "medium", bitRate;
+  int fps = 30, crf = -1, columns = 0, threads = 0;
+  bool lossless = false;
+};
+
+void addMovieFlags(CLI::App* cmd, MovieFlags& f) {
+  cmd->add_option("--view", f.views, "View(s) to show, comma-separated; several tile into one frame");
+  cmd->add_option("--columns", f.columns, "Tiles per row when several views are shown (default: all in one row)");
+  cmd->add_option("--fps", f.fps, "Frames per second")->capture_default_str();
+  cmd->add_option("--crf", f.crf, "Constant quality (lower is better); default: the codec's");
+  cmd->add_option("--bitrate", f.bitRate, "Target bit rate instead of --crf, e.g. 5M or 800k");
+  cmd->add_option("--preset", f.preset, "Speed: ultrafast .. veryslow")->capture_default_str();
+  cmd->add_option("--fit", f.fit, "Scale to fit within WxH (keeps the aspect, even sizes)");
+  cmd->add_option("--chroma", f.chroma, "420, 444 or rgb (4:2:0 smears thin colormap lines)")->capture_default_str();
+  cmd->add_flag("--lossless", f.lossless, "FFV1 in .mkv, bit-exact RGB");
+  cmd->add_option("--codec", f.codec, "libvpx-vp9, libx264, libx265, libsvtav1, libaom-av1, ffv1 (default by container)");
+  cmd->add_option("--background", f.background, "Opaque background R,G,B in 0..1")->capture_default_str();
+  cmd->add_option("--poster", f.poster, "Also write the first frame as this PNG");
+  cmd->add_option("--missing", f.missing, "A missing frame: error, skip or hold (repeat the previous)")->capture_default_str();
+  cmd->add_option("--threads", f.threads, "Encoder threads (0: automatic)")->capture_default_str();
+}
+
+kiln::formats::MovieOptions movieOptions(const MovieFlags& f) {
+  kiln::formats::MovieOptions o;
+  o.codec = f.codec;
+  o.framesPerSecond = f.fps;
+  o.crf = f.crf;
+  o.preset = f.preset;
+  o.lossless = f.lossless;
+  o.threads = f.threads;
+  if (f.chroma == "420") o.chroma = kiln::formats::ChromaFormat::Yuv420;
+  else if (f.chroma == "444") o.chroma = kiln::formats::ChromaFormat::Yuv444;
+  else if (f.chroma == "rgb") o.chroma = kiln::formats::ChromaFormat::Rgb;
+  else throw kiln::InvalidArgument(fmt::format("--chroma '{}': expected 420, 444 or rgb", f.chroma));
+  if (!f.fit.empty() && std::sscanf(f.fit.c_str(), "%dx%d", &o.fitWidth, &o.fitHeight) != 2)
+    throw kiln::InvalidArgument(fmt::format("--fit '{}': expected WxH, e.g. 1920x1080", f.fit));
+  if (!f.bitRate.empty()) {
+    char unit = 0;
+    double value = 0;
+    const int n = std::sscanf(f.bitRate.c_str(), "%lf%c", &value, &unit);
+    const double scale = unit == 'k' || unit == 'K' ? 1e3 : unit == 'M' || unit == 'm' ? 1e6 : 1;
+    if (n < 1 || value <= 0) throw kiln::InvalidArgument(fmt::format("--bitrate '{}': expected e.g. 5M or 800k", f.bitRate));
+    o.bitRate = static_cast<std::int64_t>(value * scale);
+  }
+  float r = 0, g = 0, b = 0;
+  if (std::sscanf(f.background.c_str(), "%f,%f,%f", &r, &g, &b) != 3)
+    throw kiln::InvalidArgument(fmt::format("--background '{}': expected R,G,B in 0..1", f.background));
+  o.background = {r, g, b, 1.0f};
+  return o;
+}
+
+void printMovieSummary(const kiln::jobs::MovieSummary& s, const std::string& path) {
+  fmt::print("movie {}: {} frames, {}x{} {}, {:.2f} s at {:.0f} fps, {} bytes ({:.0f} kbit/s); encoded at {:.1f} frames/s\n",
+             path, s.frames, s.width, s.height, s.codec, s.durationSeconds,
+             s.durationSeconds > 0 ? s.frames / s.durationSeconds : 0.0, s.bytes,
+             s.durationSeconds > 0 ? static_cast<double>(s.bytes) * 8e-3 / s.durationSeconds : 0.0,
+             s.frames / std::max(s.seconds, 1e-9));
+  if (s.held > 0) fmt::print("  {} frames held (repeat the previous frame)\n", s.held);
+  if (!s.missing.empty()) fmt::print("  missing: {}\n", fmt::join(s.missing, ", "));
+  if (!s.skipped.empty()) fmt::print("  dump steps left out: {}\n", fmt::join(s.skipped, ", "));
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -126,10 +224,29 @@ int main(int argc, char** argv) {
   std::string span;
   auto* finishCmd = app.add_subcommand("finish", "Composite the dumps of a span of dump steps into images");
   finishCmd->add_option("DUMPDIR", finish.dumpRoot, "Folder holding dump.NNNNNN/ folders")->required();
-  finishCmd->add_option("--out", finish.outputFolder, "Image folder")->required();
+  finishCmd->add_option("--out", finish.outputFolder, "Image folder (optional with --movie)");
   finishCmd->add_option("--span", span, "Dump numbers FIRST:LAST (inclusive; either may be empty)");
   finishCmd->add_option("--format", finishFormats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
   finishCmd->add_flag("--overwrite", finish.overwrite, "Rewrite images that already exist");
+#if KILN_HAVE_FFMPEG
+  MovieFlags finishMovie;
+  finishCmd->add_option("--movie", finishMovie.output, "Also encode the frames, composited in memory, into this movie");
+  addMovieFlags(finishCmd, finishMovie);
+
+  // kiln movie IMAGEDIR -o OUT | kiln movie concat SEGMENTS -o OUT
+  MovieFlags movie;
+  std::string movieFolder, movieSpan;
+  std::vector<std::string> segments;
+  auto* movieCmd = app.add_subcommand("movie", "Encode the images of a view (or tiled views) into webm/mp4/mkv");
+  movieCmd->add_option("IMAGEDIR", movieFolder, "Folder of VIEW.NNNNNN.png images");
+  movieCmd->add_option("-o,--output", movie.output, "Movie file: .webm (VP9), .mp4 (H.264), .mkv (FFV1)");
+  movieCmd->add_option("--span", movieSpan, "Dump numbers FIRST:LAST (inclusive)");
+  addMovieFlags(movieCmd, movie);
+  std::string concatOutput;
+  auto* concatCmd = movieCmd->add_subcommand("concat", "Join segments in the given order without re-encoding");
+  concatCmd->add_option("SEGMENT", segments, "Movie segments, in dump order")->required();
+  concatCmd->add_option("-o,--output", concatOutput, "Joined movie")->required();
+#endif
 
   // kiln dump info | verify
   std::vector<std::string> dumpFiles;
@@ -153,19 +270,6 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
 
-  const auto splitList = [](const std::string& text) {
-    std::vector<std::string> items;
-    std::size_t start = 0;
-    while (start <= text.size()) {
-      const std::size_t comma = text.find(',', start);
-      const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-      if (!item.empty()) items.push_back(item);
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-    return items;
-  };
-
   try {
     const auto start = std::chrono::steady_clock::now();
     const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
@@ -181,22 +285,68 @@ int main(int argc, char** argv) {
     }
     if (finishCmd->parsed()) {
       finish.extensions = splitList(finishFormats);
-      if (!span.empty()) {
-        const std::size_t colon = span.find(':');
-        if (colon == std::string::npos)
-          throw kiln::InvalidArgument(fmt::format("--span '{}': expected FIRST:LAST", span));
-        const std::string first = span.substr(0, colon), last = span.substr(colon + 1);
-        try {
-          if (!first.empty()) finish.firstDump = std::stoull(first);
-          if (!last.empty()) finish.lastDump = std::stoull(last);
-        } catch (const std::exception&) {
-          throw kiln::InvalidArgument(fmt::format("--span '{}': expected dump numbers FIRST:LAST", span));
-        }
-      }
+      parseSpan(span, finish.firstDump, finish.lastDump);
       finish.progress = progressLine;
+#if KILN_HAVE_FFMPEG
+      std::unique_ptr<kiln::jobs::MovieAssembler> assembler;
+      std::string movieError;
+      if (!finishMovie.output.empty()) {
+        const std::vector<std::string> views = splitList(finishMovie.views);
+        if (views.empty()) throw kiln::InvalidArgument("--movie needs --view NAME (which view to encode)");
+        assembler = std::make_unique<kiln::jobs::MovieAssembler>(
+            finishMovie.output, views, finishMovie.columns, kiln::jobs::parseMissingFrames(finishMovie.missing),
+            movieOptions(finishMovie), finishMovie.poster, progressLine);
+        finish.onStep = [&](std::uint64_t dump, const std::vector<kiln::finish::FinishedImage>& images) {
+          if (!movieError.empty()) return;
+          std::map<std::string, const kiln::RgbaImage*> byName;
+          for (const auto& f : images) byName[f.view->name] = f.image;
+          try {
+            assembler->addStep(dump, byName);
+          } catch (const kiln::Error& e) {
+            movieError = e.what();
+          }
+        };
+      }
+      if (finish.outputFolder.empty() && !assembler)
+        throw kiln::InvalidArgument("kiln finish needs --out DIR, --movie FILE, or both");
+#else
+      if (finish.outputFolder.empty()) throw kiln::InvalidArgument("kiln finish needs --out DIR");
+#endif
       const kiln::finish::FinishSummary s = kiln::finish::finishSpan(finish);
-      return reportFinish(s, finish.outputFolder, elapsed());
+      int status = reportFinish(s, finish.outputFolder, elapsed());
+#if KILN_HAVE_FFMPEG
+      if (assembler) {
+        if (!movieError.empty()) throw kiln::Error(movieError);
+        printMovieSummary(assembler->finish(), finishMovie.output);
+      }
+#endif
+      return status;
     }
+#if KILN_HAVE_FFMPEG
+    if (concatCmd->parsed()) {
+      std::vector<std::filesystem::path> paths(segments.begin(), segments.end());
+      kiln::formats::concatMovies(paths, concatOutput);
+      fmt::print("joined {} segments into {} ({} bytes)\n", segments.size(), concatOutput,
+                 std::filesystem::file_size(concatOutput));
+      return 0;
+    }
+    if (movieCmd->parsed()) {
+      if (movieFolder.empty() || movie.output.empty())
+        throw kiln::InvalidArgument("kiln movie needs IMAGEDIR and -o OUT (or: kiln movie concat SEGMENTS -o OUT)");
+      kiln::jobs::MovieFolderOptions o;
+      o.imageFolder = movieFolder;
+      o.views = splitList(movie.views);
+      o.columns = movie.columns;
+      parseSpan(movieSpan, o.firstDump, o.lastDump);
+      o.missing = kiln::jobs::parseMissingFrames(movie.missing);
+      o.output = movie.output;
+      o.poster = movie.poster;
+      o.movie = movieOptions(movie);
+      o.progress = progressLine;
+      printMovieSummary(kiln::jobs::makeMovieFromFolder(o), movie.output);
+      return 0;
+    }
+#endif
     if (dumpInfo->parsed()) return runDumpInfo(dumpFiles);
     if (dumpVerify->parsed()) return runDumpVerify(dumpFiles);
     if (compareCmd->parsed()) return runCompare(compareA, compareB, tolerance);

@@ -42,14 +42,23 @@ RgbaImage finishView(const View& view, const std::vector<PartialPlane>& partials
 // <view name>.<dump, 6 digits>.<extension>
 std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension);
 
+// One finished view of a step, handed to FinishOptions::onStep.
+struct FinishedImage {
+  const View* view;
+  const RgbaImage* image;  // composited over the view's background
+};
+
 struct FinishOptions {
   std::filesystem::path dumpRoot;
-  std::filesystem::path outputFolder;
+  std::filesystem::path outputFolder;  // empty: write no image files (e.g. only a movie)
   std::optional<std::uint64_t> firstDump;  // inclusive; default: the first present
   std::optional<std::uint64_t> lastDump;   // inclusive; default: the last present
   std::vector<std::string> extensions{"png"};
   bool overwrite = false;  // false: an existing image is complete (writes are atomic) and is kept
   std::function<void(const std::string&)> progress;  // one line per step; may be empty
+  // Called once per step, in dump order, with its finished images (an empty
+  // list when the step failed): a movie encoder takes frames from here.
+  std::function<void(std::uint64_t dump, const std::vector<FinishedImage>& images)> onStep;
 };
 
 struct FinishSummary {
