@@ -217,6 +217,7 @@ int main(int argc, char** argv) {
   demoCmd->add_option("--dumps", demo.dumps, "Number of dump steps (the star evolves)")->capture_default_str();
   demoCmd->add_option("--threads", demo.threads, "Render threads per brick (0: all)")->capture_default_str();
   demoCmd->add_option("--format", formats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
+  demoCmd->add_flag("--movie,!--no-movie", demo.movie, "Also encode OUT/star.webm from the images (FFmpeg builds)");
 
   // kiln finish
   kiln::finish::FinishOptions finish;
@@ -281,7 +282,19 @@ int main(int argc, char** argv) {
       const kiln::jobs::DemoSummary s = kiln::jobs::runDemo(demo, progressLine);
       fmt::print("rendered {} bricks into {} dump files in {:.2f} s of render time\n", s.bricks, s.dumpFiles,
                  s.renderSeconds);
-      return reportFinish(s.finish, s.imageFolder, elapsed());
+      const int status = reportFinish(s.finish, s.imageFolder, elapsed());
+#if KILN_HAVE_FFMPEG
+      if (status == 0 && demo.movie && std::find(demo.extensions.begin(), demo.extensions.end(), "png") != demo.extensions.end()) {
+        kiln::jobs::MovieFolderOptions m;
+        m.imageFolder = s.imageFolder;
+        m.views = {"star"};
+        m.output = demo.outputFolder / "star.webm";
+        m.movie.framesPerSecond = 8;
+        m.movie.preset = "fast";
+        printMovieSummary(kiln::jobs::makeMovieFromFolder(m), m.output.string());
+      }
+#endif
+      return status;
     }
     if (finishCmd->parsed()) {
       finish.extensions = splitList(finishFormats);

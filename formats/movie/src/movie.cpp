@@ -295,8 +295,10 @@ void MovieEncoder::addFrame(const RgbaImage& image) {
     if (!(v > 0)) return std::uint8_t{0};
     return static_cast<std::uint8_t>(std::min(v, 1.0f) * 255.0f + 0.5f);
   };
-  for (std::size_t i = 0; i < image.pixels.size(); ++i) {
-    const PremultipliedRgba p = over(image.pixels[i], bg);
+  const auto count = static_cast<std::ptrdiff_t>(image.pixels.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < count; ++i) {
+    const PremultipliedRgba p = over(image.pixels[static_cast<std::size_t>(i)], bg);
     s.rgb[3 * i] = byte(p.r), s.rgb[3 * i + 1] = byte(p.g), s.rgb[3 * i + 2] = byte(p.b);
   }
   if (av_frame_make_writable(s.frame) < 0) s.fail("cannot reuse the frame buffer");

@@ -27,6 +27,7 @@ struct DemoOptions {
   int threads = 0;  // 0: all
   std::vector<std::string> extensions{"png", "ppm"};
   bool overwrite = true;
+  bool movie = true;  // the CLI also encodes OUT/star.webm (FFmpeg builds)
 };
 
 struct DemoSummary {
