@@ -14,7 +14,7 @@ PACKAGES=(
   libhdf5-dev libnetcdf-dev libopenmpi-dev openmpi-bin
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libzstd-dev libxxhash-dev nlohmann-json3-dev gfortran
+  libzstd-dev libxxhash-dev nlohmann-json3-dev libtomlplusplus-dev gfortran
   clang libclang-rt-14-dev libomp-14-dev
 )
 

@@ -10,6 +10,7 @@ if(KILN_WITH_OIIO)
   find_package(OpenImageIO CONFIG REQUIRED)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)  # scene files
+  find_package(tomlplusplus CONFIG REQUIRED)   # view files
   # Debian 12 packaging bug: OpenImageIOTargets.cmake names /usr/include/opencv4,
   # which libopenimageio-dev does not install. Drop that path.
   foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)

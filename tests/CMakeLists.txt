@@ -14,6 +14,10 @@ if(KILN_WITH_FFMPEG)
   kiln_add_test(movie_test SOURCES formats/movie_test.cpp jobs/movie_job_test.cpp
     LIBS kiln::movie kiln::jobs kiln::finish kiln::image_io)
 endif()
+if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
+  kiln_add_test(solver_io_test SOURCES jobs/solver_render_test.cpp
+    LIBS kiln::jobs kiln::solver_io kiln::image_io kiln::dump netCDF::netcdf HDF5::HDF5)
+endif()
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp

@@ -24,6 +24,9 @@
 #if KILN_HAVE_FFMPEG
 #include "kiln/jobs/movie_job.h"
 #endif
+#if KILN_HAVE_SOLVER_IO
+#include "kiln/jobs/solver_render.h"
+#endif
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -266,6 +269,39 @@ int main(int argc, char** argv) {
   compareCmd->add_option("B", compareB, "Image")->required();
   compareCmd->add_option("--tolerance", tolerance, "Largest allowed difference (0..1)")->capture_default_str();
 
+#if KILN_HAVE_SOLVER_IO
+  // kiln render INPUT --var NAME ...
+  kiln::jobs::SolverRenderOptions render;
+  std::string renderOrder = "C", renderRange, renderLog, renderSymmetric, renderPercentiles, renderBricks, renderSpacing,
+              renderImageSize;
+  auto* renderCmd = app.add_subcommand("render", "Render a variable of solver output (netCDF WRF/CM1, HDF5) into dumps or an image");
+  renderCmd->add_option("INPUT", render.input, "FILE.nc, or FILE.h5:/group/dataset")->required();
+  renderCmd->add_option("--var", render.variable, "NAME, A+B+C (e.g. QCLOUD+QRAIN+QICE), speed(U,V,W) or wind")->required();
+  renderCmd->add_option("--time", render.times, "Time index T, A:B or all (dump number = time index)")->capture_default_str();
+  renderCmd->add_option("--views", render.viewsFile, "Views file (TOML); default: one oblique view of the domain");
+  renderCmd->add_option("--out", render.dumpRoot, "Dump folder for kiln finish");
+  renderCmd->add_option("--image", render.image, "Also finish the first view straight into this image");
+  renderCmd->add_option("--size", renderImageSize, "Image size WxH for views that do not set it (default 800x600)");
+  renderCmd->add_option("--range", renderRange, "Value range LOW:HIGH mapped onto the colour map");
+  renderCmd->add_option("--log", renderLog, "Log scale; LOW:HIGH in data units, or 'auto' (percentiles)");
+  renderCmd->add_option("--symmetric", renderSymmetric, "Signed field: range -M:M with M given or 'auto'; diverging map");
+  renderCmd->add_option("--percentiles", renderPercentiles, "Automatic range from percentiles LOW:HIGH (default 1:99)");
+  renderCmd->add_option("--colormap", render.colormap, "viridis, magma, inferno, plasma, cividis, coolwarm, grey")->capture_default_str();
+  renderCmd->add_option("--colormap-file", render.colormapFile, "Lines 'f r g b [a]', or 256 lines 'r g b [a]'");
+  renderCmd->add_option("--opacity", render.opacity, "Opacity per cell at the top of the range")->capture_default_str();
+  renderCmd->add_option("--bricks", renderBricks, "Split NXxNYxNZ as solver ranks would (default: bricks of ~96 cells)");
+  renderCmd->add_option("--spacing", renderSpacing, "Cell size DX,DY,DZ overriding the file's");
+  renderCmd->add_option("--vertical-scale", render.verticalScale, "Stretch the vertical cell size")->capture_default_str();
+  renderCmd->add_option("--order", renderOrder, "HDF5 dimension order: C (x last) or F (x first)")->capture_default_str();
+  renderCmd->add_option("--threads", render.threads, "Render threads (0: all)")->capture_default_str();
+
+  // kiln example wrf|cm1 OUT.nc
+  std::string exampleKind, exampleOut;
+  auto* exampleCmd = app.add_subcommand("example", "Write a small synthetic solver file (wrf or cm1 layout) to try kiln render");
+  exampleCmd->add_option("KIND", exampleKind, "wrf or cm1")->required();
+  exampleCmd->add_option("OUT", exampleOut, "netCDF file to write")->required();
+#endif
+
   app.add_subcommand("renderers", "List the registered renderer plugins");
   app.add_subcommand("features", "Print what this build has in it, with library versions");
 
@@ -357,6 +393,63 @@ int main(int argc, char** argv) {
       o.movie = movieOptions(movie);
       o.progress = progressLine;
       printMovieSummary(kiln::jobs::makeMovieFromFolder(o), movie.output);
+      return 0;
+    }
+#endif
+#if KILN_HAVE_SOLVER_IO
+    if (exampleCmd->parsed()) {
+      kiln::formats::SyntheticStorm storm;
+      storm.nx = 96, storm.ny = 80, storm.nz = 40, storm.times = 3;
+      if (exampleKind == "wrf") kiln::formats::writeWrfExample(exampleOut, storm);
+      else if (exampleKind == "cm1") kiln::formats::writeCm1Example(exampleOut, storm);
+      else throw kiln::InvalidArgument(fmt::format("example '{}': expected wrf or cm1", exampleKind));
+      fmt::print("wrote {} ({} layout, {}x{}x{} cells, {} times)\n", exampleOut, exampleKind, storm.nx, storm.ny, storm.nz,
+                 storm.times);
+      return 0;
+    }
+    if (renderCmd->parsed()) {
+      const auto pair = [](const std::string& text, const char* flag) {
+        double a = 0, b = 0;
+        if (std::sscanf(text.c_str(), "%lf:%lf", &a, &b) != 2)
+          throw kiln::InvalidArgument(fmt::format("{} '{}': expected LOW:HIGH", flag, text));
+        return std::pair{a, b};
+      };
+      auto& sc = render.scaling;
+      if (!renderRange.empty()) {
+        sc.mode = kiln::jobs::Scaling::Mode::Range;
+        const auto [a, b] = pair(renderRange, "--range");
+        sc.low = a, sc.high = b;
+      }
+      if (!renderLog.empty()) {
+        sc.mode = kiln::jobs::Scaling::Mode::Log;
+        if (renderLog != "auto") {
+          const auto [a, b] = pair(renderLog, "--log");
+          sc.low = a, sc.high = b;
+        }
+      }
+      if (!renderSymmetric.empty()) {
+        sc.mode = kiln::jobs::Scaling::Mode::Symmetric;
+        if (renderSymmetric != "auto") sc.high = std::stod(renderSymmetric);
+      }
+      if (!renderPercentiles.empty()) std::tie(sc.lowPercentile, sc.highPercentile) = pair(renderPercentiles, "--percentiles");
+      if (!renderBricks.empty()) render.bricks = kiln::jobs::parseBrickCounts(renderBricks);
+      if (!renderSpacing.empty()) {
+        std::array<double, 3> h{};
+        if (std::sscanf(renderSpacing.c_str(), "%lf,%lf,%lf", &h[0], &h[1], &h[2]) != 3 || !(h[0] > 0 && h[1] > 0 && h[2] > 0))
+          throw kiln::InvalidArgument(fmt::format("--spacing '{}': expected DX,DY,DZ > 0", renderSpacing));
+        render.spacing = h;
+      }
+      if (!renderImageSize.empty() && std::sscanf(renderImageSize.c_str(), "%dx%d", &render.width, &render.height) != 2)
+        throw kiln::InvalidArgument(fmt::format("--size '{}': expected WxH", renderImageSize));
+      if (renderOrder == "C" || renderOrder == "c") render.order = kiln::formats::ArrayOrder::C;
+      else if (renderOrder == "F" || renderOrder == "f") render.order = kiln::formats::ArrayOrder::Fortran;
+      else throw kiln::InvalidArgument(fmt::format("--order '{}': expected C or F", renderOrder));
+      render.progress = progressLine;
+      const kiln::jobs::SolverRenderSummary s = kiln::jobs::renderSolverOutput(render);
+      fmt::print("rendered {} of {} ({} times, {} views, {}x{}x{} bricks) in {:.2f} s\n", render.variable, render.input,
+                 s.times.size(), s.views.size(), s.bricks[0], s.bricks[1], s.bricks[2], s.seconds);
+      if (!render.dumpRoot.empty()) fmt::print("dumps in {}: kiln finish {} --out IMAGES\n", render.dumpRoot.string(), render.dumpRoot.string());
+      for (const auto& image : s.images) fmt::print("image {}\n", image.string());
       return 0;
     }
 #endif

@@ -1,0 +1,240 @@
+// SPDX-License-Identifier: Apache-2.0
+// netCDF-3/4 solver output: WRF (Time, bottom_top, south_north, west_east,
+// staggered *_stag dimensions), CM1 (time, nk, nj, ni / zh, yh, xh; staggered
+// nip1, njp1, nkp1) and plain files (the last three dimensions are z, y, x).
+#include <netcdf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "kiln/core/error.h"
+#include "solver_file_detail.h"
+
+namespace kiln::formats::detail {
+namespace {
+
+class NetcdfFile final : public SolverFile {
+ public:
+  explicit NetcdfFile(const std::string& path) : SolverFile(path) {
+    const int rc = nc_open(path.c_str(), NC_NOWRITE, &id_);
+    if (rc != NC_NOERR) {
+      if (rc == NC_ENOTNC || rc == NC_EHDFERR)
+        throw FormatError(fmt::format("{}: not a netCDF file ({})", path, nc_strerror(rc)));
+      throw IoError(fmt::format("{}: cannot open: {}", path, nc_strerror(rc)));
+    }
+    int ndims = 0, nvars = 0;
+    nc_inq(id_, &ndims, &nvars, nullptr, nullptr);
+    for (int d = 0; d < ndims; ++d) {
+      char name[NC_MAX_NAME + 1];
+      size_t length = 0;
+      nc_inq_dim(id_, d, name, &length);
+      dims_[name] = static_cast<std::int64_t>(length);
+    }
+    if (dims_.count("west_east") && dims_.count("south_north") && dims_.count("bottom_top")) {
+      conventions_ = "WRF";
+      mass_ = {dims_["west_east"], dims_["south_north"], dims_["bottom_top"]};
+    } else if (dims_.count("ni") && dims_.count("nj") && dims_.count("nk")) {
+      conventions_ = "CM1";
+      mass_ = {dims_["ni"], dims_["nj"], dims_["nk"]};
+    } else {
+      conventions_ = "netCDF";
+    }
+  }
+  ~NetcdfFile() override { nc_close(id_); }
+
+  std::vector<std::string> variables() const override {
+    std::vector<std::string> names;
+    int nvars = 0;
+    nc_inq_nvars(id_, &nvars);
+    for (int v = 0; v < nvars; ++v) {
+      char name[NC_MAX_NAME + 1];
+      nc_inq_varname(id_, v, name);
+      if (spatialDims(v) == 3) names.push_back(name);
+    }
+    return names;
+  }
+
+  GridDescription describe(const std::string& expression) const override {
+    const Expression e = parseExpression(expression);
+    GridDescription g;
+    g.conventions = conventions_;
+    std::array<std::int64_t, 3> cells{};
+    for (const std::string& v : e.variables) {
+      const Layout l = layoutOf(v);
+      if (cells[0] == 0) {
+        cells = l.centred;
+        g.times = l.times;
+      } else if (cells != l.centred) {
+        throw InvalidArgument(fmt::format("{}: --var '{}': {} has {}x{}x{} cells but {} has {}x{}x{}", path_, expression,
+                                          v, l.centred[0], l.centred[1], l.centred[2], e.variables.front(), cells[0],
+                                          cells[1], cells[2]));
+      }
+    }
+    g.cells = cells;
+    spacing(g);
+    return g;
+  }
+
+ protected:
+  void readCentred(const std::string& variable, int time, std::array<std::int64_t, 3> lo,
+                   std::array<std::int64_t, 3> hi, std::vector<float>& out) const override {
+    const Layout l = layoutOf(variable);
+    // Staggered axes need one more face value to average into each cell.
+    std::array<std::int64_t, 3> count{};
+    for (int a = 0; a < 3; ++a) count[a] = hi[a] - lo[a] + (l.staggered[a] ? 1 : 0);
+    std::vector<size_t> start, extent;
+    if (l.hasTime) start.push_back(static_cast<size_t>(time)), extent.push_back(1);
+    for (int a = 2; a >= 0; --a) start.push_back(static_cast<size_t>(lo[a])), extent.push_back(static_cast<size_t>(count[a]));
+    std::vector<float> raw(static_cast<std::size_t>(count[0] * count[1] * count[2]));
+    const int rc = nc_get_vara_float(id_, l.id, start.data(), extent.data(), raw.data());
+    if (rc != NC_NOERR) throw IoError(fmt::format("{}: cannot read {}: {}", path_, variable, nc_strerror(rc)));
+    for (float& v : raw)
+      if ((l.hasFill && v == l.fill) || (l.hasMissing && v == l.missing)) v = std::numeric_limits<float>::quiet_NaN();
+
+    // Average staggered faces to centres, one axis at a time.
+    std::array<std::int64_t, 3> n = count;
+    for (int a = 0; a < 3; ++a) {
+      if (!l.staggered[a]) continue;
+      std::array<std::int64_t, 3> m = n;
+      m[a] -= 1;
+      std::vector<float> centred(static_cast<std::size_t>(m[0] * m[1] * m[2]));
+      std::array<std::int64_t, 3> step{1, n[0], n[0] * n[1]};
+      for (std::int64_t k = 0; k < m[2]; ++k)
+        for (std::int64_t j = 0; j < m[1]; ++j)
+          for (std::int64_t i = 0; i < m[0]; ++i) {
+            const std::int64_t at = i + n[0] * (j + n[1] * k);
+            centred[static_cast<std::size_t>(i + m[0] * (j + m[1] * k))] =
+                0.5f * (raw[static_cast<std::size_t>(at)] + raw[static_cast<std::size_t>(at + step[a])]);
+          }
+      raw = std::move(centred);
+      n = m;
+    }
+    out = std::move(raw);
+  }
+
+ private:
+  // A leading dimension named Time/time or the unlimited one counts as time.
+  bool leadingTime(int var) const {
+    int ndims = 0, dimids[NC_MAX_VAR_DIMS], unlimited = -1;
+    nc_inq_varndims(id_, var, &ndims);
+    if (ndims == 0) return false;
+    nc_inq_vardimid(id_, var, dimids);
+    nc_inq_unlimdim(id_, &unlimited);
+    char name[NC_MAX_NAME + 1];
+    nc_inq_dimname(id_, dimids[0], name);
+    const std::string n = name;
+    return dimids[0] == unlimited || n == "Time" || n == "time" || n == "t";
+  }
+  int spatialDims(int var) const {
+    int ndims = 0;
+    nc_inq_varndims(id_, var, &ndims);
+    return ndims - (leadingTime(var) ? 1 : 0);
+  }
+
+  struct Layout {
+    int id = -1;
+    bool hasTime = false;
+    int times = 1;
+    std::array<std::int64_t, 3> centred{};
+    std::array<bool, 3> staggered{};
+    bool hasFill = false, hasMissing = false;
+    float fill = 0, missing = 0;
+  };
+
+  Layout layoutOf(const std::string& variable) const {
+    Layout l;
+    if (nc_inq_varid(id_, variable.c_str(), &l.id) != NC_NOERR)
+      throw InvalidArgument(fmt::format("{}: no variable '{}'; variables with 3 spatial dimensions: {}", path_, variable,
+                                        fmt::join(variables(), ", ")));
+    int ndims = 0;
+    int dimids[NC_MAX_VAR_DIMS];
+    nc_inq_varndims(id_, l.id, &ndims);
+    nc_inq_vardimid(id_, l.id, dimids);
+    l.hasTime = leadingTime(l.id);
+    std::vector<std::string> names;
+    std::vector<std::int64_t> lengths;
+    for (int d = 0; d < ndims; ++d) {
+      char name[NC_MAX_NAME + 1];
+      size_t length = 0;
+      nc_inq_dim(id_, dimids[d], name, &length);
+      names.push_back(name);
+      lengths.push_back(static_cast<std::int64_t>(length));
+    }
+    if (ndims - (l.hasTime ? 1 : 0) != 3)
+      throw InvalidArgument(fmt::format("{}: variable '{}' has {} spatial dimensions ({}); expected 3 (z, y, x), "
+                                        "optionally after a time dimension", path_, variable,
+                                        ndims - (l.hasTime ? 1 : 0), fmt::join(names, ", ")));
+    if (l.hasTime) l.times = static_cast<int>(lengths[0]);
+    const std::size_t first = l.hasTime ? 1 : 0;
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t n = lengths[first + 2 - static_cast<std::size_t>(a)];  // z, y, x order in the file
+      const std::string& dim = names[first + 2 - static_cast<std::size_t>(a)];
+      if (mass_[a] == 0) {
+        l.centred[a] = n;
+      } else if (n == mass_[a]) {
+        l.centred[a] = n;
+      } else if (n == mass_[a] + 1) {  // west_east_stag, nip1, ...
+        l.centred[a] = mass_[a];
+        l.staggered[a] = true;
+      } else {
+        throw InvalidArgument(fmt::format("{}: variable '{}' has {} = {} along axis {}; expected {} (cells) or {} "
+                                          "(staggered)", path_, variable, dim, n, "xyz"[a], mass_[a], mass_[a] + 1));
+      }
+    }
+    l.hasFill = nc_get_att_float(id_, l.id, "_FillValue", &l.fill) == NC_NOERR;
+    l.hasMissing = nc_get_att_float(id_, l.id, "missing_value", &l.missing) == NC_NOERR;
+    return l;
+  }
+
+  // Cell sizes from the conventions; notes say what was assumed.
+  void spacing(GridDescription& g) const {
+    if (conventions_ == "WRF") {
+      float dx = 1, dy = 1;
+      if (nc_get_att_float(id_, NC_GLOBAL, "DX", &dx) != NC_NOERR || nc_get_att_float(id_, NC_GLOBAL, "DY", &dy) != NC_NOERR)
+        g.notes.push_back("no DX/DY global attributes: cells of 1 m");
+      g.spacing = {dx, dy, dx};
+      g.notes.push_back(fmt::format("vertical levels rendered as uniform cells of DX = {:g} m (as Srend did)", dx));
+    } else if (conventions_ == "CM1") {
+      const char* axes[3] = {"xh", "yh", "zh"};
+      for (int a = 0; a < 3; ++a) {
+        std::vector<double> c(static_cast<std::size_t>(mass_[a]));
+        int v = -1;
+        if (mass_[a] < 2 || nc_inq_varid(id_, axes[a], &v) != NC_NOERR || nc_get_var_double(id_, v, c.data()) != NC_NOERR) {
+          g.notes.push_back(fmt::format("no {} coordinate: cells of 1 along {}", axes[a], "xyz"[a]));
+          continue;
+        }
+        char units[64] = {};
+        nc_get_att_text(id_, v, "units", units);
+        const double scale = std::string(units).rfind("km", 0) == 0 ? 1000.0 : 1.0;
+        double smallest = 1e300, largest = 0;
+        for (std::size_t i = 1; i < c.size(); ++i) {
+          smallest = std::min(smallest, c[i] - c[i - 1]);
+          largest = std::max(largest, c[i] - c[i - 1]);
+        }
+        g.spacing[static_cast<std::size_t>(a)] = (c.back() - c.front()) / static_cast<double>(c.size() - 1) * scale;
+        if (largest > smallest * 1.01)
+          g.notes.push_back(fmt::format("{} is stretched ({:g} to {:g}); rendered as uniform cells of the mean spacing",
+                                        axes[a], smallest * scale, largest * scale));
+      }
+    } else {
+      g.notes.push_back("no grid conventions found: cells of 1 (set --spacing DX,DY,DZ)");
+    }
+  }
+
+  int id_ = -1;
+  std::string conventions_;
+  std::map<std::string, std::int64_t> dims_;
+  std::array<std::int64_t, 3> mass_{};
+};
+
+}  // namespace
+
+std::unique_ptr<SolverFile> openNetcdf(const std::string& path) { return std::make_unique<NetcdfFile>(path); }
+
+}  // namespace kiln::formats::detail
