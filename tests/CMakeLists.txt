@@ -74,3 +74,8 @@ if(KILN_BUILD_FORTRAN)
            COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:fortran_api_test>)
   set_tests_properties(FortranApi.FromFortran PROPERTIES LABELS "unit")
 endif()
+if(KILN_WITH_MPI AND KILN_WITH_NETCDF AND KILN_WITH_HDF5)
+  add_test(NAME SolverRender.UnderMpirunMatchesOneProcess
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_mpi_render.sh $<TARGET_FILE:kiln> ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(SolverRender.UnderMpirunMatchesOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)
+endif()

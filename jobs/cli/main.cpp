@@ -27,6 +27,9 @@
 #if KILN_HAVE_SOLVER_IO
 #include "kiln/jobs/solver_render.h"
 #endif
+#if KILN_HAVE_MPI
+#include <mpi.h>
+#endif
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -408,6 +411,28 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (renderCmd->parsed()) {
+#if KILN_HAVE_MPI
+      // Under mpirun every rank reads and renders its own brick.
+      struct MpiSession {
+        bool active = false;
+        MpiSession() {
+          if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
+            MPI_Init(nullptr, nullptr);
+            active = true;
+          }
+        }
+        ~MpiSession() {
+          if (active) MPI_Finalize();
+        }
+      } mpi;
+      int worldRank = 0;
+      if (mpi.active) MPI_Comm_rank(MPI_COMM_WORLD, &worldRank);
+      if (worldRank != 0) render.progress = {};
+      else render.progress = progressLine;
+#else
+      const int worldRank = 0;
+      render.progress = progressLine;
+#endif
       const auto pair = [](const std::string& text, const char* flag) {
         double a = 0, b = 0;
         if (std::sscanf(text.c_str(), "%lf:%lf", &a, &b) != 2)
@@ -444,8 +469,20 @@ int main(int argc, char** argv) {
       if (renderOrder == "C" || renderOrder == "c") render.order = kiln::formats::ArrayOrder::C;
       else if (renderOrder == "F" || renderOrder == "f") render.order = kiln::formats::ArrayOrder::Fortran;
       else throw kiln::InvalidArgument(fmt::format("--order '{}': expected C or F", renderOrder));
-      render.progress = progressLine;
+#if KILN_HAVE_MPI
+      kiln::jobs::SolverRenderSummary s;
+      try {
+        s = kiln::jobs::renderSolverOutput(render);
+      } catch (const kiln::Error& e) {
+        if (!mpi.active) throw;
+        // One rank's failure must not leave the others waiting in a collective.
+        fmt::print(stderr, "kiln[rank {}]: {}\n", worldRank, e.what());
+        MPI_Abort(MPI_COMM_WORLD, 2);
+      }
+#else
       const kiln::jobs::SolverRenderSummary s = kiln::jobs::renderSolverOutput(render);
+#endif
+      if (worldRank != 0) return 0;
       fmt::print("rendered {} of {} ({} times, {} views, {}x{}x{} bricks) in {:.2f} s\n", render.variable, render.input,
                  s.times.size(), s.views.size(), s.bricks[0], s.bricks[1], s.bricks[2], s.seconds);
       if (!render.dumpRoot.empty()) fmt::print("dumps in {}: kiln finish {} --out IMAGES\n", render.dumpRoot.string(), render.dumpRoot.string());

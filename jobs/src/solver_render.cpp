@@ -13,6 +13,9 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 #include <unistd.h>
+#if KILN_HAVE_MPI
+#include <mpi.h>
+#endif
 
 #include "kiln/core/error.h"
 #include "kiln/finish/finish_span.h"
@@ -96,6 +99,69 @@ Vec3 domainPoint(const toml::node* node, const Box3& d, const std::string& where
     f[i] = d.lo[i] + *v * (d.hi[i] - d.lo[i]);
   }
   return f;
+}
+
+// This process's place among the ranks of an MPI run (1 of 1 without MPI).
+struct Ranks {
+  int rank = 0, size = 1;
+  bool distributed() const { return size > 1; }
+};
+
+Ranks currentRanks() {
+  Ranks r;
+#if KILN_HAVE_MPI
+  int initialized = 0;
+  MPI_Initialized(&initialized);
+  if (initialized) {
+    MPI_Comm_rank(MPI_COMM_WORLD, &r.rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &r.size);
+  }
+#endif
+  return r;
+}
+
+// Every rank's sample, on every rank (for a global percentile range).
+void shareSample(const Ranks& ranks, std::vector<float>& sample) {
+#if KILN_HAVE_MPI
+  if (!ranks.distributed()) return;
+  int mine = static_cast<int>(sample.size());
+  std::vector<int> counts(static_cast<std::size_t>(ranks.size)), offsets(static_cast<std::size_t>(ranks.size));
+  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  int total = 0;
+  for (int i = 0; i < ranks.size; ++i) offsets[static_cast<std::size_t>(i)] = total, total += counts[static_cast<std::size_t>(i)];
+  std::vector<float> all(static_cast<std::size_t>(total));
+  MPI_Allgatherv(sample.data(), mine, MPI_FLOAT, all.data(), counts.data(), offsets.data(), MPI_FLOAT, MPI_COMM_WORLD);
+  sample = std::move(all);
+#else
+  (void)ranks, (void)sample;
+#endif
+}
+
+void barrier(const Ranks& ranks) {
+#if KILN_HAVE_MPI
+  if (ranks.distributed()) MPI_Barrier(MPI_COMM_WORLD);
+#else
+  (void)ranks;
+#endif
+}
+
+// Splits `ranks` bricks over the axes in proportion to the grid (as MPI_Dims_create would).
+std::array<int, 3> bricksForRanks(int ranks, const std::array<std::int64_t, 3>& cells) {
+  std::array<int, 3> dims{1, 1, 1};
+  int left = ranks;
+  for (int f = 2; left > 1;) {
+    if (left % f != 0) {
+      ++f;
+      continue;
+    }
+    // Give the factor to the axis with the most cells per brick.
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (static_cast<double>(cells[a]) / dims[a] > static_cast<double>(cells[axis]) / dims[axis]) axis = a;
+    dims[axis] *= f;
+    left /= f;
+  }
+  return dims;
 }
 
 }  // namespace
@@ -197,14 +263,26 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   s.views = o.viewsFile.empty() ? std::vector<View>{obliqueView(domain, cell, o.width, o.height)}
                                 : loadViews(o.viewsFile, domain, cell, o.width, o.height, say);
 
-  // Bricks as solver ranks would own them; one in memory at a time.
+  // Bricks as solver ranks would own them; one in memory at a time. Under
+  // mpirun each rank owns one brick and reads only its hyperslab + ghosts.
+  const Ranks ranks = currentRanks();
+  std::array<int, 3> parts = o.bricks;
+  if (ranks.distributed()) {
+    if (parts[0] > 0 && parts[0] * parts[1] * parts[2] != ranks.size)
+      throw InvalidArgument(fmt::format("--bricks {}x{}x{} makes {} bricks; under mpirun it must make one per rank ({})",
+                                        parts[0], parts[1], parts[2], parts[0] * parts[1] * parts[2], ranks.size));
+    if (parts[0] == 0) parts = bricksForRanks(ranks.size, s.grid.cells);
+  }
   AxisCuts cuts;
   for (int a = 0; a < 3; ++a) {
-    const int parts = o.bricks[a] > 0 ? o.bricks[a] : static_cast<int>((s.grid.cells[a] + 95) / 96);
-    cuts[a] = evenCuts(s.grid.cells[a], parts);
-    s.bricks[a] = parts;
+    if (parts[a] <= 0) parts[a] = static_cast<int>((s.grid.cells[a] + 95) / 96);
+    cuts[a] = evenCuts(s.grid.cells[a], parts[a]);
   }
+  s.bricks = parts;
   const std::vector<BrickExtent> extents = decompose(cuts);
+  std::vector<std::size_t> mine;
+  for (std::size_t b = 0; b < extents.size(); ++b)
+    if (!ranks.distributed() || static_cast<int>(b) == ranks.rank) mine.push_back(b);
 
   const bool logScale = o.scaling.mode == Scaling::Mode::Log;
   const auto transform = [&](std::vector<float>& cells) {
@@ -227,7 +305,8 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
     high = std::abs(*o.scaling.high), low = -high;
   } else {
     std::vector<float> sample, cells;
-    for (const BrickExtent& e : extents) {
+    for (std::size_t b : mine) {
+      const BrickExtent& e = extents[b];
       file->read(o.variable, s.times.front(), e.origin, e.size, 0, cells);
       transform(cells);
       const std::size_t stride = std::max<std::size_t>(1, cells.size() / 20000);
@@ -235,6 +314,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
         if (std::isfinite(cells[i]))
           sample.push_back(o.scaling.mode == Scaling::Mode::Symmetric ? std::abs(cells[i]) : cells[i]);
     }
+    shareSample(ranks, sample);
     if (sample.empty())
       throw InvalidArgument(fmt::format("{}: {} at time {} has no valid value (all missing, NaN{})", o.input, o.variable,
                                         s.times.front(), logScale ? " or not positive" : ""));
@@ -273,6 +353,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   fs::path root = o.dumpRoot;
   const bool temporaryRoot = root.empty();
   if (temporaryRoot) {
+    if (ranks.distributed()) throw InvalidArgument("under mpirun, kiln render needs --out DUMPDIR (a folder every rank sees)");
     std::string pattern = (fs::temp_directory_path() / "kiln-render-XXXXXX").string();
     if (!mkdtemp(pattern.data())) throw IoError("cannot create a temporary dump folder");
     root = pattern;
@@ -290,7 +371,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   std::vector<float> cells;
   for (std::size_t ti = 0; ti < s.times.size(); ++ti) {
     const int t = s.times[ti];
-    for (std::size_t b = 0; b < extents.size(); ++b) {
+    for (std::size_t b : mine) {
       file->read(o.variable, t, extents[b].origin, extents[b].size, 1, cells);
       transform(cells);
       render::Brick brick;
@@ -310,7 +391,8 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
                     s.views.size()));
   }
 
-  if (!o.image.empty()) {
+  barrier(ranks);  // every rank's dumps are published before the finish
+  if (!o.image.empty() && ranks.rank == 0) {
     // The first view of each time, finished straight into the image (NAME.NNNNNN.ext for several times).
     finish::FinishOptions f;
     f.dumpRoot = root;
