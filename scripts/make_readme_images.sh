@@ -1,15 +1,23 @@
 #!/usr/bin/env bash
-# Regenerates the pictures in README.md from the demo: the star at two dump
-# steps (it evolves) and the orthographic view from above, 320x320.
+# Regenerates the pictures in README.md: the demo star at two dump steps (it
+# evolves) and from above, and the synthetic WRF storm through kiln render.
 # Usage: scripts/make_readme_images.sh [BUILD_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
+kiln="$build/jobs/kiln"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$build/jobs/kiln" demo --out "$work" --grid 128 --image 320x320 --dumps 4 --bricks 3x2x2 --format png
 mkdir -p docs/images
-cp "$work/images/star.000000.png" docs/images/star-dump0.png
-cp "$work/images/star.000003.png" docs/images/star-dump3.png
-cp "$work/images/star-top.000003.png" docs/images/star-top-dump3.png
+"$kiln" demo --out "$work/demo" --grid 128 --image 320x320 --dumps 4 --bricks 3x2x2 --format png --no-movie
+cp "$work/demo/images/star.000000.png" docs/images/star-dump0.png
+cp "$work/demo/images/star.000003.png" docs/images/star-dump3.png
+cp "$work/demo/images/star-top.000003.png" docs/images/star-top-dump3.png
+# The README's WRF example, end to end.
+"$kiln" example wrf "$work/wrfout.nc"
+"$kiln" render "$work/wrfout.nc" --var QCLOUD+QRAIN --time 2 --views examples/views/storm.toml \
+  --colormap white --opacity 0.3 --range 0:0.001 --out "$work/storm-dumps"
+"$kiln" finish "$work/storm-dumps" --out "$work/storm-images"
+cp "$work/storm-images/storm.000002.png" docs/images/wrf-storm.png
+cp "$work/storm-images/storm-top.000002.png" docs/images/wrf-storm-top.png
 ls -l docs/images

@@ -30,13 +30,14 @@ const Named kMaps[] = {
 }  // namespace
 
 std::vector<std::string> colormapNames() {
-  std::vector<std::string> names{"grey"};
+  std::vector<std::string> names{"grey", "white"};
   for (const Named& m : kMaps) names.push_back(m.name);
   return names;
 }
 
 std::vector<TransferFunction::ColorPoint> namedColormap(const std::string& name) {
   if (name == "grey" || name == "gray") return {{0, 0, 0, 0}, {1, 1, 1, 1}};
+  if (name == "white") return {{0, 1, 1, 1}};  // opacity alone carries the value: clouds
   for (const Named& m : kMaps) {
     if (name != m.name) continue;
     std::vector<TransferFunction::ColorPoint> points;

@@ -22,11 +22,14 @@ void check(int rc, const std::string& path) {
 // Cloud water of the storm at cell (i, j, k) of an nx x ny x nz grid at time t.
 float cloud(const SyntheticStorm& s, double i, double j, double k, int t) {
   const double x = (i + 0.5) / s.nx - 0.5, y = (j + 0.5) / s.ny - 0.5, z = (k + 0.5) / s.nz;
-  const double top = 0.45 + 0.25 * t;
-  const double r = std::sqrt(x * x + y * y) / (0.12 + 0.18 * z);
-  const double tower = std::exp(-r * r) * (z < top ? 1.0 : std::exp(-(z - top) * (z - top) / 0.01));
-  const double anvil = std::exp(-std::pow((z - top) / 0.06, 2)) * std::exp(-(x * x + y * y) / 0.08);
-  return static_cast<float>(1e-3 * std::max(tower, 0.7 * anvil));
+  const double top = 0.5 + 0.12 * t;  // the tower grows with time
+  const double r = std::sqrt(x * x + y * y) / (0.07 + 0.05 * z);
+  // Bubbly turrets: a lumpy radius that drifts with time.
+  const double lumps = 0.8 + 0.2 * std::sin(23 * x + 3 * t) * std::sin(19 * y - 2 * t) * std::sin(17 * z);
+  const double tower = std::exp(-r * r / lumps) * (z < top ? 1.0 : std::exp(-(z - top) * (z - top) / 0.004));
+  const double spread = 0.02 + 0.02 * t;
+  const double anvil = std::exp(-std::pow((z - top) / 0.05, 2)) * std::exp(-((x - 0.08) * (x - 0.08) + y * y) / spread);
+  return static_cast<float>(1e-3 * std::max(tower, 0.8 * anvil) * (z > 0.08 ? 1.0 : z / 0.08));
 }
 
 struct Writer {

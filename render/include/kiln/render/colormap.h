@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Named colour maps for transfer functions: perceptual sequential maps
 // (viridis, magma, inferno, plasma, cividis), a diverging map for signed
-// fields (coolwarm), and grey. Each is 17 samples of matplotlib's CC0 map,
+// fields (coolwarm), grey, and white (opacity alone shows the value: clouds). Each is 17 samples of matplotlib's CC0 map,
 // linearly interpolated.
 #pragma once
 
