@@ -222,6 +222,30 @@ TEST(SolverRender, BadInputIsNamed) {
   EXPECT_FALSE(fs::exists(tmp.path() / "x.png"));
 }
 
+TEST(SolverRender, ColormapFileAndLogScaling) {
+  TempFolder tmp;
+  const fs::path table = tmp.path() / "red.txt";
+  std::ofstream(table) << "# f r g b a\n0 1 0 0 0\n1 1 0 0 1\n";
+  SolverRenderOptions o;
+  o.input = writeWrf(tmp.path()).string();
+  o.variable = "QCLOUD";
+  o.times = "1";
+  o.viewsFile = topDownViews(tmp.path());
+  o.image = tmp.path() / "red.png";
+  o.colormapFile = table;
+  o.scaling.mode = Scaling::Mode::Log;  // zeros are not positive: transparent
+  o.scaling.low = 0.01, o.scaling.high = 1.0;
+  o.spacing = std::array<double, 3>{1, 1, 1};
+  const SolverRenderSummary s = renderSolverOutput(o);
+  EXPECT_DOUBLE_EQ(s.valueLow, -2.0);
+  EXPECT_DOUBLE_EQ(s.valueHigh, 0.0);
+  const RgbaImage img = formats::readImage(s.images[0]);
+  const auto [x, y] = brightest(img);
+  EXPECT_GT(img.at(x, y).r, 0.5f);
+  EXPECT_EQ(img.at(x, y).g, 0.0f);
+  EXPECT_EQ(img.at(0, 0).r, 0.0f);  // log of 0: transparent, black background
+}
+
 TEST(SolverRender, DefaultViewAndDumpsPerTime) {
   TempFolder tmp;
   SolverRenderOptions o;

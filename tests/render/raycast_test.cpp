@@ -141,6 +141,19 @@ TEST(Raycast, NanCellsAreTransparent) {
   for (const PremultipliedRgba& px : p.pixels) EXPECT_EQ(px, PremultipliedRgba{});
 }
 
+TEST(Raycast, MissingCellsAreTransparentOverExactlyTheirExtent) {
+  // Cells with z < 0.5 are missing (NaN), the rest constant: a head-on ray
+  // takes exactly the 4 samples in valid cells, none is lost at the border.
+  ConstantBrick slab(0.5f);
+  for (int k = 0; k < 6; ++k)
+    for (int i = 0; i < 36; ++i)
+      if (k < 3) slab.cells[static_cast<std::size_t>(k * 36 + i)] = std::numeric_limits<float>::quiet_NaN();
+  const TransferFunction transfer({{0, 1.0f, 1.0f, 1.0f}}, {{0, 0.5f}});
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  const PartialPlane p = createRenderer("raycast")->render({slab.brick, headOnView(0.125)});
+  for (const PremultipliedRgba& px : p.pixels) EXPECT_NEAR(px.a, 0.75f, 1e-6);  // 1 - 0.5^(0.5 / 0.25)
+}
+
 TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
   ConstantBrick slab(std::numeric_limits<float>::infinity());
   const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0, 0}}, {{0, 0.0f}, {1, 0.5f}});

@@ -13,6 +13,7 @@
 // half-open box, so each sample is taken by exactly one brick. Values are
 // reconstructed trilinearly from cell centres, reading ghost cells near faces.
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <omp.h>
@@ -89,22 +90,44 @@ class TrilinearSampler {
       i1[a] = std::min(i + 1, last_[a]);
       w[a] = frac;
     }
+    const auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z, int c) {
+      const float v = static_cast<float>(values_[(x + y * strideY_ + z * strideZ_) * Channels + c]);
+      return v < lowest_ ? lowest_ : (v > highest_ ? highest_ : v);
+    };
     for (int c = 0; c < Channels; ++c) {
-      const auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
-        const float v = static_cast<float>(values_[(x + y * strideY_ + z * strideZ_) * Channels + c]);
-        return v < lowest_ ? lowest_ : (v > highest_ ? highest_ : v);
-      };
-      const float c00 = at(i0[0], i0[1], i0[2]) + w[0] * (at(i1[0], i0[1], i0[2]) - at(i0[0], i0[1], i0[2]));
-      const float c10 = at(i0[0], i1[1], i0[2]) + w[0] * (at(i1[0], i1[1], i0[2]) - at(i0[0], i1[1], i0[2]));
-      const float c01 = at(i0[0], i0[1], i1[2]) + w[0] * (at(i1[0], i0[1], i1[2]) - at(i0[0], i0[1], i1[2]));
-      const float c11 = at(i0[0], i1[1], i1[2]) + w[0] * (at(i1[0], i1[1], i1[2]) - at(i0[0], i1[1], i1[2]));
+      const float c00 = at(i0[0], i0[1], i0[2], c) + w[0] * (at(i1[0], i0[1], i0[2], c) - at(i0[0], i0[1], i0[2], c));
+      const float c10 = at(i0[0], i1[1], i0[2], c) + w[0] * (at(i1[0], i1[1], i0[2], c) - at(i0[0], i1[1], i0[2], c));
+      const float c01 = at(i0[0], i0[1], i1[2], c) + w[0] * (at(i1[0], i0[1], i1[2], c) - at(i0[0], i0[1], i1[2], c));
+      const float c11 = at(i0[0], i1[1], i1[2], c) + w[0] * (at(i1[0], i1[1], i1[2], c) - at(i0[0], i1[1], i1[2], c));
       const float c0 = c00 + w[1] * (c10 - c00);
       const float c1 = c01 + w[1] * (c11 - c01);
       out[c] = c0 + w[2] * (c1 - c0);
     }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (std::isnan(out[0])) out[0] = nearMissing(i0, i1, w, at);
+    }
   }
 
  private:
+  // Missing (NaN) cells are transparent over exactly their own extent: a
+  // sample inside a missing cell is missing; one inside a valid cell
+  // interpolates over the valid corners only. Runs only when NaN appears.
+  template <class At>
+  static float nearMissing(const std::int64_t (&i0)[3], const std::int64_t (&i1)[3], const float (&w)[3], const At& at) {
+    const std::int64_t own[3] = {w[0] < 0.5f ? i0[0] : i1[0], w[1] < 0.5f ? i0[1] : i1[1], w[2] < 0.5f ? i0[2] : i1[2]};
+    if (std::isnan(at(own[0], own[1], own[2], 0))) return std::numeric_limits<float>::quiet_NaN();
+    float sum = 0, weight = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const bool hx = corner & 1, hy = corner & 2, hz = corner & 4;
+      const float v = at(hx ? i1[0] : i0[0], hy ? i1[1] : i0[1], hz ? i1[2] : i0[2], 0);
+      if (std::isnan(v)) continue;
+      const float k = (hx ? w[0] : 1 - w[0]) * (hy ? w[1] : 1 - w[1]) * (hz ? w[2] : 1 - w[2]);
+      sum += k * v;
+      weight += k;
+    }
+    return weight > 0 ? sum / weight : at(own[0], own[1], own[2], 0);
+  }
+
   const T* values_;
   float lowest_, highest_;
   std::int64_t last_[3];
