@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <set>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -55,11 +56,12 @@ AssembledStep assembleStep(std::uint64_t dumpNumber, std::vector<DumpFile> files
       }
     }
   }
-  std::map<std::uint32_t, std::set<std::uint32_t>> bricksSeen;
+  std::set<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> seen;  // view, layer, brick
   for (DumpFile& f : files)
     for (PartialPlane& p : f.contents.partials) {
-      if (!bricksSeen[p.viewId].insert(p.brickId).second)
-        throw Error(fmt::format("{}: brick {} has a second partial for view {}", f.path.string(), p.brickId, p.viewId));
+      if (!seen.insert({p.viewId, p.layer, p.brickId}).second)
+        throw Error(fmt::format("{}: brick {} has a second partial for view {} layer {}", f.path.string(), p.brickId,
+                                p.viewId, p.layer));
       assembled.partials[p.viewId].push_back(std::move(p));
     }
   return assembled;
@@ -80,7 +82,9 @@ RgbaImage finishView(const View& view, const std::vector<PartialPlane>& partials
   return image;
 }
 
-std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension) {
+std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension,
+                          std::optional<std::uint32_t> layer) {
+  if (layer) return fmt::format("{}.layer{:02}.{:06}.{}", view.name, *layer, dumpNumber, extension);
   return fmt::format("{}.{:06}.{}", view.name, dumpNumber, extension);
 }
 
@@ -131,13 +135,27 @@ FinishSummary finishSpan(const FinishOptions& options) {
     try {
       AssembledStep step = assembleStep(dump, readStep(options.dumpRoot, dump));
       // Composite every view before writing any, so a bad view writes nothing of the step.
-      std::vector<std::pair<const View*, RgbaImage>> images;
-      for (const auto& [id, view] : step.views) images.emplace_back(&view, finishView(view, step.partials[id], &summary.nonFinitePixels));
+      // A view whose partials carry layers (shells) is finished once per layer.
+      struct Finished {
+        const View* view;
+        std::optional<std::uint32_t> layer;
+        RgbaImage image;
+      };
+      std::vector<Finished> images;
+      for (const auto& [id, view] : step.views) {
+        std::map<std::uint32_t, std::vector<PartialPlane>> byLayer;
+        for (PartialPlane& p : step.partials[id]) byLayer[p.layer].push_back(std::move(p));
+        const bool layered = byLayer.size() > 1 || (byLayer.size() == 1 && byLayer.begin()->first != 0);
+        if (byLayer.empty()) byLayer[0];
+        for (auto& [layer, partials] : byLayer)
+          images.push_back({&view, layered ? std::optional<std::uint32_t>(layer) : std::nullopt,
+                            finishView(view, partials, &summary.nonFinitePixels)});
+      }
       int written = 0, kept = 0;
-      for (const auto& [view, image] : images)
+      for (const auto& [view, layer, image] : images)
         for (const std::string& ext : options.extensions) {
           if (options.outputFolder.empty()) break;
-          const fs::path path = options.outputFolder / imageFileName(*view, dump, ext);
+          const fs::path path = options.outputFolder / imageFileName(*view, dump, ext, layer);
           if (!options.overwrite && fs::exists(path)) {
             ++kept;
             continue;
@@ -149,7 +167,7 @@ FinishSummary finishSpan(const FinishOptions& options) {
       for (const auto& [id, list] : step.partials) partials += list.size();
       if (options.onStep) {
         std::vector<FinishedImage> finished;
-        for (const auto& [view, image] : images) finished.push_back({view, &image});
+        for (const auto& [view, layer, image] : images) finished.push_back({view, &image, layer});
         options.onStep(dump, finished);
       }
       summary.stepsFinished++;

@@ -121,6 +121,27 @@ TEST(FinishSpan, MissingRankFileIsNamed) {
   EXPECT_FALSE(fs::exists(f.images / "star.000005.png"));
 }
 
+TEST(FinishSpan, LayeredViewsAreFinishedPerLayer) {
+  Fixture f;
+  // Give every partial of dump 4 a second layer (a shell), dimmed to half.
+  for (const fs::path& path : formats::listDumpFiles(f.dumps, 4)) {
+    formats::DumpContents c = formats::readDumpFile(path);
+    const std::size_t n = c.partials.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      PartialPlane shell = c.partials[i];
+      shell.layer = 1;
+      for (auto& p : shell.pixels) p = {0.5f * p.r, 0.5f * p.g, 0.5f * p.b, 0.5f * p.a};
+      c.partials.push_back(shell);
+    }
+    formats::writeDumpFile(path, c);
+  }
+  FinishOptions o = f.options();
+  o.firstDump = o.lastDump = 4;
+  ASSERT_TRUE(finishSpan(o).ok());
+  EXPECT_EQ(filesIn(f.images), (std::vector<std::string>{"star-top.layer00.000004.png", "star-top.layer01.000004.png",
+                                                         "star.layer00.000004.png", "star.layer01.000004.png"}));
+}
+
 TEST(FinishSpan, UnknownFormatIsRejectedBeforeAnyWork) {
   Fixture f;
   KILN_EXPECT_THROW_WITH(finishSpan(f.options({"png", "gif"})), InvalidArgument, HasSubstr("'gif'"));

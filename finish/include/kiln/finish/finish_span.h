@@ -39,13 +39,16 @@ AssembledStep assembleStep(std::uint64_t dumpNumber, std::vector<DumpFile> files
 // Adds the number of non-finite pixels replaced to *nonFinite when given.
 RgbaImage finishView(const View& view, const std::vector<PartialPlane>& partials, long long* nonFinite = nullptr);
 
-// <view name>.<dump, 6 digits>.<extension>
-std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension);
+// <view name>.<dump, 6 digits>.<extension>; for a layered view (shells)
+// <view name>.layer<LL>.<dump>.<extension>.
+std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension,
+                          std::optional<std::uint32_t> layer = std::nullopt);
 
 // One finished view of a step, handed to FinishOptions::onStep.
 struct FinishedImage {
   const View* view;
-  const RgbaImage* image;  // composited over the view's background
+  const RgbaImage* image;               // composited over the view's background
+  std::optional<std::uint32_t> layer;   // set for layered views
 };
 
 struct FinishOptions {
