@@ -52,13 +52,12 @@ class CorrectedTable {
 };
 
 // Trilinear reconstruction over one brick's cells (ghosts included), for
-// cells of `Channels` interleaved values of type T.
+// cells of `Channels` interleaved values of type T. Positions are given in
+// local coordinates u = (p - lo) / h - 0.5 + ghost, where cell centres sit on
+// integers, so a ray can step through them by adding a constant.
 template <class T, int Channels>
 class TrilinearSampler {
  public:
-  // Values are clamped to [lowest, highest] before interpolation, so an
-  // infinite cell classifies as the end of the range instead of poisoning its
-  // neighbours with inf - inf = NaN. NaN stays NaN (and is skipped).
   TrilinearSampler(const T* values, const Brick& brick, float lowest, float highest)
       : values_(values), lowest_(lowest), highest_(highest) {
     const auto alloc = brick.allocatedSize();
@@ -67,7 +66,6 @@ class TrilinearSampler {
     for (int a = 0; a < 3; ++a) {
       last_[a] = alloc[a] - 1;
       invCell_[a] = 1.0 / h[a];
-      // Local coordinate u = (p - lo) / h - 0.5 + ghost puts cell centres on integers.
       shift_[a] = brick.ghostWidth - 0.5;
       lo_[a] = box.lo[a];
     }
@@ -75,14 +73,21 @@ class TrilinearSampler {
     strideZ_ = alloc[0] * alloc[1];
   }
 
-  void operator()(Vec3 p, float (&out)[Channels]) const {
+  void toLocal(Vec3 p, double (&u)[3]) const {
+    for (int a = 0; a < 3; ++a) u[a] = (p[a] - lo_[a]) * invCell_[a] + shift_[a];
+  }
+  void localStep(Vec3 direction, double step, double (&du)[3]) const {
+    for (int a = 0; a < 3; ++a) du[a] = direction[a] * step * invCell_[a];
+  }
+
+  void operator()(const float (&u)[3], float (&out)[Channels]) const {
     std::int64_t i0[3], i1[3];
     float w[3];
     for (int a = 0; a < 3; ++a) {
-      const double u = (p[a] - lo_[a]) * invCell_[a] + shift_[a];
-      const double fl = std::floor(u);
-      std::int64_t i = static_cast<std::int64_t>(fl);
-      float frac = static_cast<float>(u - fl);
+      // floor without the libm call: truncate, then fix negative fractions.
+      std::int64_t i = static_cast<std::int64_t>(u[a]);
+      if (static_cast<float>(i) > u[a]) --i;
+      float frac = u[a] - static_cast<float>(i);
       // Without ghost cells the reconstruction clamps at the array edge.
       if (i < 0) i = 0, frac = 0.0f;
       if (i >= last_[a]) i = last_[a], frac = 0.0f;
@@ -90,42 +95,48 @@ class TrilinearSampler {
       i1[a] = std::min(i + 1, last_[a]);
       w[a] = frac;
     }
-    const auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z, int c) {
-      const float v = static_cast<float>(values_[(x + y * strideY_ + z * strideZ_) * Channels + c]);
-      return v < lowest_ ? lowest_ : (v > highest_ ? highest_ : v);
-    };
+    const std::int64_t base = i0[0] + i0[1] * strideY_ + i0[2] * strideZ_;
+    const std::int64_t dx = (i1[0] - i0[0]), dy = (i1[1] - i0[1]) * strideY_, dz = (i1[2] - i0[2]) * strideZ_;
+    const T* v = values_ + base * Channels;
     for (int c = 0; c < Channels; ++c) {
-      const float c00 = at(i0[0], i0[1], i0[2], c) + w[0] * (at(i1[0], i0[1], i0[2], c) - at(i0[0], i0[1], i0[2], c));
-      const float c10 = at(i0[0], i1[1], i0[2], c) + w[0] * (at(i1[0], i1[1], i0[2], c) - at(i0[0], i1[1], i0[2], c));
-      const float c01 = at(i0[0], i0[1], i1[2], c) + w[0] * (at(i1[0], i0[1], i1[2], c) - at(i0[0], i0[1], i1[2], c));
-      const float c11 = at(i0[0], i1[1], i1[2], c) + w[0] * (at(i1[0], i1[1], i1[2], c) - at(i0[0], i1[1], i1[2], c));
+      const auto at = [&](std::int64_t offset) { return static_cast<float>(v[offset * Channels + c]); };
+      const float c00 = at(0) + w[0] * (at(dx) - at(0));
+      const float c10 = at(dy) + w[0] * (at(dx + dy) - at(dy));
+      const float c01 = at(dz) + w[0] * (at(dx + dz) - at(dz));
+      const float c11 = at(dy + dz) + w[0] * (at(dx + dy + dz) - at(dy + dz));
       const float c0 = c00 + w[1] * (c10 - c00);
       const float c1 = c01 + w[1] * (c11 - c01);
       out[c] = c0 + w[2] * (c1 - c0);
     }
     if constexpr (std::is_floating_point_v<T>) {
-      if (std::isnan(out[0])) out[0] = nearMissing(i0, i1, w, at);
+      if (!std::isfinite(out[0])) out[0] = careful(i0, i1, w);
     }
   }
 
  private:
+  // The slow path, only when a corner is NaN or infinite. Values are clamped
+  // to [lowest, highest] first, so an infinite cell classifies as the end of
+  // the range instead of poisoning its neighbours with inf - inf = NaN.
   // Missing (NaN) cells are transparent over exactly their own extent: a
   // sample inside a missing cell is missing; one inside a valid cell
-  // interpolates over the valid corners only. Runs only when NaN appears.
-  template <class At>
-  static float nearMissing(const std::int64_t (&i0)[3], const std::int64_t (&i1)[3], const float (&w)[3], const At& at) {
+  // interpolates over the valid corners only.
+  float careful(const std::int64_t (&i0)[3], const std::int64_t (&i1)[3], const float (&w)[3]) const {
+    const auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      const float v = static_cast<float>(values_[(x + y * strideY_ + z * strideZ_) * Channels]);
+      return v < lowest_ ? lowest_ : (v > highest_ ? highest_ : v);
+    };
     const std::int64_t own[3] = {w[0] < 0.5f ? i0[0] : i1[0], w[1] < 0.5f ? i0[1] : i1[1], w[2] < 0.5f ? i0[2] : i1[2]};
-    if (std::isnan(at(own[0], own[1], own[2], 0))) return std::numeric_limits<float>::quiet_NaN();
+    if (std::isnan(at(own[0], own[1], own[2]))) return std::numeric_limits<float>::quiet_NaN();
     float sum = 0, weight = 0;
     for (int corner = 0; corner < 8; ++corner) {
       const bool hx = corner & 1, hy = corner & 2, hz = corner & 4;
-      const float v = at(hx ? i1[0] : i0[0], hy ? i1[1] : i0[1], hz ? i1[2] : i0[2], 0);
+      const float v = at(hx ? i1[0] : i0[0], hy ? i1[1] : i0[1], hz ? i1[2] : i0[2]);
       if (std::isnan(v)) continue;
       const float k = (hx ? w[0] : 1 - w[0]) * (hy ? w[1] : 1 - w[1]) * (hz ? w[2] : 1 - w[2]);
       sum += k * v;
       weight += k;
     }
-    return weight > 0 ? sum / weight : at(own[0], own[1], own[2], 0);
+    return weight > 0 ? sum / weight : at(own[0], own[1], own[2]);
   }
 
   const T* values_;
@@ -146,10 +157,11 @@ class ScalarClassifier {
     scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
     offset_ = -valueMin * scale_;
   }
+  const TrilinearSampler<T, 1>& sampler() const { return sample_; }
   // False when the sample is missing data (NaN): it is skipped.
-  bool operator()(Vec3 p, PremultipliedRgba& out) const {
+  bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
     float v[1];
-    sample_(p, v);
+    sample_(u, v);
     if (std::isnan(v[0])) return false;
     out = table_.at(std::clamp(v[0] * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)));
     return true;
@@ -171,9 +183,10 @@ class ColorClassifier {
     for (int i = 0; i < 256; ++i)
       alpha_.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
   }
-  bool operator()(Vec3 p, PremultipliedRgba& out) const {
+  const TrilinearSampler<std::uint8_t, Channels>& sampler() const { return sample_; }
+  bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
     float v[Channels];
-    sample_(p, v);
+    sample_(u, v);
     const float a = alpha_.at(Channels == 4 ? v[3] : 0.0f).a;
     const float k = a / 255.0f;
     out = {k * v[0], k * v[1], k * v[2], a};
@@ -236,17 +249,33 @@ class RaycastRenderer final : public Renderer {
         tEnter = std::max(tEnter, view.nearDistance);
         tExit = std::min(tExit, view.farDistance);
         if (tEnter > tExit) continue;
-        // One lattice index of slack each side; the ownership test decides.
-        const auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / view.step)) - 1;
-        const auto kLast = static_cast<std::int64_t>(std::floor(tExit / view.step)) + 1;
+        // Which lattice samples t = k * step this brick owns: the exact
+        // half-open test on the bit-identical position, at both ends of the
+        // range (a straight ray meets a box in one contiguous run of k).
+        const auto owns = [&](std::int64_t k) {
+          const double t = static_cast<double>(k) * view.step;
+          return t >= view.nearDistance && t < view.farDistance && owned.contains(ray.origin + t * ray.direction);
+        };
+        auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / view.step)) - 1;
+        auto kLast = static_cast<std::int64_t>(std::floor(tExit / view.step)) + 1;
+        while (kFirst <= kLast && !owns(kFirst)) ++kFirst;
+        while (kLast >= kFirst && !owns(kLast)) --kLast;
+        if (kFirst > kLast) continue;
+        // Inside the run, step through local coordinates.
+        // (float is plenty here: positions drift by ~1e-5 cells over a
+        // thousand steps, and ownership was settled above in double).
+        double start[3], step[3];
+        classify.sampler().toLocal(ray.origin + (static_cast<double>(kFirst) * view.step) * ray.direction, start);
+        classify.sampler().localStep(ray.direction, view.step, step);
+        const float u0[3] = {static_cast<float>(start[0]), static_cast<float>(start[1]), static_cast<float>(start[2])};
+        const float du[3] = {static_cast<float>(step[0]), static_cast<float>(step[1]), static_cast<float>(step[2])};
+        float u[3];
         PremultipliedRgba acc;
         for (std::int64_t k = kFirst; k <= kLast; ++k) {
-          const double t = static_cast<double>(k) * view.step;
-          if (t < view.nearDistance || t >= view.farDistance) continue;
-          const Vec3 p = ray.origin + t * ray.direction;
-          if (!owned.contains(p)) continue;
+          const auto i = static_cast<float>(k - kFirst);
+          u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
           PremultipliedRgba sample;
-          if (!classify(p, sample)) continue;  // missing data is transparent
+          if (!classify(u, sample)) continue;  // missing data is transparent
           acc = over(acc, sample);
           if (acc.a >= stopAt) break;
         }
