@@ -154,6 +154,46 @@ TEST(Raycast, MissingCellsAreTransparentOverExactlyTheirExtent) {
   for (const PremultipliedRgba& px : p.pixels) EXPECT_NEAR(px.a, 0.75f, 1e-6);  // 1 - 0.5^(0.5 / 0.25)
 }
 
+TEST(Raycast, EmptySpaceSkippingIsExact) {
+  // 40^3 cells: empty (value 0) except thin bright sheets and a ball, placed
+  // next to the 8-cell block boundaries. The same render with a tiny but
+  // nonzero alpha for value 0 (so no block is empty and nothing is skipped)
+  // must give the same pixels.
+  constexpr int n = 40, g = 1, a = n + 2 * g;
+  std::vector<float> cells(static_cast<std::size_t>(a) * a * a, 0.0f);
+  for (int k = 0; k < a; ++k)
+    for (int j = 0; j < a; ++j)
+      for (int i = 0; i < a; ++i) {
+        const bool sheet = i == 8 || i == 9 || j == 17 || k == 24;
+        const double r = std::hypot(i - 30.0, j - 12.0, k - 30.0);
+        if (sheet || r < 5) cells[static_cast<std::size_t>(i + a * (j + a * k))] = 0.8f;
+      }
+  Brick brick;
+  brick.size = {n, n, n};
+  brick.ghostWidth = g;
+  brick.grid = {{-1, -1, -1}, {2.0 / n, 2.0 / n, 2.0 / n}};
+  View view;
+  view.camera.eye = {2.1, -2.7, 1.9};
+  view.width = view.height = 48;
+  view.step = 0.37 * 2.0 / n;
+  view.opacityUnitLength = 2.0 / n;
+  view.earlyTermination = 1.0;
+  const TransferFunction skipping({{0, 1, 1, 1}}, {{0, 0.0f}, {0.5f, 0.0f}, {1, 0.3f}});
+  const TransferFunction dense({{0, 1, 1, 1}}, {{0, 1e-30f}, {0.5f, 1e-30f}, {1, 0.3f}});
+  brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &skipping};
+  const PartialPlane skipped = createRenderer("raycast")->render({brick, view});
+  brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &dense};
+  const PartialPlane full = createRenderer("raycast")->render({brick, view});
+  ASSERT_EQ(skipped.pixels.size(), full.pixels.size());
+  float worst = 0, brightest = 0;
+  for (std::size_t i = 0; i < full.pixels.size(); ++i) {
+    worst = std::max(worst, std::abs(skipped.pixels[i].a - full.pixels[i].a));
+    brightest = std::max(brightest, full.pixels[i].a);
+  }
+  EXPECT_GT(brightest, 0.5f);
+  EXPECT_LT(worst, 1e-6f);
+}
+
 TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
   ConstantBrick slab(std::numeric_limits<float>::infinity());
   const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0, 0}}, {{0, 0.0f}, {1, 0.5f}});

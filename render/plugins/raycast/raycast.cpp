@@ -14,6 +14,7 @@
 // reconstructed trilinearly from cell centres, reading ghost cells near faces.
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <omp.h>
@@ -146,6 +147,61 @@ class TrilinearSampler {
   std::int64_t strideY_, strideZ_;
 };
 
+// Empty-space skipping: min/max of the values per block of kSize^3 cells
+// (one more cell per axis, as trilinear reads it), marked empty when the
+// classification gives alpha 0 over the whole range. A sample whose cell
+// lies in an empty block contributes exactly nothing, so skipping it is exact.
+class MacrocellGrid {
+ public:
+  static constexpr int kSize = 8;
+
+  template <class T, class Transparent>
+  MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const Transparent& transparent) {
+    for (int a = 0; a < 3; ++a) count_[a] = std::max<std::int64_t>(1, (alloc[a] - 1 + kSize - 1) / kSize);
+    empty_.assign(static_cast<std::size_t>(count_[0] * count_[1] * count_[2]), 0);
+    const std::int64_t sy = alloc[0], sz = alloc[0] * alloc[1];
+#pragma omp parallel for collapse(2) schedule(static)
+    for (std::int64_t mz = 0; mz < count_[2]; ++mz)
+      for (std::int64_t my = 0; my < count_[1]; ++my)
+        for (std::int64_t mx = 0; mx < count_[0]; ++mx) {
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          for (std::int64_t z = mz * kSize; z <= std::min((mz + 1) * kSize, alloc[2] - 1); ++z)
+            for (std::int64_t y = my * kSize; y <= std::min((my + 1) * kSize, alloc[1] - 1); ++y)
+              for (std::int64_t x = mx * kSize; x <= std::min((mx + 1) * kSize, alloc[0] - 1); ++x) {
+                const float v = static_cast<float>(values[x + y * sy + z * sz]);
+                if (std::isnan(v)) continue;
+                lo = std::min(lo, v), hi = std::max(hi, v);
+              }
+          empty_[static_cast<std::size_t>(mx + count_[0] * (my + count_[1] * mz))] = lo > hi || transparent(lo, hi);
+        }
+  }
+
+  // The block of local position u, and whether it is empty.
+  bool emptyAt(const float (&u)[3], std::int64_t (&m)[3]) const {
+    for (int a = 0; a < 3; ++a) {
+      std::int64_t i = static_cast<std::int64_t>(u[a]);
+      if (static_cast<float>(i) > u[a]) --i;
+      m[a] = std::clamp<std::int64_t>(i < 0 ? 0 : i / kSize, 0, count_[a] - 1);
+    }
+    return empty_[static_cast<std::size_t>(m[0] + count_[0] * (m[1] + count_[1] * m[2]))];
+  }
+
+  // Samples u + j du, j = 0, 1, ..., that surely stay in block m (at least 1).
+  std::int64_t stepsInside(const float (&u)[3], const float (&du)[3], const std::int64_t (&m)[3]) const {
+    float steps = std::numeric_limits<float>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      if (du[a] > 0) steps = std::min(steps, (static_cast<float>((m[a] + 1) * kSize) - u[a]) / du[a]);
+      else if (du[a] < 0) steps = std::min(steps, (u[a] - static_cast<float>(m[a] * kSize)) / -du[a]);
+    }
+    // A margin keeps float rounding from stepping over a sample of the next block.
+    return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(std::min(steps, 1e9f) - 1e-3f)));
+  }
+
+ private:
+  std::int64_t count_[3];
+  std::vector<std::uint8_t> empty_;
+};
+
 // Scalar cells: interpolate the value, then classify through a table
 // (post-classification). 1-byte cells index their 256-entry color table;
 // float cells map [valueMin, valueMax] onto 4096 samples of the transfer function.
@@ -156,7 +212,17 @@ class ScalarClassifier {
       : sample_(values, brick, valueMin, valueMax), table_(std::move(table)) {
     scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
     offset_ = -valueMin * scale_;
+    // Nonzero-alpha entries counted up to each index: any in [i, j] in O(1).
+    std::vector<std::uint32_t> opaque(table_.size() + 1, 0);
+    for (std::size_t i = 0; i < table_.size(); ++i) opaque[i + 1] = opaque[i] + (table_.at(static_cast<float>(i)).a > 0);
+    const float last = static_cast<float>(table_.size() - 1);
+    macrocells_.emplace(values, brick.allocatedSize(), [&](float lo, float hi) {
+      const float a = std::clamp(lo * scale_ + offset_, 0.0f, last), b = std::clamp(hi * scale_ + offset_, 0.0f, last);
+      const auto i = static_cast<std::size_t>(std::floor(a)), j = static_cast<std::size_t>(std::ceil(b));
+      return opaque[j + 1] == opaque[i];
+    });
   }
+  const MacrocellGrid* macrocells() const { return &*macrocells_; }
   const TrilinearSampler<T, 1>& sampler() const { return sample_; }
   // False when the sample is missing data (NaN): it is skipped.
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
@@ -171,6 +237,7 @@ class ScalarClassifier {
   TrilinearSampler<T, 1> sample_;
   CorrectedTable table_;
   float scale_, offset_;
+  std::optional<MacrocellGrid> macrocells_;
 };
 
 // RGB and RGBA byte cells: interpolate the straight colour, correct alpha
@@ -184,6 +251,7 @@ class ColorClassifier {
       alpha_.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
   }
   const TrilinearSampler<std::uint8_t, Channels>& sampler() const { return sample_; }
+  const MacrocellGrid* macrocells() const { return nullptr; }
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
     float v[Channels];
     sample_(u, v);
@@ -239,6 +307,7 @@ class RaycastRenderer final : public Renderer {
     const PixelRect rect = partial.rect;
     const int threads = request.threads > 0 ? request.threads : omp_get_max_threads();
     const float stopAt = static_cast<float>(view.earlyTermination);
+    const MacrocellGrid* empty = classify.macrocells();
 
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
     for (int y = rect.y0; y < rect.y1; ++y) {
@@ -270,10 +339,22 @@ class RaycastRenderer final : public Renderer {
         const float u0[3] = {static_cast<float>(start[0]), static_cast<float>(start[1]), static_cast<float>(start[2])};
         const float du[3] = {static_cast<float>(step[0]), static_cast<float>(step[1]), static_cast<float>(step[2])};
         float u[3];
+        std::int64_t block[3];
+        std::int64_t recheck = kFirst;  // blocks are looked up only when the ray may have left one
         PremultipliedRgba acc;
-        for (std::int64_t k = kFirst; k <= kLast; ++k) {
+        for (std::int64_t k = kFirst; k <= kLast;) {
           const auto i = static_cast<float>(k - kFirst);
           u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
+          if (empty && k >= recheck) {
+            const bool skip = empty->emptyAt(u, block);
+            const std::int64_t inside = empty->stepsInside(u, du, block);
+            if (skip) {
+              k += inside;
+              continue;
+            }
+            recheck = k + inside;
+          }
+          ++k;
           PremultipliedRgba sample;
           if (!classify(u, sample)) continue;  // missing data is transparent
           acc = over(acc, sample);

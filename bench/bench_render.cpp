@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: Apache-2.0
+// Render speed on the reference scene of ../shared/bench/scene.json, counted
+// as the peer renderers count it: nominal samples = sum over rays of the
+// [-1,1]^3 path length / step (../shared/bench/peers/common.py). One brick,
+// the scene's opacity and 1/20 of it (so early termination cannot carry the
+// result), 1 and all threads. Prints one JSON line per run and a table;
+// bench/compare_peers.sh runs the plain C reference caster beside it and
+// prints the ratios.
+// Run: build/bench/bench_render [--scene PATH] [--volume star|ml] [--repeat R] [--write-raw FILE]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <omp.h>
+
+#include "kiln/jobs/reference_scene.h"
+#include "kiln/render/camera.h"
+#include "kiln/render/renderer.h"
+
+namespace {
+
+using namespace kiln;
+
+double nominalSamples(const View& view) {
+  const render::CameraRays rays(view);
+  const Box3 box{{-1, -1, -1}, {1, 1, 1}};
+  double samples = 0;
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      double t0, t1;
+      if (render::intersect(rays.throughPixel(x, y), box, t0, t1)) samples += std::max(0.0, t1 - std::max(t0, 0.0));
+    }
+  return samples / view.step;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenePath = "../shared/bench/scene.json", volume = "star", raw;
+  int repeat = 3;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--scene") scenePath = argv[i + 1];
+    else if (flag == "--volume") volume = argv[i + 1];
+    else if (flag == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
+    else if (flag == "--write-raw") raw = argv[i + 1];
+  }
+  if (!std::filesystem::exists(scenePath)) {
+    std::fprintf(stderr, "bench_render: %s not found; run from the repository root or pass --scene PATH\n", scenePath.c_str());
+    return 2;
+  }
+  for (double opacity : {1.0, 0.05}) {
+    const jobs::ReferenceScene scene = jobs::loadReferenceScene(scenePath, opacity);
+    const int n = scene.cellsPerSide;
+    const jobs::SampledBrick brick = jobs::sampleBrick(jobs::referenceField(volume), scene.grid,
+                                                       {{0, 0, 0}, {n, n, n}}, 1, 0, scene.transfer);
+    if (!raw.empty() && opacity == 1.0) {
+      // The volume as gen_volumes.py writes it: float32, x fastest, no ghosts.
+      std::ofstream out(raw, std::ios::binary);
+      const auto g = static_cast<std::size_t>(n + 2);
+      for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+          out.write(reinterpret_cast<const char*>(brick.cells.data() + 1 + g * (static_cast<std::size_t>(j) + 1 + g * (k + 1))),
+                    static_cast<std::streamsize>(n * sizeof(float)));
+    }
+    const double nominal = nominalSamples(scene.view);
+    const auto renderer = render::createRenderer("raycast");
+    for (int threads : {1, omp_get_max_threads()}) {
+      double best = 1e30;
+      for (int r = 0; r < repeat; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const PartialPlane p = renderer->render({brick.brick, scene.view, threads});
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        if (p.pixels.empty()) return 1;
+      }
+      std::printf("{\"tool\": \"kiln\", \"field\": \"%s\", \"alpha_scale\": %g, \"threads\": %d, \"best_s\": %.4f, "
+                  "\"samples\": %.0f, \"msamples_per_s_per_core\": %.1f}\n",
+                  volume.c_str(), opacity, threads, best, nominal, nominal / best / threads * 1e-6);
+    }
+  }
+  return 0;
+}
