@@ -104,8 +104,9 @@ int main(int argc, char** argv) {
     o.writerCount = static_cast<std::uint32_t>(bricks.size());
     writers.push_back(std::make_unique<formats::DumpWriter>(o));
   }
+  // Alternating runs, best of each: the machine's drift hits both alike.
   double renderOnly = 1e30, renderAndSubmit = 1e30;
-  for (int r = 0; r < repeat; ++r) {
+  for (int r = 0; r < 2 * repeat; ++r) {
     auto t0 = Clock::now();
     for (const auto& b : bricks) {
       PartialPlane p = renderer->render({b.brick, view});
@@ -117,7 +118,7 @@ int main(int argc, char** argv) {
       formats::DumpContents c;
       c.header.dumpNumber = static_cast<std::uint64_t>(r);
       c.views = {view};
-      c.partials = {renderer->render({bricks[b].brick, view})};
+      c.partials.push_back(renderer->render({bricks[b].brick, view}));
       writers[b]->submit(std::move(c));
     }
     renderAndSubmit = std::min(renderAndSubmit, since(t0));

@@ -7,6 +7,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <limits>
 
 #include "kiln/core/error.h"
 #include "kiln/formats/dump.h"
@@ -90,6 +91,21 @@ TEST(Dump, RoundTripIsWithinHalfAStepAtEveryPrecision) {
     }
     // Lossless at the stored precision: decoding and re-encoding gives the same bytes.
     EXPECT_EQ(encodeDump(back), bytes) << toString(k.precision);
+  }
+}
+
+TEST(Dump, NonFinitePixelsAreStoredAsZeroAtEveryPrecision) {
+  for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32}) {
+    DumpContents c = sampleContents(precision);
+    auto& px = c.partials[0].pixels;
+    px[20] = {std::numeric_limits<float>::quiet_NaN(), 0.5f, 0.25f, 0.5f};
+    px[21] = {std::numeric_limits<float>::infinity(), 0.5f, 0.25f, 0.5f};
+    px[22] = {-std::numeric_limits<float>::infinity(), 0.5f, 0.25f, 0.5f};
+    const DumpContents back = decodeDump(encodeDump(c), "memory");
+    for (int i : {20, 21, 22}) {
+      EXPECT_EQ(back.partials[0].pixels[static_cast<std::size_t>(i)].r, 0.0f) << toString(precision) << " pixel " << i;
+      EXPECT_NEAR(back.partials[0].pixels[static_cast<std::size_t>(i)].a, 0.5f, 2.5e-3f);
+    }
   }
 }
 

@@ -4,12 +4,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 #include <fmt/format.h>
 #include <zstd.h>
 
 #include "kiln/core/half.h"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 namespace kiln::formats::detail {
 namespace {
@@ -63,6 +68,30 @@ inline float dequantize(Word w) {
 
 float& channel(PremultipliedRgba& p, int c) { return c == 0 ? p.r : c == 1 ? p.g : c == 2 ? p.b : p.a; }
 
+// Half floats in bulk: F16C converts 8 at a time where the CPU has it
+// (checked once at run time), else the portable scalar conversion.
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("f16c,avx"))) void halvesF16c(const float* in, std::uint16_t* out, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    __m256 v = _mm256_loadu_ps(in + i);
+    // NaN and infinities become 0, as in the scalar path (|v| < inf is false for both).
+    const __m256 magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), v);
+    v = _mm256_and_ps(v, _mm256_cmp_ps(magnitude, _mm256_set1_ps(std::numeric_limits<float>::infinity()), _CMP_LT_OQ));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm256_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
+  }
+  for (; i < n; ++i) out[i] = quantize<std::uint16_t, PixelPrecision::F16>(in[i]);
+}
+#endif
+
+void halves(const float* in, std::uint16_t* out, std::size_t n) {
+#if defined(__x86_64__) || defined(__i386__)
+  static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+  if (f16c) return halvesF16c(in, out, n);
+#endif
+  for (std::size_t i = 0; i < n; ++i) out[i] = quantize<std::uint16_t, PixelPrecision::F16>(in[i]);
+}
+
 // zstd contexts are costly to create; each thread keeps one of each.
 ZSTD_CCtx* compressContext() {
   thread_local std::unique_ptr<ZSTD_CCtx, decltype(&ZSTD_freeCCtx)> context(ZSTD_createCCtx(), ZSTD_freeCCtx);
@@ -84,6 +113,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
 
   // One pass: quantize each tile into scratch planes; keep it unless it is all zero.
   std::vector<Word> planes[4], scratch[4];
+  std::vector<std::uint16_t> rowHalves;
   for (int c = 0; c < 4; ++c) {
     planes[c].reserve(static_cast<std::size_t>(rect.area()));
     scratch[c].resize(static_cast<std::size_t>(tileSize) * tileSize);
@@ -96,6 +126,18 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
     Word any = 0;
     for (int y = y0; y < y1; ++y) {
       const PremultipliedRgba* row = partial.pixels.data() + static_cast<std::size_t>(y) * width;
+      if constexpr (precision == PixelPrecision::F16) {
+        // Interleaved RGBA floats of the tile row, converted in one batch.
+        const std::size_t values = static_cast<std::size_t>(x1 - x0) * 4;
+        rowHalves.resize(values);
+        static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
+        halves(&row[x0].r, rowHalves.data(), values);
+        for (std::size_t p = 0; p < values; p += 4, ++count) {
+          for (int c = 0; c < 4; ++c) scratch[c][count] = rowHalves[p + static_cast<std::size_t>(c)];
+          any = static_cast<Word>(any | rowHalves[p] | rowHalves[p + 1] | rowHalves[p + 2] | rowHalves[p + 3]);
+        }
+        continue;
+      }
       for (int x = x0; x < x1; ++x, ++count) {
         const Word r = quantize<Word, precision>(row[x].r), g = quantize<Word, precision>(row[x].g),
                    b = quantize<Word, precision>(row[x].b), a = quantize<Word, precision>(row[x].a);
@@ -125,7 +167,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
   }
   out.rawBytes = raw.size();
 
-  if (zstdLevel > 0 && !raw.empty()) {
+  if (zstdLevel != 0 && !raw.empty()) {
     std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
     const std::size_t n = ZSTD_compressCCtx(compressContext(), packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
     if (!ZSTD_isError(n) && n < raw.size()) {

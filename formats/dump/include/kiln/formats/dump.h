@@ -37,7 +37,7 @@ struct DumpContents {
 };
 
 struct EncodeOptions {
-  int zstdLevel = 1;   // 0 stores pixels uncompressed; 1 compresses as well as 3 here, faster
+  int zstdLevel = 1;   // 0: uncompressed; negative: zstd fast modes; 1 compresses as well as 3 here, faster
   int tileSize = 16;   // fully transparent tiles of tileSize^2 pixels are not stored
 };
 
