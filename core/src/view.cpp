@@ -44,6 +44,8 @@ void validate(const View& view) {
   if (length(forward) == 0) fail(view, "camera eye equals lookAt; expected distinct points");
   if (length(cross(forward, cam.up)) <= 1e-12 * length(forward) * length(cam.up))
     fail(view, "camera up is parallel to the viewing direction");
+  if (static_cast<unsigned>(cam.projection) > 4)
+    fail(view, fmt::format("projection {}; expected 0..4", static_cast<unsigned>(cam.projection)));
   if (cam.projection == Projection::Perspective &&
       !(cam.verticalFovDegrees > 0 && cam.verticalFovDegrees < 180))
     fail(view, fmt::format("verticalFovDegrees {}; expected a value in (0, 180)",
@@ -51,6 +53,16 @@ void validate(const View& view) {
   if (cam.projection == Projection::Orthographic &&
       !(cam.orthoHeight > 0 && std::isfinite(cam.orthoHeight)))
     fail(view, fmt::format("orthoHeight {}; expected a positive finite length", cam.orthoHeight));
+  for (std::size_t i = 0; i < view.halfSpaces.size(); ++i)
+    if (!finite(view.halfSpaces[i].normal) || !finite(view.halfSpaces[i].point) || length(view.halfSpaces[i].normal) == 0)
+      fail(view, fmt::format("half-space {}: expected a finite point and a nonzero finite normal", i));
+  const SphereClip& sc = view.sphereClip;
+  if (!finite(sc.centre) || !(sc.innerRadius >= 0) || !(sc.outerRadius > sc.innerRadius))
+    fail(view, fmt::format("sphere clip radii {} / {}; expected 0 <= inner < outer", sc.innerRadius, sc.outerRadius));
+  if (view.shellRadii.size() == 1) fail(view, "one shell radius; expected none, or at least two (layer i is [r_i, r_i+1))");
+  for (std::size_t i = 0; i < view.shellRadii.size(); ++i)
+    if (!(view.shellRadii[i] >= 0) || (i > 0 && !(view.shellRadii[i] > view.shellRadii[i - 1])))
+      fail(view, fmt::format("shell radius {} is {}; expected ascending radii >= 0", i, view.shellRadii[i]));
   if (static_cast<unsigned>(view.precision) > 3)
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   const PremultipliedRgba& bg = view.background;
@@ -69,10 +81,40 @@ const char* toString(PixelPrecision precision) {
   return "unknown";
 }
 
+const char* toString(Projection projection) {
+  switch (projection) {
+    case Projection::Perspective: return "perspective";
+    case Projection::Orthographic: return "orthographic";
+    case Projection::LonLat: return "lonlat";
+    case Projection::NorthPole: return "north-pole";
+    case Projection::SouthPole: return "south-pole";
+  }
+  return "unknown";
+}
+
+std::pair<View, View> stereoPair(const View& view, double eyeSeparation, double convergenceDistance, double nearRadius) {
+  const Camera& c = view.camera;
+  const Vec3 forward = normalize(c.lookAt - c.eye), right = normalize(cross(forward, c.up));
+  const Vec3 target = c.eye + convergenceDistance * forward;
+  View left = view, rightEye = view;
+  left.name = view.name + "-left";
+  rightEye.name = view.name + "-right";
+  rightEye.id = view.id + 1;
+  left.camera.eye = c.eye - (0.5 * eyeSeparation) * right;
+  rightEye.camera.eye = c.eye + (0.5 * eyeSeparation) * right;
+  left.camera.lookAt = rightEye.camera.lookAt = target;
+  // One near sphere around the centre eye: both eyes drop the same samples.
+  left.sphereClip.centre = rightEye.sphereClip.centre = c.eye;
+  left.sphereClip.innerRadius = rightEye.sphereClip.innerRadius = nearRadius;
+  validate(left);
+  validate(rightEye);
+  return {left, rightEye};
+}
+
 std::string toString(const View& view) {
   const Camera& c = view.camera;
   return fmt::format("view {} '{}': {} {}x{}, eye {}, lookAt {}, step {:g}, renderer {}, {} partials", view.id,
-                     view.name, c.projection == Projection::Perspective ? "perspective" : "orthographic",
+                     view.name, toString(c.projection),
                      view.width, view.height, toString(c.eye), toString(c.lookAt), view.step, view.renderer,
                      toString(view.precision));
 }

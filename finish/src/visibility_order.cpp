@@ -14,7 +14,7 @@ Vec3 viewDirection(const View& view) { return normalize(view.camera.lookAt - vie
 
 // How far the box is from the camera, for tie-breaking only.
 double depthOf(const View& view, const Box3& box) {
-  if (view.camera.projection == Projection::Perspective) return distanceToBox(view.camera.eye, box);
+  if (view.camera.projection != Projection::Orthographic) return distanceToBox(view.camera.eye, box);
   const Vec3 d = viewDirection(view);
   double nearest = Box3::kInf;
   for (int i = 0; i < 8; ++i) nearest = std::min(nearest, dot(box.corner(i) - view.camera.eye, d));
@@ -26,7 +26,8 @@ double depthOf(const View& view, const Box3& box) {
 int occlusionBetween(const View& view, const Box3& a, const Box3& b) {
   // A ray that meets a and then b crosses every plane separating them from
   // a's side to b's; so all separating planes must agree, or no ray meets both.
-  const bool perspective = view.camera.projection == Projection::Perspective;
+  // Every camera but the orthographic one casts its rays from the eye.
+  const bool perspective = view.camera.projection != Projection::Orthographic;
   const Vec3 eye = view.camera.eye, dir = viewDirection(view);
   int votesA = 0, votesB = 0;
   for (int axis = 0; axis < 3; ++axis) {

@@ -12,6 +12,10 @@ CameraRays::CameraRays(const View& view) : view_(view) {
   forward_ = normalize(c.lookAt - c.eye);
   right_ = normalize(cross(forward_, c.up));
   up_ = cross(right_, forward_);
+  // From a centre: north axis, longitude 0 and longitude 90.
+  north_ = normalize(c.up);
+  east0_ = normalize(forward_ - dot(forward_, north_) * north_);
+  east90_ = cross(north_, east0_);
   const double aspect = static_cast<double>(view.width) / view.height;
   halfHeight_ = c.projection == Projection::Perspective
                     ? std::tan(0.5 * c.verticalFovDegrees * std::numbers::pi / 180.0)
@@ -24,6 +28,19 @@ Ray CameraRays::throughPixel(int x, int y) const {
   const double sx = 2.0 * (x + 0.5) / view_.width - 1.0;
   const double sy = 1.0 - 2.0 * (y + 0.5) / view_.height;
   const Camera& c = view_.camera;
+  constexpr double degree = std::numbers::pi / 180.0;
+  const auto fromCentreRay = [&](double lon, double lat) {
+    return Ray{c.eye, normalize((std::cos(lat) * std::cos(lon)) * east0_ + (std::cos(lat) * std::sin(lon)) * east90_ +
+                                std::sin(lat) * north_)};
+  };
+  switch (c.projection) {
+    case Projection::LonLat: return fromCentreRay(180.0 * sx * degree, 45.0 * sy * degree);
+    case Projection::NorthPole:
+      return fromCentreRay(std::atan2(sy, sx), (90.0 - 45.0 * std::hypot(sx, sy)) * degree);
+    case Projection::SouthPole:
+      return fromCentreRay(std::atan2(-sy, sx), -(90.0 - 45.0 * std::hypot(sx, sy)) * degree);
+    default: break;
+  }
   if (c.projection == Projection::Perspective)
     return {c.eye, normalize(forward_ + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_)};
   return {c.eye + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_, forward_};
@@ -49,7 +66,9 @@ bool CameraRays::project(Vec3 p, double& px, double& py) const {
 PixelRect CameraRays::screenRect(const Box3& box) const {
   const PixelRect whole{0, 0, view_.width, view_.height};
   if (box.empty()) return {};
-  if (!box.bounded()) return whole;
+  // Views from a centre wrap around (dateline, poles): whole image, which
+  // transparent-tile skipping keeps cheap in dumps.
+  if (!box.bounded() || fromCentre(view_.camera.projection)) return whole;
   double xMin = 1e300, xMax = -1e300, yMin = 1e300, yMax = -1e300;
   for (int i = 0; i < 8; ++i) {
     double px, py;

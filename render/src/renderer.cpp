@@ -67,8 +67,12 @@ PartialPlane Renderer::render(const RenderRequest& request) const {
   if (request.threads < 0)
     throw InvalidArgument(fmt::format("render of brick {}: threads {}; expected >= 0", request.brick.id, request.threads));
 
+  if (request.layer >= layerCount(request.view))
+    throw InvalidArgument(fmt::format("render of brick {}: layer {}; view {} '{}' has {} layers", request.brick.id,
+                                      request.layer, request.view.id, request.view.name, layerCount(request.view)));
   PartialPlane partial;
   partial.viewId = request.view.id;
+  partial.layer = request.layer;
   partial.brickId = request.brick.id;
   partial.brickBox = request.brick.worldBox();
   const Box3 sampled = intersect(partial.brickBox, request.view.clipBox);
@@ -88,6 +92,12 @@ PartialPlane Renderer::render(const RenderRequest& request) const {
     p.b = std::clamp(p.b, 0.0f, p.a);
   }
   return partial;
+}
+
+std::vector<PartialPlane> renderLayers(const Renderer& renderer, const Brick& brick, const View& view, int threads) {
+  std::vector<PartialPlane> partials;
+  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) partials.push_back(renderer.render({brick, view, threads, layer}));
+  return partials;
 }
 
 }  // namespace kiln::render

@@ -68,3 +68,58 @@ TEST(Intersect, AxisParallelRayOnAFace) {
 
 }  // namespace
 }  // namespace kiln::render
+
+namespace kiln::render {
+namespace {
+
+View fromCentre(Projection projection, int w, int h) {
+  View v;
+  v.camera.projection = projection;
+  v.camera.eye = {0.1, 0.2, 0.3};
+  v.camera.lookAt = {1.1, 0.2, 0.3};  // longitude 0 along +x
+  v.camera.up = {0, 0, 1};            // north along +z
+  v.width = w;
+  v.height = h;
+  return v;
+}
+
+TEST(CameraRays, LonLatBandCoversLongitudesAndLatitudes) {
+  const View v = fromCentre(Projection::LonLat, 360, 90);  // one degree per pixel
+  const CameraRays rays(v);
+  // Pixel centres at lon -179.5 + x, lat 44.5 - y.
+  const Ray east = rays.throughPixel(269, 44);  // lon 89.5, lat 0.5
+  EXPECT_NEAR(east.direction.y, std::cos(0.5 * M_PI / 180) * std::sin(89.5 * M_PI / 180), 1e-12);
+  EXPECT_NEAR(east.direction.z, std::sin(0.5 * M_PI / 180), 1e-12);
+  const Ray top = rays.throughPixel(180, 0);  // lon 0.5, lat 44.5
+  EXPECT_NEAR(std::asin(top.direction.z) * 180 / M_PI, 44.5, 1e-9);
+  EXPECT_EQ(rays.throughPixel(0, 0).origin, v.camera.eye);
+  EXPECT_EQ(rays.screenRect({{0, 0, 0}, {1, 1, 1}}), (PixelRect{0, 0, 360, 90}));
+}
+
+TEST(CameraRays, PolarCapsLookAtTheirPoles) {
+  for (Projection p : {Projection::NorthPole, Projection::SouthPole}) {
+    View v = fromCentre(p, 65, 65);
+    const CameraRays rays(v);
+    const double z = rays.throughPixel(32, 32).direction.z;  // the centre pixel
+    EXPECT_NEAR(z, p == Projection::NorthPole ? 1.0 : -1.0, 1e-12);
+    // Mid-edge pixels sit near colatitude 45 degrees.
+    const double edge = std::abs(rays.throughPixel(64, 32).direction.z);
+    EXPECT_NEAR(std::acos(edge) * 180 / M_PI, 45.0 * 64.0 / 65.0, 0.5);
+  }
+}
+
+TEST(StereoPair, EyesStraddleTheCentreAndShareANearSphere) {
+  View v;
+  v.camera.eye = {0, -4, 0};
+  const auto [left, right] = stereoPair(v, 0.2, 4.0, 2.5);
+  EXPECT_NEAR(left.camera.eye.x, -0.1, 1e-12);
+  EXPECT_NEAR(right.camera.eye.x, 0.1, 1e-12);
+  EXPECT_EQ(left.camera.lookAt, right.camera.lookAt);
+  EXPECT_EQ(left.sphereClip, right.sphereClip);
+  EXPECT_EQ(left.sphereClip.centre, v.camera.eye);
+  EXPECT_EQ(right.id, left.id + 1);
+  EXPECT_EQ(left.name, "view-left");
+}
+
+}  // namespace
+}  // namespace kiln::render

@@ -194,6 +194,43 @@ TEST(Raycast, EmptySpaceSkippingIsExact) {
   EXPECT_LT(worst, 1e-6f);
 }
 
+TEST(Raycast, HalfSpacesAndSpheresClipExactly) {
+  // Keep z >= 0.5 of the head-on slab: 4 samples of 8.
+  View view = headOnView(0.125);
+  view.halfSpaces = {{{0, 0, 1}, {0, 0, 0.5}}};
+  ConstantBrick slab(0.5f);
+  const TransferFunction transfer({{0, 1.0f, 1.0f, 1.0f}}, {{0, 0.5f}});
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  PartialPlane p = createRenderer("raycast")->render({slab.brick, view});
+  EXPECT_NEAR(p.pixels[5].a, 0.75f, 1e-6);
+  // A huge sphere whose surface is (nearly) the plane z = 0.25 near the rays:
+  // the 5 samples at z = 0.375 .. 0.875 (z = 0.25 lies just outside).
+  view.halfSpaces.clear();
+  view.sphereClip = {{0.5, 0.5, 1e6 + 0.25}, 0, 1e6};
+  p = createRenderer("raycast")->render({slab.brick, view});
+  EXPECT_NEAR(p.pixels[5].a, 1.0f - std::pow(0.5f, 2.5f), 1e-5);
+  // Its inside removed instead (a near sphere): the other 3 samples.
+  view.sphereClip = {{0.5, 0.5, 1e6 + 0.25}, 1e6, Box3::kInf};
+  p = createRenderer("raycast")->render({slab.brick, view});
+  EXPECT_NEAR(p.pixels[5].a, 1.0f - std::pow(0.5f, 1.5f), 1e-5);
+}
+
+TEST(Raycast, LayersSplitTheSamples) {
+  View view = headOnView(0.125);
+  view.sphereClip.centre = {0.5, 0.5, -1e6};
+  view.shellRadii = {1e6, 1e6 + 0.5, 1e6 + 2};  // layer 0: z in [0, 0.5), layer 1: z >= 0.5
+  ConstantBrick slab(0.5f);
+  const TransferFunction transfer({{0, 1.0f, 1.0f, 1.0f}}, {{0, 0.5f}});
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  const auto partials = renderLayers(*createRenderer("raycast"), slab.brick, view);
+  ASSERT_EQ(partials.size(), 2u);
+  EXPECT_EQ(partials[1].layer, 1u);
+  EXPECT_NEAR(partials[0].pixels[5].a, 0.75f, 1e-5);
+  EXPECT_NEAR(partials[1].pixels[5].a, 0.75f, 1e-5);
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render({slab.brick, view, 0, 2}), InvalidArgument,
+                         HasSubstr("layer 2"), HasSubstr("has 2 layers"));
+}
+
 TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
   ConstantBrick slab(std::numeric_limits<float>::infinity());
   const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0, 0}}, {{0, 0.0f}, {1, 0.5f}});

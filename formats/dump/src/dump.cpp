@@ -103,7 +103,7 @@ View decodeView(ByteReader& r) {
   v.name = r.getString("view name");
   v.renderer = r.getString("view renderer");
   const auto projection = r.get<std::uint8_t>("camera projection");
-  if (projection > 1) r.fail(fmt::format("camera projection {}; expected 0 or 1", projection));
+  if (projection > 4) r.fail(fmt::format("camera projection {}; expected 0..4", projection));
   v.camera.projection = static_cast<Projection>(projection);
   v.camera.eye = getVec3(r, "camera eye");
   v.camera.lookAt = getVec3(r, "camera lookAt");
@@ -122,6 +122,20 @@ View decodeView(ByteReader& r) {
   const auto precision = r.get<std::uint8_t>("pixel precision");
   if (precision > 3) r.fail(fmt::format("pixel precision {}; expected 0..3 (u8, u16, f16, f32)", precision));
   v.precision = static_cast<PixelPrecision>(precision);
+  const auto halfSpaces = r.get<std::uint32_t>("half-space count");
+  if (halfSpaces > 64) r.fail(fmt::format("{} half-spaces; expected at most 64", halfSpaces));
+  for (std::uint32_t i = 0; i < halfSpaces; ++i) {
+    HalfSpace h;
+    h.normal = getVec3(r, "half-space normal");
+    h.point = getVec3(r, "half-space point");
+    v.halfSpaces.push_back(h);
+  }
+  v.sphereClip.centre = getVec3(r, "sphere clip centre");
+  v.sphereClip.innerRadius = r.get<double>("sphere clip inner radius");
+  v.sphereClip.outerRadius = r.get<double>("sphere clip outer radius");
+  const auto radii = r.get<std::uint32_t>("shell radius count");
+  if (radii > 65536) r.fail(fmt::format("{} shell radii; expected at most 65536", radii));
+  for (std::uint32_t i = 0; i < radii; ++i) v.shellRadii.push_back(r.get<double>("shell radius"));
   return v;
 }
 
@@ -192,6 +206,16 @@ std::vector<std::byte> encodeViewRecord(const View& v) {
     w.put(v.earlyTermination);
     w.put(v.background);
     w.put(static_cast<std::uint8_t>(v.precision));
+    w.put(static_cast<std::uint32_t>(v.halfSpaces.size()));
+    for (const HalfSpace& h : v.halfSpaces) {
+      putVec3(w, h.normal);
+      putVec3(w, h.point);
+    }
+    putVec3(w, v.sphereClip.centre);
+    w.put(v.sphereClip.innerRadius);
+    w.put(v.sphereClip.outerRadius);
+    w.put(static_cast<std::uint32_t>(v.shellRadii.size()));
+    for (double radius : v.shellRadii) w.put(radius);
   });
 }
 

@@ -266,6 +266,67 @@ class ColorClassifier {
   CorrectedTable alpha_;
 };
 
+// The parameter intervals [t0, t1) of a ray inside the view's clipping:
+// near/far, half-spaces, the sphere clip and the request's shell layer. At
+// most two (a shell cuts a ray through its hole in two). Every brick
+// computes the same intervals for the same ray, so clipping stays exact
+// across bricks.
+int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]) {
+  double lo = view.nearDistance, hi = view.farDistance;
+  for (const HalfSpace& h : view.halfSpaces) {
+    const double dn = dot(h.normal, ray.direction), at = dot(h.normal, h.point - ray.origin);
+    if (dn > 0) lo = std::max(lo, at / dn);
+    else if (dn < 0) hi = std::min(hi, at / dn);
+    else if (at > 0) return 0;  // parallel and outside
+  }
+  double inner = view.sphereClip.innerRadius, outer = view.sphereClip.outerRadius;
+  if (view.shellRadii.size() >= 2) {
+    inner = std::max(inner, view.shellRadii[layer]);
+    outer = std::min(outer, view.shellRadii[layer + 1]);
+  }
+  // Where the ray is within radius r of the centre: [tA, tB).
+  const Vec3 oc = ray.origin - view.sphereClip.centre;
+  const double b = dot(ray.direction, oc), c0 = dot(oc, oc);
+  const auto ball = [&](double r, double& tA, double& tB) {
+    const double disc = b * b - (c0 - r * r);
+    if (!(disc > 0)) return false;
+    const double root = std::sqrt(disc);
+    tA = -b - root, tB = -b + root;
+    return true;
+  };
+  if (outer < Box3::kInf) {
+    double tA, tB;
+    if (!ball(outer, tA, tB)) return 0;
+    lo = std::max(lo, tA), hi = std::min(hi, tB);
+  }
+  if (!(lo < hi)) return 0;
+  double tC, tD;
+  if (inner > 0 && ball(inner, tC, tD) && tC < hi && tD > lo) {
+    int n = 0;
+    if (lo < tC) t0[n] = lo, t1[n] = tC, ++n;
+    if (tD < hi) t0[n] = tD, t1[n] = hi, ++n;
+    return n;
+  }
+  t0[0] = lo, t1[0] = hi;
+  return 1;
+}
+
+// First and last lattice index k with lo <= k * step < hi (k * step exactly as every brick computes it).
+bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
+  if (!(hi > lo)) return false;
+  kA = static_cast<std::int64_t>(std::ceil(std::max(lo, -1e300) / step));
+  while (static_cast<double>(kA) * step < lo) ++kA;
+  while (static_cast<double>(kA - 1) * step >= lo) --kA;
+  if (hi >= Box3::kInf) {
+    kB = std::numeric_limits<std::int64_t>::max() / 2;
+    return true;
+  }
+  kB = static_cast<std::int64_t>(std::ceil(hi / step));
+  while (static_cast<double>(kB) * step >= hi) --kB;
+  while (static_cast<double>(kB + 1) * step < hi) ++kB;
+  return kA <= kB;
+}
+
 class RaycastRenderer final : public Renderer {
  public:
   std::string_view name() const override { return "raycast"; }
@@ -315,50 +376,56 @@ class RaycastRenderer final : public Renderer {
         const Ray ray = rays.throughPixel(x, y);
         double tEnter, tExit;
         if (!intersect(ray, owned, tEnter, tExit)) continue;
-        tEnter = std::max(tEnter, view.nearDistance);
-        tExit = std::min(tExit, view.farDistance);
-        if (tEnter > tExit) continue;
         // Which lattice samples t = k * step this brick owns: the exact
         // half-open test on the bit-identical position, at both ends of the
         // range (a straight ray meets a box in one contiguous run of k).
         const auto owns = [&](std::int64_t k) {
-          const double t = static_cast<double>(k) * view.step;
-          return t >= view.nearDistance && t < view.farDistance && owned.contains(ray.origin + t * ray.direction);
+          return owned.contains(ray.origin + (static_cast<double>(k) * view.step) * ray.direction);
         };
         auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / view.step)) - 1;
         auto kLast = static_cast<std::int64_t>(std::floor(tExit / view.step)) + 1;
         while (kFirst <= kLast && !owns(kFirst)) ++kFirst;
         while (kLast >= kFirst && !owns(kLast)) --kLast;
         if (kFirst > kLast) continue;
-        // Inside the run, step through local coordinates.
-        // (float is plenty here: positions drift by ~1e-5 cells over a
-        // thousand steps, and ownership was settled above in double).
-        double start[3], step[3];
-        classify.sampler().toLocal(ray.origin + (static_cast<double>(kFirst) * view.step) * ray.direction, start);
-        classify.sampler().localStep(ray.direction, view.step, step);
-        const float u0[3] = {static_cast<float>(start[0]), static_cast<float>(start[1]), static_cast<float>(start[2])};
-        const float du[3] = {static_cast<float>(step[0]), static_cast<float>(step[1]), static_cast<float>(step[2])};
-        float u[3];
-        std::int64_t block[3];
-        std::int64_t recheck = kFirst;  // blocks are looked up only when the ray may have left one
+        double c0[2], c1[2];
+        const int pieces = clipIntervals(ray, view, request.layer, c0, c1);
+        double stepLocal[3];
+        classify.sampler().localStep(ray.direction, view.step, stepLocal);
+        const float du[3] = {static_cast<float>(stepLocal[0]), static_cast<float>(stepLocal[1]),
+                             static_cast<float>(stepLocal[2])};
         PremultipliedRgba acc;
-        for (std::int64_t k = kFirst; k <= kLast;) {
-          const auto i = static_cast<float>(k - kFirst);
-          u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
-          if (empty && k >= recheck) {
-            const bool skip = empty->emptyAt(u, block);
-            const std::int64_t inside = empty->stepsInside(u, du, block);
-            if (skip) {
-              k += inside;
-              continue;
+        for (int piece = 0; piece < pieces && acc.a < stopAt; ++piece) {
+          std::int64_t kA, kB;
+          if (!latticeRange(c0[piece], c1[piece], view.step, kA, kB)) continue;
+          kA = std::max(kA, kFirst), kB = std::min(kB, kLast);
+          if (kA > kB) continue;
+          // Inside the run, step through local coordinates (float is plenty:
+          // positions drift by ~1e-5 cells over a thousand steps, and
+          // ownership and clipping were settled above in double).
+          double start[3];
+          classify.sampler().toLocal(ray.origin + (static_cast<double>(kA) * view.step) * ray.direction, start);
+          const float u0[3] = {static_cast<float>(start[0]), static_cast<float>(start[1]), static_cast<float>(start[2])};
+          float u[3];
+          std::int64_t block[3];
+          std::int64_t recheck = kA;  // blocks are looked up only when the ray may have left one
+          for (std::int64_t k = kA; k <= kB;) {
+            const auto i = static_cast<float>(k - kA);
+            u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
+            if (empty && k >= recheck) {
+              const bool skip = empty->emptyAt(u, block);
+              const std::int64_t inside = empty->stepsInside(u, du, block);
+              if (skip) {
+                k += inside;
+                continue;
+              }
+              recheck = k + inside;
             }
-            recheck = k + inside;
+            ++k;
+            PremultipliedRgba sample;
+            if (!classify(u, sample)) continue;  // missing data is transparent
+            acc = over(acc, sample);
+            if (acc.a >= stopAt) break;
           }
-          ++k;
-          PremultipliedRgba sample;
-          if (!classify(u, sample)) continue;  // missing data is transparent
-          acc = over(acc, sample);
-          if (acc.a >= stopAt) break;
         }
         partial.at(x, y) = acc;
       }

@@ -7,13 +7,41 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "kiln/core/geometry.h"
 #include "kiln/core/pixel.h"
 
 namespace kiln {
 
-enum class Projection : std::uint8_t { Perspective = 0, Orthographic = 1 };
+// Perspective and orthographic cameras; and views from a centre (the eye)
+// in every direction: the lon/lat band (latitudes +45..-45, longitudes
+// -180..180, row 0 at +45) and the two polar caps as square azimuthal
+// equidistant images (colatitude 45 degrees at the middle of each edge), so
+// no rank oversamples near a pole. For these, `up` is the north axis and
+// lookAt - eye points at longitude 0.
+enum class Projection : std::uint8_t { Perspective = 0, Orthographic = 1, LonLat = 2, NorthPole = 3, SouthPole = 4 };
+
+const char* toString(Projection projection);
+
+// Keeps the points p with dot(normal, p - point) >= 0: hemispheres and
+// octants are one or three of these.
+struct HalfSpace {
+  Vec3 normal;
+  Vec3 point;
+  friend bool operator==(const HalfSpace&, const HalfSpace&) = default;
+};
+
+// Keeps the points with innerRadius <= |p - centre| < outerRadius: a ball,
+// a shell, or (inner radius only) a near clipping sphere.
+struct SphereClip {
+  Vec3 centre{0, 0, 0};
+  double innerRadius = 0;
+  double outerRadius = Box3::kInf;
+  bool active() const { return innerRadius > 0 || outerRadius < Box3::kInf; }
+  friend bool operator==(const SphereClip&, const SphereClip&) = default;
+};
 
 // How partial-plane pixels are stored in dumps. 8-bit partials bias every
 // later composite (each of many layers rounds), so half float is the default.
@@ -49,8 +77,13 @@ struct View {
   // Samples are taken for nearDistance <= t < farDistance.
   double nearDistance = 0;
   double farDistance = Box3::kInf;
-  // Samples outside the clip box (half-open) are skipped.
+  // Samples outside the clip box (half-open), a half-space or the sphere clip are skipped.
   Box3 clipBox = Box3::everything();
+  std::vector<HalfSpace> halfSpaces;
+  SphereClip sphereClip;
+  // Shell layers: radii r0 < r1 < ... around sphereClip.centre; layer i holds
+  // the samples with r_i <= r < r_{i+1} and is a partial plane of its own.
+  std::vector<double> shellRadii;
   // A ray stops once its accumulated opacity reaches this; 1 disables it.
   double earlyTermination = 0.999;
   // The finish job composites the image over this background.
@@ -63,6 +96,22 @@ struct View {
 
 // Throws InvalidArgument naming the view and the offending field.
 void validate(const View& view);
+
+// Number of partial-plane layers a view has (1 without shells).
+inline std::uint32_t layerCount(const View& view) {
+  return view.shellRadii.size() < 2 ? 1u : static_cast<std::uint32_t>(view.shellRadii.size() - 1);
+}
+
+// Whether the camera sees from a centre in every direction (lon/lat, poles).
+inline bool fromCentre(Projection p) {
+  return p == Projection::LonLat || p == Projection::NorthPole || p == Projection::SouthPole;
+}
+
+// A stereo pair from one view: eyes offset by +-eyeSeparation/2 along the
+// camera's right axis, both aimed at the point convergenceDistance ahead, and
+// a common near clipping sphere of nearRadius around the centre eye, so both
+// eyes sample alike. Names get "-left"/"-right"; ids are id and id + 1.
+std::pair<View, View> stereoPair(const View& view, double eyeSeparation, double convergenceDistance, double nearRadius);
 
 std::string toString(const View& view);
 

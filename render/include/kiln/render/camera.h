@@ -30,6 +30,7 @@ class CameraRays {
 
   const View& view_;
   Vec3 forward_, right_, up_;
+  Vec3 north_, east0_, east90_;  // views from a centre
   double halfHeight_;  // perspective: tan(fov/2); orthographic: half the world height
   double halfWidth_;
 };

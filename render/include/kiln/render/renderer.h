@@ -20,7 +20,8 @@ namespace kiln::render {
 struct RenderRequest {
   const Brick& brick;
   const View& view;
-  int threads = 0;  // 0: all threads OpenMP offers; a solver may give fewer
+  int threads = 0;          // 0: all threads OpenMP offers; a solver may give fewer
+  std::uint32_t layer = 0;  // shell layer, < layerCount(view)
 };
 
 class Renderer {
@@ -37,6 +38,9 @@ class Renderer {
   // Fills partial.pixels (already sized to partial.rect, all transparent).
   virtual void renderInto(const RenderRequest& request, PartialPlane& partial) const = 0;
 };
+
+// One partial per shell layer of the view (one for a view without shells).
+std::vector<PartialPlane> renderLayers(const Renderer& renderer, const Brick& brick, const View& view, int threads = 0);
 
 using RendererFactory = std::function<std::unique_ptr<Renderer>()>;
 
