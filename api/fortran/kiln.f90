@@ -27,7 +27,9 @@ module kiln
   implicit none
   private
 
-  integer(c_int32_t), parameter, public :: KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1
+  integer(c_int32_t), parameter, public :: KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1, KILN_LONLAT = 2, &
+                                           KILN_NORTH_POLE = 3, KILN_SOUTH_POLE = 4
+  integer, parameter, public :: KILN_MAX_HALF_SPACES = 3, KILN_MAX_SHELL_RADII = 65
   integer(c_int32_t), parameter, public :: KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, &
                                            KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3
   integer, parameter, public :: KILN_OK = 0, KILN_ERROR_INVALID_ARGUMENT = 1
@@ -47,6 +49,13 @@ module kiln
     real(c_double) :: clip_lo(3), clip_hi(3)
     real(c_double) :: early_termination
     real(c_float) :: background(4)
+    integer(c_int32_t) :: half_space_count    ! keeps dot(normal, p - point) >= 0 for each
+    integer(c_int32_t) :: shell_count         ! 0, or >= 2 radii: layer i is r_i <= |p - centre| < r_i+1
+    real(c_double) :: half_space_normal(3, KILN_MAX_HALF_SPACES)
+    real(c_double) :: half_space_point(3, KILN_MAX_HALF_SPACES)
+    real(c_double) :: sphere_centre(3)
+    real(c_double) :: sphere_inner, sphere_outer
+    real(c_double) :: shell_radii(KILN_MAX_SHELL_RADII)
     character(kind=c_char) :: name(64)
     character(kind=c_char) :: renderer(32)
   end type

@@ -33,14 +33,16 @@ typedef enum kiln_status {
   KILN_ERROR_INTERNAL = 6
 } kiln_status;
 
-enum { KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1 };
+enum { KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1, KILN_LONLAT = 2, KILN_NORTH_POLE = 3, KILN_SOUTH_POLE = 4 };
+enum { KILN_MAX_HALF_SPACES = 3, KILN_MAX_SHELL_RADII = 65 };
 enum { KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3 };
 
 /* One view: camera, image, sampling, clipping, finish parameters.
  * Fill with kiln_view_defaults(), then set what differs. */
 typedef struct kiln_view {
   uint32_t id;
-  int32_t projection; /* KILN_PERSPECTIVE or KILN_ORTHOGRAPHIC */
+  int32_t projection; /* KILN_PERSPECTIVE, _ORTHOGRAPHIC; from the eye as a centre: _LONLAT
+                         (latitudes +45..-45), _NORTH_POLE, _SOUTH_POLE (up = north, look_at = longitude 0) */
   int32_t width, height;
   int32_t precision;  /* partial pixels in dumps: KILN_PRECISION_*; default F16 */
   double eye[3], look_at[3], up[3];
@@ -52,6 +54,13 @@ typedef struct kiln_view {
   double clip_lo[3], clip_hi[3]; /* half-open clip box; +-HUGE_VAL for none */
   double early_termination;      /* stop a ray at this opacity; 1 disables */
   float background[4];           /* premultiplied RGBA the finish job composites over */
+  int32_t half_space_count;      /* keeps dot(normal, p - point) >= 0 for each (hemispheres, octants) */
+  int32_t shell_count;           /* 0, or >= 2 radii: layer i holds r_i <= |p - sphere_centre| < r_i+1 */
+  double half_space_normal[KILN_MAX_HALF_SPACES][3];
+  double half_space_point[KILN_MAX_HALF_SPACES][3];
+  double sphere_centre[3];       /* sphere clip: keeps sphere_inner <= |p - centre| < sphere_outer */
+  double sphere_inner, sphere_outer;
+  double shell_radii[KILN_MAX_SHELL_RADII];
   char name[64];                 /* images are NAME.NNNNNN.png; NUL-terminated */
   char renderer[32];             /* "raycast" */
 } kiln_view;

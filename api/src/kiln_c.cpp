@@ -70,9 +70,20 @@ View toView(const kiln_view& v) {
   view.id = v.id;
   view.name = fixedString(v.name, sizeof v.name);
   view.renderer = fixedString(v.renderer, sizeof v.renderer);
-  if (v.projection != KILN_PERSPECTIVE && v.projection != KILN_ORTHOGRAPHIC)
-    throw InvalidArgument(fmt::format("view {} '{}': projection {}; expected KILN_PERSPECTIVE (0) or KILN_ORTHOGRAPHIC (1)",
+  if (v.projection < KILN_PERSPECTIVE || v.projection > KILN_SOUTH_POLE)
+    throw InvalidArgument(fmt::format("view {} '{}': projection {}; expected KILN_PERSPECTIVE .. KILN_SOUTH_POLE (0..4)",
                                       v.id, view.name, v.projection));
+  if (v.half_space_count < 0 || v.half_space_count > KILN_MAX_HALF_SPACES)
+    throw InvalidArgument(fmt::format("view {} '{}': half_space_count {}; expected 0..{}", v.id, view.name,
+                                      v.half_space_count, static_cast<int>(KILN_MAX_HALF_SPACES)));
+  if (v.shell_count < 0 || v.shell_count > KILN_MAX_SHELL_RADII)
+    throw InvalidArgument(fmt::format("view {} '{}': shell_count {}; expected 0..{}", v.id, view.name, v.shell_count,
+                                      static_cast<int>(KILN_MAX_SHELL_RADII)));
+  for (int i = 0; i < v.half_space_count; ++i)
+    view.halfSpaces.push_back({{v.half_space_normal[i][0], v.half_space_normal[i][1], v.half_space_normal[i][2]},
+                               {v.half_space_point[i][0], v.half_space_point[i][1], v.half_space_point[i][2]}});
+  view.sphereClip = {{v.sphere_centre[0], v.sphere_centre[1], v.sphere_centre[2]}, v.sphere_inner, v.sphere_outer};
+  view.shellRadii.assign(v.shell_radii, v.shell_radii + v.shell_count);
   if (v.precision < KILN_PRECISION_U8 || v.precision > KILN_PRECISION_F32)
     throw InvalidArgument(fmt::format("view {} '{}': precision {}; expected KILN_PRECISION_U8..F32 (0..3)", v.id,
                                       view.name, v.precision));
@@ -170,7 +181,7 @@ struct kiln_session {
     brick.cells = cells;
     auto it = renderers.find(view.renderer);
     if (it == renderers.end()) it = renderers.emplace(view.renderer, render::createRenderer(view.renderer)).first;
-    step.partials.push_back(it->second->render({brick, view, threads}));
+    for (PartialPlane& p : render::renderLayers(*it->second, brick, view, threads)) step.partials.push_back(std::move(p));
   }
 };
 
@@ -200,6 +211,8 @@ void kiln_view_defaults(kiln_view* view) {
   view->near_distance = d.nearDistance;
   view->far_distance = d.farDistance;
   view->early_termination = d.earlyTermination;
+  view->sphere_inner = d.sphereClip.innerRadius;
+  view->sphere_outer = d.sphereClip.outerRadius;
   view->background[0] = d.background.r;
   view->background[1] = d.background.g;
   view->background[2] = d.background.b;

@@ -58,7 +58,7 @@ void renderDemoStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int grid
     dump.views = views;
     for (const View& view : views) {
       const auto renderer = render::createRenderer(view.renderer);
-      dump.partials.push_back(renderer->render({brick, view, threads}));
+      for (PartialPlane& p : render::renderLayers(*renderer, brick, view, threads)) dump.partials.push_back(std::move(p));
     }
     formats::writeDumpFile(formats::dumpFilePath(dumpRoot, dumpNumber, brick.id), dump);
   }

@@ -195,8 +195,10 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
   }
   const toml::array* list = doc["view"].as_array();
   if (!list || list->empty()) throw InvalidArgument(fmt::format("{}: no [[view]] tables", path.string()));
-  static const std::set<std::string> known{"name", "projection", "eye", "look_at", "up", "fov", "height_fraction",
-                                           "width", "height", "step", "precision", "background", "near", "far"};
+  static const std::set<std::string> known{"name",  "projection", "eye",       "look_at",    "up",
+                                           "fov",   "height_fraction", "width", "height",   "step",
+                                           "precision", "background", "near", "half_spaces", "sphere",
+                                           "shells"};
   std::vector<View> views;
   for (std::size_t i = 0; i < list->size(); ++i) {
     const toml::table* t = (*list)[i].as_table();
@@ -210,8 +212,12 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
         warn(fmt::format("{}: unknown key '{}' ignored", where, key.str()));
     const std::string projection = t->get_as<std::string>("projection") ? t->get_as<std::string>("projection")->get() : "perspective";
     if (projection == "orthographic") v.camera.projection = Projection::Orthographic;
+    else if (projection == "lonlat") v.camera.projection = Projection::LonLat;
+    else if (projection == "north-pole") v.camera.projection = Projection::NorthPole;
+    else if (projection == "south-pole") v.camera.projection = Projection::SouthPole;
     else if (projection != "perspective")
-      throw InvalidArgument(fmt::format("{}: projection '{}'; expected perspective or orthographic", where, projection));
+      throw InvalidArgument(fmt::format("{}: projection '{}'; expected perspective, orthographic, lonlat, north-pole or "
+                                        "south-pole", where, projection));
     if (t->contains("eye")) v.camera.eye = domainPoint(t->get("eye"), domain, where + ": eye");
     if (t->contains("look_at")) v.camera.lookAt = domainPoint(t->get("look_at"), domain, where + ": look_at");
     if (const toml::array* up = (*t)["up"].as_array(); up && up->size() == 3)
@@ -232,6 +238,25 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     if (const toml::array* bg = (*t)["background"].as_array(); bg && bg->size() == 3)
       v.background = {static_cast<float>((*bg)[0].value_or(0.0)), static_cast<float>((*bg)[1].value_or(0.0)),
                       static_cast<float>((*bg)[2].value_or(0.0)), 1.0f};
+    // Clipping: half_spaces = [{normal = [..], point = [..]}], sphere = {centre = [..], inner = r, outer = r},
+    // shells = [r0, r1, ...]; radii are fractions of the domain's largest side.
+    if (const toml::array* hs = (*t)["half_spaces"].as_array()) {
+      for (std::size_t h = 0; h < hs->size(); ++h) {
+        const toml::table* ht = (*hs)[h].as_table();
+        if (!ht) throw InvalidArgument(fmt::format("{}: half_spaces[{}] is not a table {{normal, point}}", where, h));
+        const toml::array* n = (*ht)["normal"].as_array();
+        if (!n || n->size() != 3) throw InvalidArgument(fmt::format("{}: half_spaces[{}].normal: expected [x, y, z]", where, h));
+        v.halfSpaces.push_back({{(*n)[0].value_or(0.0), (*n)[1].value_or(0.0), (*n)[2].value_or(0.0)},
+                                domainPoint(ht->get("point"), domain, fmt::format("{}: half_spaces[{}].point", where, h))});
+      }
+    }
+    if (const toml::table* sphere = (*t)["sphere"].as_table()) {
+      v.sphereClip.centre = domainPoint(sphere->get("centre"), domain, where + ": sphere.centre");
+      v.sphereClip.innerRadius = (*sphere)["inner"].value_or(0.0) * largest;
+      if (const auto outer = (*sphere)["outer"].value<double>()) v.sphereClip.outerRadius = *outer * largest;
+    }
+    if (const toml::array* shells = (*t)["shells"].as_array())
+      for (const auto& r : *shells) v.shellRadii.push_back(r.value_or(0.0) * largest);
     try {
       validate(v);
     } catch (const InvalidArgument& e) {
@@ -384,7 +409,8 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
       formats::DumpContents dump;
       dump.header = {static_cast<std::uint64_t>(t), static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(extents.size())};
       dump.views = s.views;
-      for (const View& v : s.views) dump.partials.push_back(renderer->render({brick, v, o.threads}));
+      for (const View& v : s.views)
+        for (PartialPlane& p : render::renderLayers(*renderer, brick, v, o.threads)) dump.partials.push_back(std::move(p));
       formats::writeDumpFile(formats::dumpFilePath(root, static_cast<std::uint64_t>(t), brick.id), dump);
     }
     say(fmt::format("[{}/{}] time {}: {} bricks x {} views rendered", ti + 1, s.times.size(), t, extents.size(),
