@@ -18,24 +18,11 @@
 #include <omp.h>
 
 #include "kiln/jobs/reference_scene.h"
-#include "kiln/render/camera.h"
 #include "kiln/render/renderer.h"
 
 namespace {
 
 using namespace kiln;
-
-double nominalSamples(const View& view) {
-  const render::CameraRays rays(view);
-  const Box3 box{{-1, -1, -1}, {1, 1, 1}};
-  double samples = 0;
-  for (int y = 0; y < view.height; ++y)
-    for (int x = 0; x < view.width; ++x) {
-      double t0, t1;
-      if (render::intersect(rays.throughPixel(x, y), box, t0, t1)) samples += std::max(0.0, t1 - std::max(t0, 0.0));
-    }
-  return samples / view.step;
-}
 
 }  // namespace
 
@@ -67,7 +54,7 @@ int main(int argc, char** argv) {
           out.write(reinterpret_cast<const char*>(brick.cells.data() + 1 + g * (static_cast<std::size_t>(j) + 1 + g * (k + 1))),
                     static_cast<std::streamsize>(n * sizeof(float)));
     }
-    const double nominal = nominalSamples(scene.view);
+    const double nominal = jobs::nominalSamples(scene.view, {{-1, -1, -1}, {1, 1, 1}});
     const auto renderer = render::createRenderer("raycast");
     for (int threads : {1, omp_get_max_threads()}) {
       double best = 1e30;

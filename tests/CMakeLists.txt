@@ -21,7 +21,9 @@ endif()
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
-  LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
+  render/accuracy_test.cpp LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
+# ../shared (read-only) holds the reference scene; tests that need it skip without it.
+target_compile_definitions(pipeline_test PRIVATE KILN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
 # The solver side stays light: render + dump only.
 add_executable(solver_loop solver_side/solver_loop.cpp)

@@ -24,6 +24,7 @@
 #if KILN_HAVE_FFMPEG
 #include "kiln/jobs/movie_job.h"
 #endif
+#include "kiln/jobs/reference_scene.h"
 #if KILN_HAVE_SOLVER_IO
 #include "kiln/jobs/solver_render.h"
 #endif
@@ -278,8 +279,14 @@ int main(int argc, char** argv) {
   std::string renderOrder = "C", renderRange, renderLog, renderSymmetric, renderPercentiles, renderBricks, renderSpacing,
               renderImageSize;
   auto* renderCmd = app.add_subcommand("render", "Render a variable of solver output (netCDF WRF/CM1, HDF5) into dumps or an image");
-  renderCmd->add_option("INPUT", render.input, "FILE.nc, or FILE.h5:/group/dataset")->required();
-  renderCmd->add_option("--var", render.variable, "NAME, A+B+C (e.g. QCLOUD+QRAIN+QICE), speed(U,V,W) or wind")->required();
+  renderCmd->add_option("INPUT", render.input, "FILE.nc, or FILE.h5:/group/dataset");
+  renderCmd->add_option("--var", render.variable, "NAME, A+B+C (e.g. QCLOUD+QRAIN+QICE), speed(U,V,W) or wind");
+  kiln::jobs::SceneRenderOptions scene;
+  renderCmd->add_option("--scene", scene.scene, "A reference scene (../shared/bench/scene.json format) instead of INPUT");
+  renderCmd->add_option("--volume", scene.volume, "The scene's volume: a raw file in its layout, or ml / star (analytic)");
+  renderCmd->add_option("--opacity-scale", scene.opacityScale, "Scene opacity factor (the 'thin' variant is 0.05)")
+      ->capture_default_str();
+  renderCmd->add_option("--repeat", scene.repeat, "Render the scene R times; print one JSON line with the best time");
   renderCmd->add_option("--time", render.times, "Time index T, A:B or all (dump number = time index)")->capture_default_str();
   renderCmd->add_option("--views", render.viewsFile, "Views file (TOML); default: one oblique view of the domain");
   renderCmd->add_option("--out", render.dumpRoot, "Dump folder for kiln finish");
@@ -410,7 +417,26 @@ int main(int argc, char** argv) {
                  storm.times);
       return 0;
     }
+    if (renderCmd->parsed() && !scene.scene.empty()) {
+      if (scene.volume.empty()) throw kiln::InvalidArgument("--scene needs --volume FILE.raw (or ml / star)");
+      if (!renderBricks.empty()) scene.bricks = kiln::jobs::parseBrickCounts(renderBricks);
+      scene.threads = render.threads;
+      scene.image = render.image;
+      scene.dumpRoot = render.dumpRoot;
+      if (scene.image.empty() && scene.dumpRoot.empty() && scene.repeat == 0)
+        throw kiln::InvalidArgument("kiln render --scene needs --image FILE, --out DUMPDIR or --repeat R");
+      const kiln::jobs::SceneRenderSummary r = kiln::jobs::renderScene(scene);
+      if (scene.repeat > 0)
+        fmt::print("{{\"tool\": \"kiln\", \"scene\": \"{}\", \"volume\": \"{}\", \"alpha_scale\": {}, \"threads\": {}, "
+                   "\"bricks\": \"{}x{}x{}\", \"runs\": {}, \"best_s\": {:.5f}, \"samples\": {:.0f}, \"samples_taken\": {}}}\n",
+                   scene.scene.string(), scene.volume, scene.opacityScale, scene.threads, scene.bricks[0], scene.bricks[1],
+                   scene.bricks[2], r.runs, r.bestSeconds, r.nominalSamples, r.samplesTaken);
+      if (!scene.image.empty()) fmt::print(stderr, "kiln: image {}\n", scene.image.string());
+      return 0;
+    }
     if (renderCmd->parsed()) {
+      if (render.input.empty() || render.variable.empty())
+        throw kiln::InvalidArgument("kiln render needs INPUT and --var NAME (or --scene SCENE.json --volume FILE)");
 #if KILN_HAVE_MPI
       // Under mpirun every rank reads and renders its own brick.
       struct MpiSession {

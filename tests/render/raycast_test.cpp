@@ -133,6 +133,37 @@ TEST(Raycast, RgbCellsUseOneOpacity) {
   EXPECT_EQ(createRenderer("raycast")->render({solid, headOnView(1.0 / 1024)}).pixels[0].a, 1.0f);
 }
 
+TEST(Raycast, ImageryAsAOneCellSlab) {
+  // A 4x2 RGB map (a legend, terrain) one cell thick, seen from above: each
+  // cell's colour lands on its pixels, opaque.
+  const std::uint8_t map[4 * 2 * 3] = {255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 0,
+                                       0, 255, 255, 255, 0, 255, 128, 128, 128, 255, 255, 255};
+  Brick slab;
+  slab.cells = Rgb8Cells{map, 1.0f};
+  slab.size = {4, 2, 1};
+  slab.ghostWidth = 0;
+  slab.grid = {{0, 0, 0}, {1, 1, 1}};
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {2, 1, 5};
+  v.camera.lookAt = {2, 1, 0};
+  v.camera.up = {0, 1, 0};
+  v.camera.orthoHeight = 2;
+  v.width = 4;
+  v.height = 2;  // a pixel per cell: rays through the cell centres
+  v.step = 0.25;
+  v.opacityUnitLength = 1;
+  const PartialPlane p = createRenderer("raycast")->render({slab, v});
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 4; ++i) {
+      const std::uint8_t* c = map + 3 * (i + 4 * j);
+      const PremultipliedRgba px = p.at(i, 1 - j);  // row 0 at the top: +y is up
+      EXPECT_EQ(px.a, 1.0f) << i << "," << j;
+      EXPECT_NEAR(px.r, c[0] / 255.0f, 1e-6) << i << "," << j;
+      EXPECT_NEAR(px.b, c[2] / 255.0f, 1e-6) << i << "," << j;
+    }
+}
+
 TEST(Raycast, NanCellsAreTransparent) {
   ConstantBrick slab(std::numeric_limits<float>::quiet_NaN());
   const TransferFunction transfer = TransferFunction::ramp(1.0f);

@@ -370,7 +370,8 @@ class RaycastRenderer final : public Renderer {
     const float stopAt = static_cast<float>(view.earlyTermination);
     const MacrocellGrid* empty = classify.macrocells();
 
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    std::uint64_t taken = 0;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
     for (int y = rect.y0; y < rect.y1; ++y) {
       for (int x = rect.x0; x < rect.x1; ++x) {
         const Ray ray = rays.throughPixel(x, y);
@@ -421,6 +422,7 @@ class RaycastRenderer final : public Renderer {
               recheck = k + inside;
             }
             ++k;
+            ++taken;
             PremultipliedRgba sample;
             if (!classify(u, sample)) continue;  // missing data is transparent
             acc = over(acc, sample);
@@ -430,6 +432,7 @@ class RaycastRenderer final : public Renderer {
         partial.at(x, y) = acc;
       }
     }
+    if (request.stats) request.stats->samplesTaken += taken;
   }
 };
 

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <filesystem>
+#include <array>
+#include <cstdint>
 #include <string>
 
 #include "kiln/core/view.h"
@@ -17,6 +19,7 @@ namespace kiln::jobs {
 struct ReferenceScene {
   std::string name;
   int cellsPerSide = 256;
+  std::string dtype = "float32";  // of the raw volume: float32, or uint8 (scaled to the transfer function's [0, 1])
   render::GridFrame grid;       // the volume's cells in world space
   View view;                    // camera, image, step, opacity unit = one cell
   render::TransferFunction transfer = render::TransferFunction::ramp(1);
@@ -28,5 +31,30 @@ ReferenceScene loadReferenceScene(const std::filesystem::path& path, double opac
 
 // "ml" or "star": the scene's analytic volumes. Throws InvalidArgument otherwise.
 ScalarField referenceField(const std::string& name);
+
+// Nominal samples, as the peer renderers count them: the sum over the
+// view's rays of the path length through `box`, divided by the step.
+double nominalSamples(const View& view, const Box3& box);
+
+struct SceneRenderOptions {
+  std::filesystem::path scene;
+  std::string volume;            // a raw file in the scene's layout, or "ml" / "star" (analytic, no file)
+  double opacityScale = 1;
+  int threads = 0;
+  std::array<int, 3> bricks{1, 1, 1};  // render as that many ranks would, then composite
+  std::filesystem::path image;   // finished image
+  std::filesystem::path dumpRoot;  // or/and dumps (dump 0)
+  int repeat = 0;                // > 0: render that many times and time the best
+};
+
+struct SceneRenderSummary {
+  double bestSeconds = 0;        // render of all bricks, best of the repeats
+  double nominalSamples = 0;
+  std::uint64_t samplesTaken = 0;
+  int runs = 0;
+};
+
+// `kiln render --scene SCENE.json --volume FILE.raw`. Throws naming the file and what is wrong.
+SceneRenderSummary renderScene(const SceneRenderOptions& options);
 
 }  // namespace kiln::jobs

@@ -17,11 +17,17 @@
 namespace kiln::render {
 
 // Everything one render call needs: nothing is kept between calls.
+// What a render call did, for benchmarks.
+struct RenderStats {
+  std::uint64_t samplesTaken = 0;  // classified samples (skipped empty space and terminated rays excluded)
+};
+
 struct RenderRequest {
   const Brick& brick;
   const View& view;
-  int threads = 0;          // 0: all threads OpenMP offers; a solver may give fewer
-  std::uint32_t layer = 0;  // shell layer, < layerCount(view)
+  int threads = 0;               // 0: all threads OpenMP offers; a solver may give fewer
+  std::uint32_t layer = 0;       // shell layer, < layerCount(view)
+  RenderStats* stats = nullptr;  // optional: filled in (added to) by the call
 };
 
 class Renderer {
