@@ -225,6 +225,7 @@ int main(int argc, char** argv) {
   demoCmd->add_option("--threads", demo.threads, "Render threads per brick (0: all)")->capture_default_str();
   demoCmd->add_option("--format", formats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
   demoCmd->add_flag("--movie,!--no-movie", demo.movie, "Also encode OUT/star.webm from the images (FFmpeg builds)");
+  demoCmd->add_flag("--gallery", demo.gallery, "Every view kind: lon/lat, polar caps, a cut hemisphere, a stereo pair");
 
   // kiln finish
   kiln::finish::FinishOptions finish;

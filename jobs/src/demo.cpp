@@ -39,6 +39,41 @@ std::vector<View> demoViews(int gridCells, int width, int height) {
   return {oblique, top};
 }
 
+std::vector<View> demoViewGallery(int gridCells, int size) {
+  std::vector<View> views = demoViews(gridCells, size, size);
+  // From the star's centre: the lon/lat band and both polar caps, through the
+  // outer shells only (a near sphere hides the core), the paper's inside-out look.
+  View band = views[0];
+  band.id = 2;
+  band.name = "star-lonlat";
+  band.camera.projection = Projection::LonLat;
+  band.camera.eye = {0, 0, 0};
+  band.camera.lookAt = {1, 0, 0};
+  band.camera.up = {0, 0, 1};
+  band.width = 2 * size;
+  band.height = size / 2;
+  band.sphereClip = {{0, 0, 0}, 0.35, Box3::kInf};
+  View north = band;
+  north.id = 3;
+  north.name = "star-north";
+  north.camera.projection = Projection::NorthPole;
+  north.width = north.height = size / 2;
+  View south = north;
+  south.id = 4;
+  south.name = "star-south";
+  south.camera.projection = Projection::SouthPole;
+  // A hemisphere cut open, and a stereo pair.
+  View cut = views[0];
+  cut.id = 5;
+  cut.name = "star-cut";
+  cut.halfSpaces = {{{0, 1, 0}, {0, 0, 0}}};  // the half facing the camera removed
+  const auto [left, right] = stereoPair(views[0], 0.25, 4.2, 2.5);
+  View l = left, r = right;
+  l.id = 6, r.id = 7;
+  for (View* v : {&band, &north, &south, &cut, &l, &r}) views.push_back(*v);
+  return views;
+}
+
 void renderDemoStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int gridCells, const AxisCuts& cuts,
                     const std::vector<View>& views, int threads) {
   const StarField field{0.4 * static_cast<double>(dumpNumber)};
@@ -70,7 +105,8 @@ DemoSummary runDemo(const DemoOptions& options, const std::function<void(const s
   if (options.dumps < 1) throw InvalidArgument(fmt::format("--dumps {}: expected at least 1", options.dumps));
   AxisCuts cuts;
   for (int a = 0; a < 3; ++a) cuts[a] = evenCuts(options.gridCells, options.bricks[a]);
-  const std::vector<View> views = demoViews(options.gridCells, options.width, options.height);
+  const std::vector<View> views = options.gallery ? demoViewGallery(options.gridCells, options.width)
+                                                  : demoViews(options.gridCells, options.width, options.height);
   for (const View& v : views) validate(v);
 
   DemoSummary summary;

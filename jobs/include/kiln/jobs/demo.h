@@ -28,6 +28,7 @@ struct DemoOptions {
   std::vector<std::string> extensions{"png", "ppm"};
   bool overwrite = true;
   bool movie = true;  // the CLI also encodes OUT/star.webm (FFmpeg builds)
+  bool gallery = false;  // every view kind (demoViewGallery) instead of the two views
 };
 
 struct DemoSummary {
@@ -41,6 +42,11 @@ struct DemoSummary {
 // The demo's views for an image size: an oblique perspective view from
 // outside, and an orthographic view from above. Step half a cell.
 std::vector<View> demoViews(int gridCells, int width, int height);
+
+// Every view kind (for `kiln demo --gallery` and the README): the two above,
+// the lon/lat band and both polar caps from the centre, a cut-open
+// hemisphere and a stereo pair.
+std::vector<View> demoViewGallery(int gridCells, int size);
 
 // Renders every brick of one dump step for every view and writes one dump
 // file per brick under dumpRoot. The star's time is dumpNumber * 0.4.
