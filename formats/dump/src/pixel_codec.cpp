@@ -13,6 +13,7 @@
 #include "kiln/core/half.h"
 
 #if defined(__x86_64__) || defined(__i386__)
+#include <cpuid.h>
 #include <immintrin.h>
 #endif
 
@@ -84,9 +85,24 @@ __attribute__((target("f16c,avx"))) void halvesF16c(const float* in, std::uint16
 }
 #endif
 
+#if defined(__x86_64__) || defined(__i386__)
+// CPUID leaf 1: AVX (ecx 28), F16C (ecx 29), and the OS saving AVX state
+// (OSXSAVE, ecx 27, then XCR0 bits 1-2). Written out because
+// __builtin_cpu_supports("f16c") is GCC-only.
+bool cpuHasF16c() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!__get_cpuid(1, &eax, &ebx, &ecx, &edx)) return false;
+  const bool avx = (ecx >> 28) & 1u, f16c = (ecx >> 29) & 1u, osxsave = (ecx >> 27) & 1u;
+  if (!(avx && f16c && osxsave)) return false;
+  unsigned lo = 0, hi = 0;
+  __asm__("xgetbv" : "=a"(lo), "=d"(hi) : "c"(0));
+  return (lo & 6u) == 6u;
+}
+#endif
+
 void halves(const float* in, std::uint16_t* out, std::size_t n) {
 #if defined(__x86_64__) || defined(__i386__)
-  static const bool f16c = __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx");
+  static const bool f16c = cpuHasF16c();
   if (f16c) return halvesF16c(in, out, n);
 #endif
   for (std::size_t i = 0; i < n; ++i) out[i] = quantize<std::uint16_t, PixelPrecision::F16>(in[i]);
