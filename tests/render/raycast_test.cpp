@@ -262,6 +262,51 @@ TEST(Raycast, LayersSplitTheSamples) {
                          HasSubstr("layer 2"), HasSubstr("has 2 layers"));
 }
 
+TEST(Raycast, RayPacketsMatchTheScalarLoop) {
+  // A 40^3 field with structure, empty space, NaN cells and a shell clip (two
+  // runs per ray): the SIMD packets (where the CPU has them) and the scalar
+  // loop give the same pixels.
+  constexpr int n = 40, a = n + 2;
+  std::vector<float> cells(static_cast<std::size_t>(a) * a * a);
+  for (int k = 0; k < a; ++k)
+    for (int j = 0; j < a; ++j)
+      for (int i = 0; i < a; ++i) {
+        const double r = std::hypot(i - 20.5, j - 19.0, k - 21.0) / 20;
+        float v = r < 1 ? static_cast<float>(0.5 + 0.5 * std::sin(9 * r) * std::cos(0.3 * i)) : 0.0f;
+        if (i == 30 && j == 12) v = std::numeric_limits<float>::quiet_NaN();
+        cells[static_cast<std::size_t>(i + a * (j + a * k))] = v;
+      }
+  const TransferFunction transfer({{0, 0.2f, 0.4f, 1}, {1, 1, 0.8f, 0.1f}}, {{0, 0.0f}, {0.3f, 0.0f}, {1, 0.4f}});
+  Brick brick;
+  brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+  brick.size = {n, n, n};
+  brick.ghostWidth = 1;
+  brick.grid = {{-1, -1, -1}, {2.0 / n, 2.0 / n, 2.0 / n}};
+  for (int variant = 0; variant < 2; ++variant) {
+    View view;
+    view.camera.eye = variant ? Vec3{0.1, -0.2, 0.05} : Vec3{2.1, -2.7, 1.9};
+    view.camera.lookAt = {0.3, 0.4, 0.1};
+    view.camera.verticalFovDegrees = variant ? 100 : 35;
+    view.width = 37;  // not a multiple of the packet width
+    view.height = 29;
+    view.step = 0.45 * 2.0 / n;
+    view.opacityUnitLength = 2.0 / n;
+    if (variant) view.sphereClip = {{0, 0, 0}, 0.3, 0.8};
+    const auto renderer = createRenderer("raycast");
+    const PartialPlane fast = renderer->render({brick, view, 0, 0, nullptr, true});
+    const PartialPlane plain = renderer->render({brick, view, 0, 0, nullptr, false});
+    ASSERT_EQ(fast.pixels.size(), plain.pixels.size());
+    float worst = 0, brightest = 0;
+    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
+      const PremultipliedRgba &p = fast.pixels[i], &q = plain.pixels[i];
+      worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+      brightest = std::max(brightest, q.a);
+    }
+    EXPECT_GT(brightest, 0.3f);
+    EXPECT_LT(worst, 1e-5f) << "variant " << variant;
+  }
+}
+
 TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
   ConstantBrick slab(std::numeric_limits<float>::infinity());
   const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0, 0}}, {{0, 0.0f}, {1, 0.5f}});

@@ -13,11 +13,15 @@
 // half-open box, so each sample is taken by exactly one brick. Values are
 // reconstructed trilinearly from cell centres, reading ghost cells near faces.
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <vector>
 
 #include <omp.h>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 #include "kiln/render/camera.h"
 #include "kiln/render/renderer.h"
@@ -39,6 +43,7 @@ class CorrectedTable {
     entries_.push_back({alpha * c.r, alpha * c.g, alpha * c.b, alpha});
   }
   std::size_t size() const { return entries_.size(); }
+  const float* data() const { return &entries_.front().r; }  // r, g, b, a per entry
   // pos in [0, size - 1]
   PremultipliedRgba at(float pos) const {
     const auto i = static_cast<std::size_t>(pos);
@@ -73,6 +78,11 @@ class TrilinearSampler {
     strideY_ = alloc[0];
     strideZ_ = alloc[0] * alloc[1];
   }
+
+  const T* values() const { return values_; }
+  std::int64_t strideY() const { return strideY_; }
+  std::int64_t strideZ() const { return strideZ_; }
+  std::int64_t cells() const { return strideZ_ * (last_[2] + 1); }
 
   void toLocal(Vec3 p, double (&u)[3]) const {
     for (int a = 0; a < 3; ++a) u[a] = (p[a] - lo_[a]) * invCell_[a] + shift_[a];
@@ -158,7 +168,7 @@ class MacrocellGrid {
   template <class T, class Transparent>
   MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const Transparent& transparent) {
     for (int a = 0; a < 3; ++a) count_[a] = std::max<std::int64_t>(1, (alloc[a] - 1 + kSize - 1) / kSize);
-    empty_.assign(static_cast<std::size_t>(count_[0] * count_[1] * count_[2]), 0);
+    empty_.assign(static_cast<std::size_t>(count_[0] * count_[1] * count_[2]) + 4, 0);
     const std::int64_t sy = alloc[0], sz = alloc[0] * alloc[1];
 #pragma omp parallel for collapse(2) schedule(static)
     for (std::int64_t mz = 0; mz < count_[2]; ++mz)
@@ -175,6 +185,9 @@ class MacrocellGrid {
           empty_[static_cast<std::size_t>(mx + count_[0] * (my + count_[1] * mz))] = lo > hi || transparent(lo, hi);
         }
   }
+
+  const std::uint8_t* flags() const { return empty_.data(); }  // padded: 4-byte gathers stay inside
+  const std::int64_t (&counts() const)[3] { return count_; }
 
   // The block of local position u, and whether it is empty.
   bool emptyAt(const float (&u)[3], std::int64_t (&m)[3]) const {
@@ -223,6 +236,9 @@ class ScalarClassifier {
     });
   }
   const MacrocellGrid* macrocells() const { return &*macrocells_; }
+  const CorrectedTable& table() const { return table_; }
+  float scale() const { return scale_; }
+  float offset() const { return offset_; }
   const TrilinearSampler<T, 1>& sampler() const { return sample_; }
   // False when the sample is missing data (NaN): it is skipped.
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
@@ -327,6 +343,158 @@ bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int6
   return kA <= kB;
 }
 
+// ---- Ray packets (AVX2 + FMA, chosen at run time) ---------------------------
+// Eight neighbouring rays of a row march together, each at its own pace
+// (empty-space jumps differ per lane), for float cells with ghosts. A lane
+// that meets a NaN or infinite cell, or a ray cut in two by a shell, is left
+// to the scalar loop, which gives it the same result.
+
+struct PacketLane {
+  bool active = false;
+  std::int64_t steps = 0;  // samples in the lane's run
+  float u0[3]{}, du[3]{};
+};
+
+struct PacketContext {
+  const float* values;
+  int strideY, strideZ;
+  const float* table;  // premultiplied r, g, b, a per entry
+  int tableLast;
+  float scale, offset;
+  const std::uint8_t* empty;  // may be null
+  int blocks[3];
+  float stopAt;
+};
+
+bool cpuHasAvx2() {
+#if defined(__x86_64__) || defined(__i386__)
+  static const bool avx2 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && std::getenv("KILN_SCALAR") == nullptr;
+  }();
+  return avx2;
+#else
+  return false;
+#endif
+}
+
+#if defined(__x86_64__) || defined(__i386__)
+#define KILN_AVX2 __attribute__((target("avx2,fma"), always_inline)) inline
+KILN_AVX2 __m256i blockOf(__m256i i, int n) {
+  return _mm256_min_epi32(_mm256_max_epi32(_mm256_srai_epi32(i, 3), _mm256_setzero_si256()), _mm256_set1_epi32(n - 1));
+}
+// Steps until u leaves [8 blk, 8 blk + 8) along one axis (1e9 when d = 0).
+KILN_AVX2 __m256 stepsToFace(__m256 u, __m256 d, __m256i blk) {
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 lo = _mm256_cvtepi32_ps(_mm256_slli_epi32(blk, 3));
+  const __m256 hi = _mm256_add_ps(lo, _mm256_set1_ps(8.0f));
+  const __m256 up = _mm256_div_ps(_mm256_sub_ps(hi, u), d), down = _mm256_div_ps(_mm256_sub_ps(u, lo), _mm256_sub_ps(zero, d));
+  const __m256 gt = _mm256_cmp_ps(d, zero, _CMP_GT_OQ), lt = _mm256_cmp_ps(d, zero, _CMP_LT_OQ);
+  return _mm256_blendv_ps(_mm256_blendv_ps(_mm256_set1_ps(1e9f), down, lt), up, gt);
+}
+KILN_AVX2 __m256 lerp8(__m256 p, __m256 q, __m256 w) { return _mm256_fmadd_ps(w, _mm256_sub_ps(q, p), p); }
+KILN_AVX2 __m256 gather8(const float* base, __m256i index, __m256 mask) {
+  return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, index, mask, 4);
+}
+
+// Returns a bit per lane that must be redone by the scalar loop.
+__attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c, const PacketLane (&lanes)[8],
+                                                         PremultipliedRgba (&out)[8], std::uint64_t& taken) {
+  alignas(32) float u0[3][8], du[3][8];
+  alignas(32) int steps[8], live[8];
+  for (int l = 0; l < 8; ++l) {
+    for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
+    steps[l] = lanes[l].active ? static_cast<int>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
+    live[l] = lanes[l].active ? -1 : 0;
+  }
+  const __m256 ux0 = _mm256_load_ps(u0[0]), uy0 = _mm256_load_ps(u0[1]), uz0 = _mm256_load_ps(u0[2]);
+  const __m256 dux = _mm256_load_ps(du[0]), duy = _mm256_load_ps(du[1]), duz = _mm256_load_ps(du[2]);
+  const __m256i len = _mm256_load_si256(reinterpret_cast<const __m256i*>(steps));
+  __m256i j = _mm256_setzero_si256();
+  __m256 r = _mm256_setzero_ps(), g = r, b = r, a = r;
+  const __m256 one = _mm256_set1_ps(1.0f), stop = _mm256_set1_ps(c.stopAt);
+  const __m256i sy = _mm256_set1_epi32(c.strideY), sz = _mm256_set1_epi32(c.strideZ);
+  const __m256 scale = _mm256_set1_ps(c.scale), offset = _mm256_set1_ps(c.offset);
+  const __m256 tableLast = _mm256_set1_ps(static_cast<float>(c.tableLast));
+  __m256i redo = _mm256_setzero_si256();
+  __m256i running = _mm256_load_si256(reinterpret_cast<const __m256i*>(live));
+  std::uint64_t count = 0;
+  for (;;) {
+    // A lane runs while it has samples left, is not opaque and needs no redo.
+    running = _mm256_and_si256(running, _mm256_cmpgt_epi32(len, j));
+    running = _mm256_andnot_si256(_mm256_castps_si256(_mm256_cmp_ps(a, stop, _CMP_GE_OQ)), running);
+    running = _mm256_andnot_si256(redo, running);
+    if (_mm256_testz_si256(running, running)) break;
+    const __m256 jf = _mm256_cvtepi32_ps(j);
+    const __m256 ux = _mm256_fmadd_ps(jf, dux, ux0), uy = _mm256_fmadd_ps(jf, duy, uy0), uz = _mm256_fmadd_ps(jf, duz, uz0);
+    const __m256 fx = _mm256_floor_ps(ux), fy = _mm256_floor_ps(uy), fz = _mm256_floor_ps(uz);
+    const __m256i ix = _mm256_cvttps_epi32(fx), iy = _mm256_cvttps_epi32(fy), iz = _mm256_cvttps_epi32(fz);
+    __m256i sampling = running;
+    if (c.empty) {
+      // The lane's 8^3 block; empty ones are jumped over, lane by lane.
+      const __m256i zero = _mm256_setzero_si256();
+      const __m256i bx = blockOf(ix, c.blocks[0]), by = blockOf(iy, c.blocks[1]), bz = blockOf(iz, c.blocks[2]);
+      const __m256i flat = _mm256_add_epi32(
+          bx, _mm256_mullo_epi32(_mm256_set1_epi32(c.blocks[0]),
+                                 _mm256_add_epi32(by, _mm256_mullo_epi32(_mm256_set1_epi32(c.blocks[1]), bz))));
+      const __m256i flags = _mm256_and_si256(
+          _mm256_mask_i32gather_epi32(zero, reinterpret_cast<const int*>(c.empty), _mm256_and_si256(flat, running), running, 1),
+          _mm256_set1_epi32(0xff));
+      const __m256i skipping = _mm256_and_si256(running, _mm256_cmpgt_epi32(flags, zero));
+      if (!_mm256_testz_si256(skipping, skipping)) {
+        // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
+        __m256 n = _mm256_min_ps(_mm256_min_ps(stepsToFace(ux, dux, bx), stepsToFace(uy, duy, by)), stepsToFace(uz, duz, bz));
+        n = _mm256_max_ps(_mm256_ceil_ps(_mm256_sub_ps(_mm256_min_ps(n, _mm256_set1_ps(1e9f)), _mm256_set1_ps(1e-3f))), one);
+        j = _mm256_add_epi32(j, _mm256_and_si256(skipping, _mm256_cvttps_epi32(n)));
+        sampling = _mm256_andnot_si256(skipping, running);
+        if (_mm256_testz_si256(sampling, sampling)) continue;
+      }
+    }
+    // Trilinear from eight gathers (ghost cells make every index valid).
+    const __m256 wx = _mm256_sub_ps(ux, fx), wy = _mm256_sub_ps(uy, fy), wz = _mm256_sub_ps(uz, fz);
+    const __m256i base = _mm256_and_si256(
+        sampling, _mm256_add_epi32(ix, _mm256_add_epi32(_mm256_mullo_epi32(iy, sy), _mm256_mullo_epi32(iz, sz))));
+    const __m256 mask = _mm256_castsi256_ps(sampling), zerof = _mm256_setzero_ps();
+    const __m256i o1 = _mm256_set1_epi32(1), oyz = _mm256_add_epi32(sy, sz);
+    const __m256 c000 = gather8(c.values, base, mask), c100 = gather8(c.values, _mm256_add_epi32(base, o1), mask);
+    const __m256 c010 = gather8(c.values, _mm256_add_epi32(base, sy), mask);
+    const __m256 c110 = gather8(c.values, _mm256_add_epi32(base, _mm256_add_epi32(sy, o1)), mask);
+    const __m256 c001 = gather8(c.values, _mm256_add_epi32(base, sz), mask);
+    const __m256 c101 = gather8(c.values, _mm256_add_epi32(base, _mm256_add_epi32(sz, o1)), mask);
+    const __m256 c011 = gather8(c.values, _mm256_add_epi32(base, oyz), mask);
+    const __m256 c111 = gather8(c.values, _mm256_add_epi32(base, _mm256_add_epi32(oyz, o1)), mask);
+    const __m256 value = lerp8(lerp8(lerp8(c000, c100, wx), lerp8(c010, c110, wx), wy),
+                               lerp8(lerp8(c001, c101, wx), lerp8(c011, c111, wx), wy), wz);
+    // Non-finite values go to the scalar loop (its careful path).
+    const __m256 finite = _mm256_cmp_ps(_mm256_sub_ps(value, value), zerof, _CMP_EQ_OQ);
+    redo = _mm256_or_si256(redo, _mm256_andnot_si256(_mm256_castps_si256(finite), sampling));
+    sampling = _mm256_and_si256(sampling, _mm256_castps_si256(finite));
+    // Classify: interpolate the premultiplied, step-corrected table.
+    const __m256 pos = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(value, scale, offset), zerof), tableLast);
+    const __m256i t0 = _mm256_and_si256(sampling, _mm256_cvttps_epi32(pos));
+    const __m256 tw = _mm256_sub_ps(pos, _mm256_cvtepi32_ps(t0));
+    const __m256i t1 = _mm256_and_si256(sampling, _mm256_min_epi32(_mm256_add_epi32(t0, o1), _mm256_cvttps_epi32(tableLast)));
+    const __m256 smask = _mm256_castsi256_ps(sampling);
+    const __m256i e0 = _mm256_slli_epi32(t0, 2), e1 = _mm256_slli_epi32(t1, 2);
+    const __m256 sr = lerp8(gather8(c.table, e0, smask), gather8(c.table, e1, smask), tw);
+    const __m256 sg = lerp8(gather8(c.table + 1, e0, smask), gather8(c.table + 1, e1, smask), tw);
+    const __m256 sb = lerp8(gather8(c.table + 2, e0, smask), gather8(c.table + 2, e1, smask), tw);
+    const __m256 sa = lerp8(gather8(c.table + 3, e0, smask), gather8(c.table + 3, e1, smask), tw);
+    const __m256 transmit = _mm256_and_ps(smask, _mm256_sub_ps(one, a));
+    r = _mm256_fmadd_ps(transmit, sr, r), g = _mm256_fmadd_ps(transmit, sg, g);
+    b = _mm256_fmadd_ps(transmit, sb, b), a = _mm256_fmadd_ps(transmit, sa, a);
+    j = _mm256_sub_epi32(j, sampling);  // sampling lanes hold -1: one step on
+    count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(smask))));
+  }
+  alignas(32) float rr[8], gg[8], bb[8], aa[8];
+  _mm256_store_ps(rr, r), _mm256_store_ps(gg, g), _mm256_store_ps(bb, b), _mm256_store_ps(aa, a);
+  for (int l = 0; l < 8; ++l) out[l] = {rr[l], gg[l], bb[l], aa[l]};
+  taken += count;
+  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(redo)));
+}
+#undef KILN_AVX2
+#endif
+
 class RaycastRenderer final : public Renderer {
  public:
   std::string_view name() const override { return "raycast"; }
@@ -370,66 +538,131 @@ class RaycastRenderer final : public Renderer {
     const float stopAt = static_cast<float>(view.earlyTermination);
     const MacrocellGrid* empty = classify.macrocells();
 
+    // A ray's plan: its runs of owned, unclipped lattice samples (at most
+    // two; a shell can cut a ray in two) and its start in local coordinates.
+    struct Plan {
+      int pieces = 0;
+      std::int64_t kA[2], kB[2];
+      float u0[2][3], du[3];
+    };
+    const auto planRay = [&](int x, int y, Plan& plan) {
+      plan.pieces = 0;
+      const Ray ray = rays.throughPixel(x, y);
+      double tEnter, tExit;
+      if (!intersect(ray, owned, tEnter, tExit)) return;
+      // Which lattice samples t = k * step this brick owns: the exact
+      // half-open test on the bit-identical position, at both ends of the
+      // range (a straight ray meets a box in one contiguous run of k).
+      const auto owns = [&](std::int64_t k) {
+        return owned.contains(ray.origin + (static_cast<double>(k) * view.step) * ray.direction);
+      };
+      auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / view.step)) - 1;
+      auto kLast = static_cast<std::int64_t>(std::floor(tExit / view.step)) + 1;
+      while (kFirst <= kLast && !owns(kFirst)) ++kFirst;
+      while (kLast >= kFirst && !owns(kLast)) --kLast;
+      if (kFirst > kLast) return;
+      double c0[2], c1[2];
+      const int pieces = clipIntervals(ray, view, request.layer, c0, c1);
+      double stepLocal[3];
+      classify.sampler().localStep(ray.direction, view.step, stepLocal);
+      for (int a = 0; a < 3; ++a) plan.du[a] = static_cast<float>(stepLocal[a]);
+      for (int piece = 0; piece < pieces; ++piece) {
+        std::int64_t kA, kB;
+        if (!latticeRange(c0[piece], c1[piece], view.step, kA, kB)) continue;
+        kA = std::max(kA, kFirst), kB = std::min(kB, kLast);
+        if (kA > kB) continue;
+        // Inside a run, rays step through local coordinates (float is plenty:
+        // positions drift by ~1e-5 cells over a thousand steps, and ownership
+        // and clipping were settled here in double).
+        double start[3];
+        classify.sampler().toLocal(ray.origin + (static_cast<double>(kA) * view.step) * ray.direction, start);
+        const int n = plan.pieces++;
+        plan.kA[n] = kA, plan.kB[n] = kB;
+        for (int a = 0; a < 3; ++a) plan.u0[n][a] = static_cast<float>(start[a]);
+      }
+    };
+    const auto marchScalar = [&](const Plan& plan, std::uint64_t& taken) {
+      PremultipliedRgba acc;
+      const float(&du)[3] = plan.du;
+      for (int piece = 0; piece < plan.pieces && acc.a < stopAt; ++piece) {
+        const std::int64_t kA = plan.kA[piece], kB = plan.kB[piece];
+        const float(&u0)[3] = plan.u0[piece];
+        float u[3];
+        std::int64_t block[3];
+        std::int64_t recheck = kA;  // blocks are looked up only when the ray may have left one
+        for (std::int64_t k = kA; k <= kB;) {
+          const auto i = static_cast<float>(k - kA);
+          u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
+          if (empty && k >= recheck) {
+            const bool skip = empty->emptyAt(u, block);
+            const std::int64_t inside = empty->stepsInside(u, du, block);
+            if (skip) {
+              k += inside;
+              continue;
+            }
+            recheck = k + inside;
+          }
+          ++k;
+          ++taken;
+          PremultipliedRgba sample;
+          if (!classify(u, sample)) continue;  // missing data is transparent
+          acc = over(acc, sample);
+          if (acc.a >= stopAt) break;
+        }
+      }
+      return acc;
+    };
+
+    // Float cells with ghosts go eight rays at a time on AVX2 machines.
+    bool packets = false;
+    PacketContext context{};
+    if constexpr (std::is_same_v<Classifier, ScalarClassifier<float>>) {
+      const auto& sampler = classify.sampler();
+      packets = request.packets && cpuHasAvx2() && request.brick.ghostWidth >= 1 && sampler.cells() < (std::int64_t{1} << 31) &&
+                classify.table().size() < (1u << 28);
+      if (packets) {
+        context.values = sampler.values();
+        context.strideY = static_cast<int>(sampler.strideY());
+        context.strideZ = static_cast<int>(sampler.strideZ());
+        context.table = classify.table().data();
+        context.tableLast = static_cast<int>(classify.table().size() - 1);
+        context.scale = classify.scale();
+        context.offset = classify.offset();
+        context.empty = empty ? empty->flags() : nullptr;
+        for (int a = 0; a < 3; ++a) context.blocks[a] = empty ? static_cast<int>(empty->counts()[a]) : 1;
+        context.stopAt = stopAt;
+      }
+    }
+
     std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
     for (int y = rect.y0; y < rect.y1; ++y) {
-      for (int x = rect.x0; x < rect.x1; ++x) {
-        const Ray ray = rays.throughPixel(x, y);
-        double tEnter, tExit;
-        if (!intersect(ray, owned, tEnter, tExit)) continue;
-        // Which lattice samples t = k * step this brick owns: the exact
-        // half-open test on the bit-identical position, at both ends of the
-        // range (a straight ray meets a box in one contiguous run of k).
-        const auto owns = [&](std::int64_t k) {
-          return owned.contains(ray.origin + (static_cast<double>(k) * view.step) * ray.direction);
-        };
-        auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / view.step)) - 1;
-        auto kLast = static_cast<std::int64_t>(std::floor(tExit / view.step)) + 1;
-        while (kFirst <= kLast && !owns(kFirst)) ++kFirst;
-        while (kLast >= kFirst && !owns(kLast)) --kLast;
-        if (kFirst > kLast) continue;
-        double c0[2], c1[2];
-        const int pieces = clipIntervals(ray, view, request.layer, c0, c1);
-        double stepLocal[3];
-        classify.sampler().localStep(ray.direction, view.step, stepLocal);
-        const float du[3] = {static_cast<float>(stepLocal[0]), static_cast<float>(stepLocal[1]),
-                             static_cast<float>(stepLocal[2])};
-        PremultipliedRgba acc;
-        for (int piece = 0; piece < pieces && acc.a < stopAt; ++piece) {
-          std::int64_t kA, kB;
-          if (!latticeRange(c0[piece], c1[piece], view.step, kA, kB)) continue;
-          kA = std::max(kA, kFirst), kB = std::min(kB, kLast);
-          if (kA > kB) continue;
-          // Inside the run, step through local coordinates (float is plenty:
-          // positions drift by ~1e-5 cells over a thousand steps, and
-          // ownership and clipping were settled above in double).
-          double start[3];
-          classify.sampler().toLocal(ray.origin + (static_cast<double>(kA) * view.step) * ray.direction, start);
-          const float u0[3] = {static_cast<float>(start[0]), static_cast<float>(start[1]), static_cast<float>(start[2])};
-          float u[3];
-          std::int64_t block[3];
-          std::int64_t recheck = kA;  // blocks are looked up only when the ray may have left one
-          for (std::int64_t k = kA; k <= kB;) {
-            const auto i = static_cast<float>(k - kA);
-            u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
-            if (empty && k >= recheck) {
-              const bool skip = empty->emptyAt(u, block);
-              const std::int64_t inside = empty->stepsInside(u, du, block);
-              if (skip) {
-                k += inside;
-                continue;
-              }
-              recheck = k + inside;
-            }
-            ++k;
-            ++taken;
-            PremultipliedRgba sample;
-            if (!classify(u, sample)) continue;  // missing data is transparent
-            acc = over(acc, sample);
-            if (acc.a >= stopAt) break;
+      Plan plan[8];
+      for (int x0 = rect.x0; x0 < rect.x1; x0 += packets ? 8 : 1) {
+        if (!packets) {
+          planRay(x0, y, plan[0]);
+          partial.at(x0, y) = marchScalar(plan[0], taken);
+          continue;
+        }
+#if defined(__x86_64__) || defined(__i386__)
+        PacketLane lanes[8];
+        unsigned scalar = 0;
+        for (int l = 0; l < 8 && x0 + l < rect.x1; ++l) {
+          planRay(x0 + l, y, plan[l]);
+          if (plan[l].pieces == 1) {
+            lanes[l] = {true, plan[l].kB[0] - plan[l].kA[0] + 1, {plan[l].u0[0][0], plan[l].u0[0][1], plan[l].u0[0][2]},
+                        {plan[l].du[0], plan[l].du[1], plan[l].du[2]}};
+          } else if (plan[l].pieces == 2) {
+            scalar |= 1u << l;
           }
         }
-        partial.at(x, y) = acc;
+        PremultipliedRgba out[8];
+        scalar |= marchPacket(context, lanes, out, taken);
+        for (int l = 0; l < 8 && x0 + l < rect.x1; ++l) {
+          if (scalar & (1u << l)) out[l] = marchScalar(plan[l], taken);
+          if (plan[l].pieces > 0) partial.at(x0 + l, y) = out[l];
+        }
+#endif
       }
     }
     if (request.stats) request.stats->samplesTaken += taken;

@@ -28,6 +28,7 @@ struct RenderRequest {
   int threads = 0;               // 0: all threads OpenMP offers; a solver may give fewer
   std::uint32_t layer = 0;       // shell layer, < layerCount(view)
   RenderStats* stats = nullptr;  // optional: filled in (added to) by the call
+  bool packets = true;           // SIMD ray packets where the CPU has them (false: the scalar loop)
 };
 
 class Renderer {
