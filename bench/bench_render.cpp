@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <omp.h>
 
@@ -56,17 +57,27 @@ int main(int argc, char** argv) {
     }
     const double nominal = jobs::nominalSamples(scene.view, {{-1, -1, -1}, {1, 1, 1}});
     const auto renderer = render::createRenderer("raycast");
-    for (int threads : {1, omp_get_max_threads()}) {
-      double best = 1e30;
-      for (int r = 0; r < repeat; ++r) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const PartialPlane p = renderer->render({brick.brick, scene.view, threads});
-        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        if (p.pixels.empty()) return 1;
+    // The same volume as 1-byte cells scaled to a 256-entry table (Srend's cells).
+    std::vector<std::uint8_t> bytes(brick.cells.size());
+    for (std::size_t i = 0; i < bytes.size(); ++i)
+      bytes[i] = static_cast<std::uint8_t>(std::clamp(brick.cells[i], 0.0f, 1.0f) * 255.0f + 0.5f);
+    const render::ColorTable table = render::bakeColorTable(scene.transfer);
+    render::Brick byteBrick = brick.brick;
+    byteBrick.cells = render::ScaledByteCells{bytes.data(), &table};
+    for (const char* cells : {"float32", "uint8"}) {
+      const render::Brick& b = std::string(cells) == "uint8" ? byteBrick : brick.brick;
+      for (int threads : {1, omp_get_max_threads()}) {
+        double best = 1e30;
+        for (int r = 0; r < repeat; ++r) {
+          const auto t0 = std::chrono::steady_clock::now();
+          const PartialPlane p = renderer->render({b, scene.view, threads});
+          best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+          if (p.pixels.empty()) return 1;
+        }
+        std::printf("{\"tool\": \"kiln\", \"field\": \"%s\", \"cells\": \"%s\", \"alpha_scale\": %g, \"threads\": %d, "
+                    "\"best_s\": %.4f, \"samples\": %.0f, \"msamples_per_s_per_core\": %.1f}\n",
+                    volume.c_str(), cells, opacity, threads, best, nominal, nominal / best / threads * 1e-6);
       }
-      std::printf("{\"tool\": \"kiln\", \"field\": \"%s\", \"alpha_scale\": %g, \"threads\": %d, \"best_s\": %.4f, "
-                  "\"samples\": %.0f, \"msamples_per_s_per_core\": %.1f}\n",
-                  volume.c_str(), opacity, threads, best, nominal, nominal / best / threads * 1e-6);
     }
   }
   return 0;

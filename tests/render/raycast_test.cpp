@@ -264,8 +264,8 @@ TEST(Raycast, LayersSplitTheSamples) {
 
 TEST(Raycast, RayPacketsMatchTheScalarLoop) {
   // A 40^3 field with structure, empty space, NaN cells and a shell clip (two
-  // runs per ray): the SIMD packets (where the CPU has them) and the scalar
-  // loop give the same pixels.
+  // runs per ray), as float and as 1-byte cells: the SIMD packets (where the
+  // CPU has them) and the scalar loop give the same pixels.
   constexpr int n = 40, a = n + 2;
   std::vector<float> cells(static_cast<std::size_t>(a) * a * a);
   for (int k = 0; k < a; ++k)
@@ -277,21 +277,25 @@ TEST(Raycast, RayPacketsMatchTheScalarLoop) {
         cells[static_cast<std::size_t>(i + a * (j + a * k))] = v;
       }
   const TransferFunction transfer({{0, 0.2f, 0.4f, 1}, {1, 1, 0.8f, 0.1f}}, {{0, 0.0f}, {0.3f, 0.0f}, {1, 0.4f}});
+  std::vector<std::uint8_t> bytes(cells.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) bytes[i] = std::isnan(cells[i]) ? 0 : static_cast<std::uint8_t>(cells[i] * 255);
+  const ColorTable table = bakeColorTable(transfer);
   Brick brick;
-  brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
   brick.size = {n, n, n};
   brick.ghostWidth = 1;
   brick.grid = {{-1, -1, -1}, {2.0 / n, 2.0 / n, 2.0 / n}};
-  for (int variant = 0; variant < 2; ++variant) {
+  for (int variant = 0; variant < 4; ++variant) {
+    if (variant < 2) brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+    else brick.cells = ScaledByteCells{bytes.data(), &table};
     View view;
-    view.camera.eye = variant ? Vec3{0.1, -0.2, 0.05} : Vec3{2.1, -2.7, 1.9};
+    view.camera.eye = variant % 2 ? Vec3{0.1, -0.2, 0.05} : Vec3{2.1, -2.7, 1.9};
     view.camera.lookAt = {0.3, 0.4, 0.1};
-    view.camera.verticalFovDegrees = variant ? 100 : 35;
+    view.camera.verticalFovDegrees = variant % 2 ? 100 : 35;
     view.width = 37;  // not a multiple of the packet width
     view.height = 29;
     view.step = 0.45 * 2.0 / n;
     view.opacityUnitLength = 2.0 / n;
-    if (variant) view.sphereClip = {{0, 0, 0}, 0.3, 0.8};
+    if (variant % 2) view.sphereClip = {{0, 0, 0}, 0.3, 0.8};
     const auto renderer = createRenderer("raycast");
     const PartialPlane fast = renderer->render({brick, view, 0, 0, nullptr, true});
     const PartialPlane plain = renderer->render({brick, view, 0, 0, nullptr, false});
@@ -303,7 +307,7 @@ TEST(Raycast, RayPacketsMatchTheScalarLoop) {
       brightest = std::max(brightest, q.a);
     }
     EXPECT_GT(brightest, 0.3f);
-    EXPECT_LT(worst, 1e-5f) << "variant " << variant;
+    EXPECT_LT(worst, 2e-4f) << "variant " << variant;  // FMA rounding can move a sample to the next table entry
   }
 }
 

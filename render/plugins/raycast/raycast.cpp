@@ -42,16 +42,24 @@ class CorrectedTable {
     const float alpha = correctedAlpha(c.a, exponent);
     entries_.push_back({alpha * c.r, alpha * c.g, alpha * c.b, alpha});
   }
+  // `factor` entries per entry, linearly interpolated: a nearest lookup in
+  // the result is within 1/(2 factor) of an entry step of the interpolation.
+  CorrectedTable refined(int factor) const {
+    CorrectedTable fine;
+    for (std::size_t i = 0; i + 1 < entries_.size(); ++i)
+      for (int s = 0; s < factor; ++s) {
+        const float w = static_cast<float>(s) / static_cast<float>(factor);
+        const PremultipliedRgba &p = entries_[i], &q = entries_[i + 1];
+        fine.entries_.push_back({p.r + w * (q.r - p.r), p.g + w * (q.g - p.g), p.b + w * (q.b - p.b), p.a + w * (q.a - p.a)});
+      }
+    fine.entries_.push_back(entries_.back());
+    return fine;
+  }
   std::size_t size() const { return entries_.size(); }
   const float* data() const { return &entries_.front().r; }  // r, g, b, a per entry
-  // pos in [0, size - 1]
-  PremultipliedRgba at(float pos) const {
-    const auto i = static_cast<std::size_t>(pos);
-    const std::size_t j = std::min(i + 1, entries_.size() - 1);
-    const float w = pos - static_cast<float>(i);
-    const PremultipliedRgba &p = entries_[i], &q = entries_[j];
-    return {p.r + w * (q.r - p.r), p.g + w * (q.g - p.g), p.b + w * (q.b - p.b), p.a + w * (q.a - p.a)};
-  }
+  // The entry nearest to pos in [0, size - 1]: one load per channel (the
+  // tables are fine enough that interpolating between entries buys nothing).
+  const PremultipliedRgba& at(float pos) const { return entries_[static_cast<std::size_t>(pos + 0.5f)]; }
 
  private:
   std::vector<PremultipliedRgba> entries_;
@@ -356,7 +364,8 @@ struct PacketLane {
 };
 
 struct PacketContext {
-  const float* values;
+  const void* values;      // float or std::uint8_t cells
+  int lastReadable;        // 1-byte cells: the last index a 4-byte gather may start at
   int strideY, strideZ;
   const float* table;  // premultiplied r, g, b, a per entry
   int tableLast;
@@ -396,8 +405,34 @@ KILN_AVX2 __m256 lerp8(__m256 p, __m256 q, __m256 w) { return _mm256_fmadd_ps(w,
 KILN_AVX2 __m256 gather8(const float* base, __m256i index, __m256 mask) {
   return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, index, mask, 4);
 }
+// Cells as floats: float cells directly; 1-byte cells through 4-byte gathers
+// that never read past the array (the last ones read earlier and shift).
+template <bool Bytes>
+KILN_AVX2 __m256 cells8(const PacketContext& c, __m256i index, __m256 mask) {
+  if constexpr (Bytes) {
+    const __m256i past = _mm256_max_epi32(_mm256_sub_epi32(index, _mm256_set1_epi32(c.lastReadable)), _mm256_setzero_si256());
+    const __m256i word = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), static_cast<const int*>(c.values),
+                                                     _mm256_sub_epi32(index, past), _mm256_castps_si256(mask), 1);
+    return _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srlv_epi32(word, _mm256_slli_epi32(past, 3)), _mm256_set1_epi32(0xff)));
+  } else {
+    return gather8(static_cast<const float*>(c.values), index, mask);
+  }
+}
+
+// 1-byte cells at index and index + 1 from one 4-byte gather (never past the array).
+KILN_AVX2 void cellPair(const PacketContext& c, __m256i index, __m256 mask, __m256& first, __m256& second) {
+  const __m256i past = _mm256_max_epi32(_mm256_sub_epi32(index, _mm256_set1_epi32(c.lastReadable)), _mm256_setzero_si256());
+  const __m256i word = _mm256_srlv_epi32(
+      _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), static_cast<const int*>(c.values), _mm256_sub_epi32(index, past),
+                                  _mm256_castps_si256(mask), 1),
+      _mm256_slli_epi32(past, 3));
+  const __m256i byte = _mm256_set1_epi32(0xff);
+  first = _mm256_cvtepi32_ps(_mm256_and_si256(word, byte));
+  second = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(word, 8), byte));
+}
 
 // Returns a bit per lane that must be redone by the scalar loop.
+template <bool Bytes>
 __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c, const PacketLane (&lanes)[8],
                                                          PremultipliedRgba (&out)[8], std::uint64_t& taken) {
   alignas(32) float u0[3][8], du[3][8];
@@ -456,13 +491,22 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
         sampling, _mm256_add_epi32(ix, _mm256_add_epi32(_mm256_mullo_epi32(iy, sy), _mm256_mullo_epi32(iz, sz))));
     const __m256 mask = _mm256_castsi256_ps(sampling), zerof = _mm256_setzero_ps();
     const __m256i o1 = _mm256_set1_epi32(1), oyz = _mm256_add_epi32(sy, sz);
-    const __m256 c000 = gather8(c.values, base, mask), c100 = gather8(c.values, _mm256_add_epi32(base, o1), mask);
-    const __m256 c010 = gather8(c.values, _mm256_add_epi32(base, sy), mask);
-    const __m256 c110 = gather8(c.values, _mm256_add_epi32(base, _mm256_add_epi32(sy, o1)), mask);
-    const __m256 c001 = gather8(c.values, _mm256_add_epi32(base, sz), mask);
-    const __m256 c101 = gather8(c.values, _mm256_add_epi32(base, _mm256_add_epi32(sz, o1)), mask);
-    const __m256 c011 = gather8(c.values, _mm256_add_epi32(base, oyz), mask);
-    const __m256 c111 = gather8(c.values, _mm256_add_epi32(base, _mm256_add_epi32(oyz, o1)), mask);
+    __m256 c000, c100, c010, c110, c001, c101, c011, c111;
+    if constexpr (Bytes) {
+      // A 4-byte gather brings both x-neighbours of a row: 4 gathers, not 8.
+      cellPair(c, base, mask, c000, c100);
+      cellPair(c, _mm256_add_epi32(base, sy), mask, c010, c110);
+      cellPair(c, _mm256_add_epi32(base, sz), mask, c001, c101);
+      cellPair(c, _mm256_add_epi32(base, oyz), mask, c011, c111);
+    } else {
+      c000 = cells8<Bytes>(c, base, mask), c100 = cells8<Bytes>(c, _mm256_add_epi32(base, o1), mask);
+      c010 = cells8<Bytes>(c, _mm256_add_epi32(base, sy), mask);
+      c110 = cells8<Bytes>(c, _mm256_add_epi32(base, _mm256_add_epi32(sy, o1)), mask);
+      c001 = cells8<Bytes>(c, _mm256_add_epi32(base, sz), mask);
+      c101 = cells8<Bytes>(c, _mm256_add_epi32(base, _mm256_add_epi32(sz, o1)), mask);
+      c011 = cells8<Bytes>(c, _mm256_add_epi32(base, oyz), mask);
+      c111 = cells8<Bytes>(c, _mm256_add_epi32(base, _mm256_add_epi32(oyz, o1)), mask);
+    }
     const __m256 value = lerp8(lerp8(lerp8(c000, c100, wx), lerp8(c010, c110, wx), wy),
                                lerp8(lerp8(c001, c101, wx), lerp8(c011, c111, wx), wy), wz);
     // Non-finite values go to the scalar loop (its careful path).
@@ -471,15 +515,11 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     sampling = _mm256_and_si256(sampling, _mm256_castps_si256(finite));
     // Classify: interpolate the premultiplied, step-corrected table.
     const __m256 pos = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(value, scale, offset), zerof), tableLast);
-    const __m256i t0 = _mm256_and_si256(sampling, _mm256_cvttps_epi32(pos));
-    const __m256 tw = _mm256_sub_ps(pos, _mm256_cvtepi32_ps(t0));
-    const __m256i t1 = _mm256_and_si256(sampling, _mm256_min_epi32(_mm256_add_epi32(t0, o1), _mm256_cvttps_epi32(tableLast)));
+    const __m256i t0 = _mm256_and_si256(sampling, _mm256_cvttps_epi32(_mm256_add_ps(pos, _mm256_set1_ps(0.5f))));
     const __m256 smask = _mm256_castsi256_ps(sampling);
-    const __m256i e0 = _mm256_slli_epi32(t0, 2), e1 = _mm256_slli_epi32(t1, 2);
-    const __m256 sr = lerp8(gather8(c.table, e0, smask), gather8(c.table, e1, smask), tw);
-    const __m256 sg = lerp8(gather8(c.table + 1, e0, smask), gather8(c.table + 1, e1, smask), tw);
-    const __m256 sb = lerp8(gather8(c.table + 2, e0, smask), gather8(c.table + 2, e1, smask), tw);
-    const __m256 sa = lerp8(gather8(c.table + 3, e0, smask), gather8(c.table + 3, e1, smask), tw);
+    const __m256i e0 = _mm256_slli_epi32(t0, 2);
+    const __m256 sr = gather8(c.table, e0, smask), sg = gather8(c.table + 1, e0, smask);
+    const __m256 sb = gather8(c.table + 2, e0, smask), sa = gather8(c.table + 3, e0, smask);
     const __m256 transmit = _mm256_and_ps(smask, _mm256_sub_ps(one, a));
     r = _mm256_fmadd_ps(transmit, sr, r), g = _mm256_fmadd_ps(transmit, sg, g);
     b = _mm256_fmadd_ps(transmit, sb, b), a = _mm256_fmadd_ps(transmit, sa, a);
@@ -509,10 +549,10 @@ class RaycastRenderer final : public Renderer {
           if constexpr (std::is_same_v<T, ScaledByteCells>) {
             CorrectedTable table;
             for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent);
-            castRays(request, ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, std::move(table)),
+            castRays(request, ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8)),
                      partial);
           } else if constexpr (std::is_same_v<T, Float32Cells>) {
-            constexpr int kEntries = 4096;
+            constexpr int kEntries = 8192;
             CorrectedTable table;
             for (int i = 0; i < kEntries; ++i)
               table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
@@ -613,15 +653,17 @@ class RaycastRenderer final : public Renderer {
       return acc;
     };
 
-    // Float cells with ghosts go eight rays at a time on AVX2 machines.
+    // Scalar cells (float or 1-byte) with ghosts go eight rays at a time on AVX2 machines.
+    constexpr bool bytes = std::is_same_v<Classifier, ScalarClassifier<std::uint8_t>>;
     bool packets = false;
     PacketContext context{};
-    if constexpr (std::is_same_v<Classifier, ScalarClassifier<float>>) {
+    if constexpr (std::is_same_v<Classifier, ScalarClassifier<float>> || bytes) {
       const auto& sampler = classify.sampler();
       packets = request.packets && cpuHasAvx2() && request.brick.ghostWidth >= 1 && sampler.cells() < (std::int64_t{1} << 31) &&
                 classify.table().size() < (1u << 28);
       if (packets) {
         context.values = sampler.values();
+        context.lastReadable = static_cast<int>(sampler.cells() - 4);
         context.strideY = static_cast<int>(sampler.strideY());
         context.strideZ = static_cast<int>(sampler.strideZ());
         context.table = classify.table().data();
@@ -657,7 +699,7 @@ class RaycastRenderer final : public Renderer {
           }
         }
         PremultipliedRgba out[8];
-        scalar |= marchPacket(context, lanes, out, taken);
+        scalar |= marchPacket<bytes>(context, lanes, out, taken);
         for (int l = 0; l < 8 && x0 + l < rect.x1; ++l) {
           if (scalar & (1u << l)) out[l] = marchScalar(plan[l], taken);
           if (plan[l].pieces > 0) partial.at(x0 + l, y) = out[l];
