@@ -171,7 +171,8 @@ class TrilinearSampler {
 // lies in an empty block contributes exactly nothing, so skipping it is exact.
 class MacrocellGrid {
  public:
-  static constexpr int kSize = 8;
+  static constexpr int kShift = 2;
+  static constexpr int kSize = 1 << kShift;
 
   template <class T, class Transparent>
   MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const Transparent& transparent) {
@@ -390,13 +391,14 @@ bool cpuHasAvx2() {
 #if defined(__x86_64__) || defined(__i386__)
 #define KILN_AVX2 __attribute__((target("avx2,fma"), always_inline)) inline
 KILN_AVX2 __m256i blockOf(__m256i i, int n) {
-  return _mm256_min_epi32(_mm256_max_epi32(_mm256_srai_epi32(i, 3), _mm256_setzero_si256()), _mm256_set1_epi32(n - 1));
+  return _mm256_min_epi32(_mm256_max_epi32(_mm256_srai_epi32(i, MacrocellGrid::kShift), _mm256_setzero_si256()),
+                          _mm256_set1_epi32(n - 1));
 }
 // Steps until u leaves [8 blk, 8 blk + 8) along one axis (1e9 when d = 0).
 KILN_AVX2 __m256 stepsToFace(__m256 u, __m256 d, __m256i blk) {
   const __m256 zero = _mm256_setzero_ps();
-  const __m256 lo = _mm256_cvtepi32_ps(_mm256_slli_epi32(blk, 3));
-  const __m256 hi = _mm256_add_ps(lo, _mm256_set1_ps(8.0f));
+  const __m256 lo = _mm256_cvtepi32_ps(_mm256_slli_epi32(blk, MacrocellGrid::kShift));
+  const __m256 hi = _mm256_add_ps(lo, _mm256_set1_ps(static_cast<float>(MacrocellGrid::kSize)));
   const __m256 up = _mm256_div_ps(_mm256_sub_ps(hi, u), d), down = _mm256_div_ps(_mm256_sub_ps(u, lo), _mm256_sub_ps(zero, d));
   const __m256 gt = _mm256_cmp_ps(d, zero, _CMP_GT_OQ), lt = _mm256_cmp_ps(d, zero, _CMP_LT_OQ);
   return _mm256_blendv_ps(_mm256_blendv_ps(_mm256_set1_ps(1e9f), down, lt), up, gt);
@@ -466,7 +468,7 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     const __m256i ix = _mm256_cvttps_epi32(fx), iy = _mm256_cvttps_epi32(fy), iz = _mm256_cvttps_epi32(fz);
     __m256i sampling = running;
     if (c.empty) {
-      // The lane's 8^3 block; empty ones are jumped over, lane by lane.
+      // The lane's block; empty ones are jumped over, lane by lane.
       const __m256i zero = _mm256_setzero_si256();
       const __m256i bx = blockOf(ix, c.blocks[0]), by = blockOf(iy, c.blocks[1]), bz = blockOf(iz, c.blocks[2]);
       const __m256i flat = _mm256_add_epi32(
