@@ -4,6 +4,8 @@
 #include <map>
 #include <mutex>
 
+#include <omp.h>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -81,7 +83,11 @@ PartialPlane Renderer::render(const RenderRequest& request) const {
   if (!partial.empty()) renderInto(request, partial);
 
   // A plugin bug must not poison every later composite: clamp what it made.
-  for (PremultipliedRgba& p : partial.pixels) {
+  const auto count = static_cast<std::ptrdiff_t>(partial.pixels.size());
+  const int threads = request.threads > 0 ? request.threads : omp_get_max_threads();
+#pragma omp parallel for num_threads(threads) schedule(static) if (count > 65536)
+  for (std::ptrdiff_t i = 0; i < count; ++i) {
+    PremultipliedRgba& p = partial.pixels[static_cast<std::size_t>(i)];
     if (!isFinite(p)) {
       p = {};
       continue;

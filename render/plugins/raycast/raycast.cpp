@@ -376,6 +376,19 @@ struct PacketContext {
   float stopAt;
 };
 
+bool cpuHasAvx512() {
+#if defined(__x86_64__) || defined(__i386__)
+  static const bool avx512 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && std::getenv("KILN_SCALAR") == nullptr &&
+           std::getenv("KILN_NO_AVX512") == nullptr;
+  }();
+  return avx512;
+#else
+  return false;
+#endif
+}
+
 bool cpuHasAvx2() {
 #if defined(__x86_64__) || defined(__i386__)
   static const bool avx2 = [] {
@@ -535,6 +548,132 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
   return static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(redo)));
 }
 #undef KILN_AVX2
+
+// The same march, sixteen rays at a time, for AVX-512 machines. (GCC 12's
+// AVX-512 headers trip -Wmaybe-uninitialized on their own undefined vectors.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#define KILN_AVX512 __attribute__((target("avx512f"), always_inline)) inline
+KILN_AVX512 __m512i blockOf16(__m512i i, int n) {
+  return _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(i, MacrocellGrid::kShift), _mm512_setzero_si512()),
+                          _mm512_set1_epi32(n - 1));
+}
+KILN_AVX512 __m512 stepsToFace16(__m512 u, __m512 d, __m512i blk) {
+  const __m512 zero = _mm512_setzero_ps();
+  const __m512 lo = _mm512_cvtepi32_ps(_mm512_slli_epi32(blk, MacrocellGrid::kShift));
+  const __m512 hi = _mm512_add_ps(lo, _mm512_set1_ps(static_cast<float>(MacrocellGrid::kSize)));
+  const __m512 up = _mm512_div_ps(_mm512_sub_ps(hi, u), d), down = _mm512_div_ps(_mm512_sub_ps(u, lo), _mm512_sub_ps(zero, d));
+  const __mmask16 gt = _mm512_cmp_ps_mask(d, zero, _CMP_GT_OQ), lt = _mm512_cmp_ps_mask(d, zero, _CMP_LT_OQ);
+  return _mm512_mask_blend_ps(gt, _mm512_mask_blend_ps(lt, _mm512_set1_ps(1e9f), down), up);
+}
+KILN_AVX512 __m512 lerp16(__m512 p, __m512 q, __m512 w) { return _mm512_fmadd_ps(w, _mm512_sub_ps(q, p), p); }
+KILN_AVX512 __m512 gather16(const float* base, __m512i index, __mmask16 mask) {
+  return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), mask, index, base, 4);
+}
+KILN_AVX512 void cellPair16(const PacketContext& c, __m512i index, __mmask16 mask, __m512& first, __m512& second) {
+  const __m512i past = _mm512_max_epi32(_mm512_sub_epi32(index, _mm512_set1_epi32(c.lastReadable)), _mm512_setzero_si512());
+  const __m512i word = _mm512_srlv_epi32(
+      _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), mask, _mm512_sub_epi32(index, past), c.values, 1),
+      _mm512_slli_epi32(past, 3));
+  const __m512i byte = _mm512_set1_epi32(0xff);
+  first = _mm512_cvtepi32_ps(_mm512_and_si512(word, byte));
+  second = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(word, 8), byte));
+}
+
+template <bool Bytes>
+__attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c, const PacketLane (&lanes)[16],
+                                                          PremultipliedRgba (&out)[16], std::uint64_t& taken) {
+  alignas(64) float u0[3][16], du[3][16];
+  alignas(64) int steps[16];
+  __mmask16 running = 0;
+  for (int l = 0; l < 16; ++l) {
+    for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
+    steps[l] = lanes[l].active ? static_cast<int>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
+    if (lanes[l].active) running = static_cast<__mmask16>(running | (1u << l));
+  }
+  const __m512 ux0 = _mm512_load_ps(u0[0]), uy0 = _mm512_load_ps(u0[1]), uz0 = _mm512_load_ps(u0[2]);
+  const __m512 dux = _mm512_load_ps(du[0]), duy = _mm512_load_ps(du[1]), duz = _mm512_load_ps(du[2]);
+  const __m512i len = _mm512_load_si512(steps);
+  __m512i j = _mm512_setzero_si512();
+  __m512 r = _mm512_setzero_ps(), g = r, b = r, a = r;
+  const __m512 one = _mm512_set1_ps(1.0f), stop = _mm512_set1_ps(c.stopAt), zerof = _mm512_setzero_ps();
+  const __m512i sy = _mm512_set1_epi32(c.strideY), sz = _mm512_set1_epi32(c.strideZ), o1 = _mm512_set1_epi32(1);
+  const __m512i oyz = _mm512_add_epi32(sy, sz);
+  const __m512 scale = _mm512_set1_ps(c.scale), offset = _mm512_set1_ps(c.offset);
+  const __m512 tableLast = _mm512_set1_ps(static_cast<float>(c.tableLast));
+  __mmask16 redo = 0;
+  std::uint64_t count = 0;
+  for (;;) {
+    running = static_cast<__mmask16>(running & _mm512_cmpgt_epi32_mask(len, j) & ~_mm512_cmp_ps_mask(a, stop, _CMP_GE_OQ) & ~redo);
+    if (running == 0) break;
+    const __m512 jf = _mm512_cvtepi32_ps(j);
+    const __m512 ux = _mm512_fmadd_ps(jf, dux, ux0), uy = _mm512_fmadd_ps(jf, duy, uy0), uz = _mm512_fmadd_ps(jf, duz, uz0);
+    const __m512 fx = _mm512_roundscale_ps(ux, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512 fy = _mm512_roundscale_ps(uy, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512 fz = _mm512_roundscale_ps(uz, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512i ix = _mm512_cvttps_epi32(fx), iy = _mm512_cvttps_epi32(fy), iz = _mm512_cvttps_epi32(fz);
+    __mmask16 sampling = running;
+    if (c.empty) {
+      const __m512i bx = blockOf16(ix, c.blocks[0]), by = blockOf16(iy, c.blocks[1]), bz = blockOf16(iz, c.blocks[2]);
+      const __m512i flat = _mm512_add_epi32(
+          bx, _mm512_mullo_epi32(_mm512_set1_epi32(c.blocks[0]),
+                                 _mm512_add_epi32(by, _mm512_mullo_epi32(_mm512_set1_epi32(c.blocks[1]), bz))));
+      const __m512i flags = _mm512_and_si512(
+          _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), running, flat, c.empty, 1), _mm512_set1_epi32(0xff));
+      const __mmask16 skipping = static_cast<__mmask16>(running & _mm512_cmpgt_epi32_mask(flags, _mm512_setzero_si512()));
+      if (skipping) {
+        __m512 n = _mm512_min_ps(_mm512_min_ps(stepsToFace16(ux, dux, bx), stepsToFace16(uy, duy, by)), stepsToFace16(uz, duz, bz));
+        n = _mm512_max_ps(_mm512_roundscale_ps(_mm512_sub_ps(_mm512_min_ps(n, _mm512_set1_ps(1e9f)), _mm512_set1_ps(1e-3f)),
+                                               _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC),
+                          one);
+        j = _mm512_mask_add_epi32(j, skipping, j, _mm512_cvttps_epi32(n));
+        sampling = static_cast<__mmask16>(running & ~skipping);
+        if (sampling == 0) continue;
+      }
+    }
+    const __m512 wx = _mm512_sub_ps(ux, fx), wy = _mm512_sub_ps(uy, fy), wz = _mm512_sub_ps(uz, fz);
+    const __m512i base = _mm512_maskz_add_epi32(
+        sampling, ix, _mm512_add_epi32(_mm512_mullo_epi32(iy, sy), _mm512_mullo_epi32(iz, sz)));
+    __m512 c000, c100, c010, c110, c001, c101, c011, c111;
+    if constexpr (Bytes) {
+      cellPair16(c, base, sampling, c000, c100);
+      cellPair16(c, _mm512_add_epi32(base, sy), sampling, c010, c110);
+      cellPair16(c, _mm512_add_epi32(base, sz), sampling, c001, c101);
+      cellPair16(c, _mm512_add_epi32(base, oyz), sampling, c011, c111);
+    } else {
+      const float* v = static_cast<const float*>(c.values);
+      c000 = gather16(v, base, sampling), c100 = gather16(v, _mm512_add_epi32(base, o1), sampling);
+      c010 = gather16(v, _mm512_add_epi32(base, sy), sampling);
+      c110 = gather16(v, _mm512_add_epi32(base, _mm512_add_epi32(sy, o1)), sampling);
+      c001 = gather16(v, _mm512_add_epi32(base, sz), sampling);
+      c101 = gather16(v, _mm512_add_epi32(base, _mm512_add_epi32(sz, o1)), sampling);
+      c011 = gather16(v, _mm512_add_epi32(base, oyz), sampling);
+      c111 = gather16(v, _mm512_add_epi32(base, _mm512_add_epi32(oyz, o1)), sampling);
+    }
+    const __m512 value = lerp16(lerp16(lerp16(c000, c100, wx), lerp16(c010, c110, wx), wy),
+                                lerp16(lerp16(c001, c101, wx), lerp16(c011, c111, wx), wy), wz);
+    const __mmask16 finite = _mm512_cmp_ps_mask(_mm512_sub_ps(value, value), zerof, _CMP_EQ_OQ);
+    redo = static_cast<__mmask16>(redo | (sampling & ~finite));
+    sampling = static_cast<__mmask16>(sampling & finite);
+    const __m512 pos = _mm512_min_ps(_mm512_max_ps(_mm512_fmadd_ps(value, scale, offset), zerof), tableLast);
+    const __m512i e0 = _mm512_slli_epi32(
+        _mm512_maskz_cvttps_epi32(sampling, _mm512_add_ps(pos, _mm512_set1_ps(0.5f))), 2);
+    const __m512 sr = gather16(c.table, e0, sampling), sg = gather16(c.table + 1, e0, sampling);
+    const __m512 sb = gather16(c.table + 2, e0, sampling), sa = gather16(c.table + 3, e0, sampling);
+    const __m512 transmit = _mm512_maskz_sub_ps(sampling, one, a);
+    r = _mm512_fmadd_ps(transmit, sr, r), g = _mm512_fmadd_ps(transmit, sg, g);
+    b = _mm512_fmadd_ps(transmit, sb, b), a = _mm512_fmadd_ps(transmit, sa, a);
+    j = _mm512_mask_add_epi32(j, sampling, j, o1);
+    count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(sampling)));
+  }
+  alignas(64) float rr[16], gg[16], bb[16], aa[16];
+  _mm512_store_ps(rr, r), _mm512_store_ps(gg, g), _mm512_store_ps(bb, b), _mm512_store_ps(aa, a);
+  for (int l = 0; l < 16; ++l) out[l] = {rr[l], gg[l], bb[l], aa[l]};
+  taken += count;
+  return redo;
+}
+#undef KILN_AVX512
+#pragma GCC diagnostic pop
 #endif
 
 class RaycastRenderer final : public Renderer {
@@ -678,20 +817,21 @@ class RaycastRenderer final : public Renderer {
       }
     }
 
+    const int width = packets && cpuHasAvx512() ? 16 : 8;
     std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
     for (int y = rect.y0; y < rect.y1; ++y) {
-      Plan plan[8];
-      for (int x0 = rect.x0; x0 < rect.x1; x0 += packets ? 8 : 1) {
+      Plan plan[16];
+      for (int x0 = rect.x0; x0 < rect.x1; x0 += packets ? width : 1) {
         if (!packets) {
           planRay(x0, y, plan[0]);
           partial.at(x0, y) = marchScalar(plan[0], taken);
           continue;
         }
 #if defined(__x86_64__) || defined(__i386__)
-        PacketLane lanes[8];
+        PacketLane lanes[16];
         unsigned scalar = 0;
-        for (int l = 0; l < 8 && x0 + l < rect.x1; ++l) {
+        for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
           planRay(x0 + l, y, plan[l]);
           if (plan[l].pieces == 1) {
             lanes[l] = {true, plan[l].kB[0] - plan[l].kA[0] + 1, {plan[l].u0[0][0], plan[l].u0[0][1], plan[l].u0[0][2]},
@@ -700,9 +840,14 @@ class RaycastRenderer final : public Renderer {
             scalar |= 1u << l;
           }
         }
-        PremultipliedRgba out[8];
-        scalar |= marchPacket<bytes>(context, lanes, out, taken);
-        for (int l = 0; l < 8 && x0 + l < rect.x1; ++l) {
+        PremultipliedRgba out[16];
+        if (width == 16) {
+          scalar |= marchPacket16<bytes>(context, lanes, out, taken);
+        } else {
+          scalar |= marchPacket<bytes>(context, reinterpret_cast<const PacketLane(&)[8]>(lanes),
+                                       reinterpret_cast<PremultipliedRgba(&)[8]>(out), taken);
+        }
+        for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
           if (scalar & (1u << l)) out[l] = marchScalar(plan[l], taken);
           if (plan[l].pieces > 0) partial.at(x0 + l, y) = out[l];
         }
