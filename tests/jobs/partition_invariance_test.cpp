@@ -56,7 +56,8 @@ struct Split {
 };
 
 // A refined brick (AMR factor 2) covers the octant x, y, z >= 0 with cells
-// half the size, sampled from the same field: what an AMR solver holds.
+// half the size, and a coarsened one (factor -2) the octant x, y, z < 0 with
+// cells twice the size, sampled from the same field: what an AMR solver holds.
 RgbaImage renderAmr(const View& view, const ScalarField& field) {
   const render::TransferFunction transfer = StarField::transferFunction();
   const render::GridFrame grid = unitCubeGrid(kGrid);
@@ -66,15 +67,17 @@ RgbaImage renderAmr(const View& view, const ScalarField& field) {
   const int h = kGrid / 2;
   for (const BrickExtent& e : decompose({{{0, h, kGrid}, {0, h, kGrid}, {0, h, kGrid}}})) {
     const bool refined = e.origin[0] == h && e.origin[1] == h && e.origin[2] == h;
-    BrickExtent fine = e;
+    const bool coarsened = e.origin[0] == 0 && e.origin[1] == 0 && e.origin[2] == 0;
+    BrickExtent own = e;
     render::GridFrame g = grid;
-    if (refined) {  // in its own (half-size) cells, on a grid of half-size cells
-      for (int a = 0; a < 3; ++a) fine.origin[a] *= 2, fine.size[a] *= 2, g.cellSize[a] /= 2;
-    }
-    SampledBrick b = sampleBrick(field, g, fine, 1, id++, transfer);
-    if (refined) {
+    if (refined)  // in its own (half-size) cells, on a grid of half-size cells
+      for (int a = 0; a < 3; ++a) own.origin[a] *= 2, own.size[a] *= 2, g.cellSize[a] /= 2;
+    if (coarsened)  // in its own (double-size) cells
+      for (int a = 0; a < 3; ++a) own.origin[a] /= 2, own.size[a] /= 2, g.cellSize[a] *= 2;
+    SampledBrick b = sampleBrick(field, g, own, 1, id++, transfer);
+    if (refined || coarsened) {
       b.brick.grid = grid;
-      b.brick.amrFactor = 2;
+      b.brick.amrFactor = refined ? 2 : -2;
     }
     partials.push_back(renderer->render({b.brick, view}));
   }
