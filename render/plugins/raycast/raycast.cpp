@@ -693,11 +693,13 @@ class RaycastRenderer final : public Renderer {
             castRays(request, ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8)),
                      partial);
           } else if constexpr (std::is_same_v<T, Float32Cells>) {
-            constexpr int kEntries = 8192;
+            // 1024 exact evaluations (expm1/log1p each), refined 8x by interpolation:
+            // a render call of a small brick must not pay for 8192 of them.
+            constexpr int kEntries = 1024;
             CorrectedTable table;
             for (int i = 0; i < kEntries; ++i)
               table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
-            castRays(request, ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, std::move(table)),
+            castRays(request, ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8)),
                      partial);
           } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
             castRays(request, ColorClassifier<3>(cells.values, brick, cells.opacity, exponent), partial);
