@@ -266,27 +266,31 @@ class ScalarClassifier {
 };
 
 // RGB and RGBA byte cells: interpolate the straight colour, correct alpha
-// through a 256-entry table.
+// through a 256-entry table refined 8x (the interpolated alpha falls between
+// byte levels).
 template <int Channels>
 class ColorClassifier {
  public:
   ColorClassifier(const std::uint8_t* values, const Brick& brick, float opacity, double exponent)
       : sample_(values, brick, 0.0f, 255.0f) {
+    CorrectedTable levels;
     for (int i = 0; i < 256; ++i)
-      alpha_.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
+      levels.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
+    alpha_ = levels.refined(kRefine);
   }
   const TrilinearSampler<std::uint8_t, Channels>& sampler() const { return sample_; }
   const MacrocellGrid* macrocells() const { return nullptr; }
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
     float v[Channels];
     sample_(u, v);
-    const float a = alpha_.at(Channels == 4 ? v[3] : 0.0f).a;
+    const float a = alpha_.at(Channels == 4 ? v[3] * kRefine : 0.0f).a;
     const float k = a / 255.0f;
     out = {k * v[0], k * v[1], k * v[2], a};
     return true;
   }
 
  private:
+  static constexpr int kRefine = 8;
   TrilinearSampler<std::uint8_t, Channels> sample_;
   CorrectedTable alpha_;
 };
@@ -420,20 +424,6 @@ KILN_AVX2 __m256 lerp8(__m256 p, __m256 q, __m256 w) { return _mm256_fmadd_ps(w,
 KILN_AVX2 __m256 gather8(const float* base, __m256i index, __m256 mask) {
   return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, index, mask, 4);
 }
-// Cells as floats: float cells directly; 1-byte cells through 4-byte gathers
-// that never read past the array (the last ones read earlier and shift).
-template <bool Bytes>
-KILN_AVX2 __m256 cells8(const PacketContext& c, __m256i index, __m256 mask) {
-  if constexpr (Bytes) {
-    const __m256i past = _mm256_max_epi32(_mm256_sub_epi32(index, _mm256_set1_epi32(c.lastReadable)), _mm256_setzero_si256());
-    const __m256i word = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), static_cast<const int*>(c.values),
-                                                     _mm256_sub_epi32(index, past), _mm256_castps_si256(mask), 1);
-    return _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srlv_epi32(word, _mm256_slli_epi32(past, 3)), _mm256_set1_epi32(0xff)));
-  } else {
-    return gather8(static_cast<const float*>(c.values), index, mask);
-  }
-}
-
 // 1-byte cells at index and index + 1 from one 4-byte gather (never past the array).
 KILN_AVX2 void cellPair(const PacketContext& c, __m256i index, __m256 mask, __m256& first, __m256& second) {
   const __m256i past = _mm256_max_epi32(_mm256_sub_epi32(index, _mm256_set1_epi32(c.lastReadable)), _mm256_setzero_si256());
@@ -514,13 +504,14 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
       cellPair(c, _mm256_add_epi32(base, sz), mask, c001, c101);
       cellPair(c, _mm256_add_epi32(base, oyz), mask, c011, c111);
     } else {
-      c000 = cells8<Bytes>(c, base, mask), c100 = cells8<Bytes>(c, _mm256_add_epi32(base, o1), mask);
-      c010 = cells8<Bytes>(c, _mm256_add_epi32(base, sy), mask);
-      c110 = cells8<Bytes>(c, _mm256_add_epi32(base, _mm256_add_epi32(sy, o1)), mask);
-      c001 = cells8<Bytes>(c, _mm256_add_epi32(base, sz), mask);
-      c101 = cells8<Bytes>(c, _mm256_add_epi32(base, _mm256_add_epi32(sz, o1)), mask);
-      c011 = cells8<Bytes>(c, _mm256_add_epi32(base, oyz), mask);
-      c111 = cells8<Bytes>(c, _mm256_add_epi32(base, _mm256_add_epi32(oyz, o1)), mask);
+      const float* v = static_cast<const float*>(c.values);
+      c000 = gather8(v, base, mask), c100 = gather8(v, _mm256_add_epi32(base, o1), mask);
+      c010 = gather8(v, _mm256_add_epi32(base, sy), mask);
+      c110 = gather8(v, _mm256_add_epi32(base, _mm256_add_epi32(sy, o1)), mask);
+      c001 = gather8(v, _mm256_add_epi32(base, sz), mask);
+      c101 = gather8(v, _mm256_add_epi32(base, _mm256_add_epi32(sz, o1)), mask);
+      c011 = gather8(v, _mm256_add_epi32(base, oyz), mask);
+      c111 = gather8(v, _mm256_add_epi32(base, _mm256_add_epi32(oyz, o1)), mask);
     }
     const __m256 value = lerp8(lerp8(lerp8(c000, c100, wx), lerp8(c010, c110, wx), wy),
                                lerp8(lerp8(c001, c101, wx), lerp8(c011, c111, wx), wy), wz);
