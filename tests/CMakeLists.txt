@@ -7,8 +7,8 @@ function(kiln_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 endfunction()
 
-kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half_test.cpp LIBS kiln::core)
-kiln_add_test(render_test SOURCES render/raycast_test.cpp render/camera_test.cpp LIBS kiln::render)
+kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half_test.cpp core/camera_rays_test.cpp LIBS kiln::core)
+kiln_add_test(render_test SOURCES render/raycast_test.cpp LIBS kiln::render)
 kiln_add_test(dump_test SOURCES formats/dump_test.cpp formats/dump_writer_test.cpp LIBS kiln::dump)
 if(KILN_WITH_FFMPEG)
   kiln_add_test(movie_test SOURCES formats/movie_test.cpp jobs/movie_job_test.cpp
@@ -19,6 +19,7 @@ if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
     LIBS kiln::jobs kiln::solver_io kiln::image_io kiln::dump netCDF::netcdf HDF5::HDF5)
 endif()
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
+  finish/composite_tree_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
   render/accuracy_test.cpp LIBS kiln::jobs kiln::finish kiln::render kiln::dump)

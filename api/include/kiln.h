@@ -117,6 +117,11 @@ kiln_status kiln_flush(kiln_session* session);
 /* Flushes and frees the session (NULL is fine). Collective for team sessions. */
 kiln_status kiln_close(kiln_session* session);
 
+/* Marks the end of the run: writes DUMP_ROOT/run.end holding last_dump, so
+   `kiln finish --follow` stops once every step up to it is finished. Call it
+   once (e.g. on rank 0 after a barrier), after every session is closed. */
+kiln_status kiln_end_run(const char* dump_root, uint64_t last_dump);
+
 /* The message of this thread's last failed call ("" after a success). */
 const char* kiln_last_error(void);
 const char* kiln_version(void);

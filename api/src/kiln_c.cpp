@@ -351,6 +351,13 @@ kiln_status kiln_close(kiln_session* s) {
   });
 }
 
+kiln_status kiln_end_run(const char* dump_root, uint64_t last_dump) {
+  return guarded("kiln_end_run", [&] {
+    if (!dump_root) throw InvalidArgument("dump_root must not be NULL");
+    formats::writeEndMarker(dump_root, last_dump);
+  });
+}
+
 const char* kiln_last_error(void) { return lastError.c_str(); }
 
 // Not in kiln.h: lets the Fortran module report the checks it makes itself

@@ -16,7 +16,55 @@ bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::is
   throw InvalidArgument(fmt::format("view {} '{}': {}", view.id, view.name, what));
 }
 
+// Placeholders of View::outputPattern, in one place for checking and expanding.
+constexpr std::string_view kPlaceholders[] = {"{view}", "{dump}", "{layer}"};
+
+void checkOutputPattern(const View& view) {
+  const std::string& p = view.outputPattern;
+  if (p.empty()) return;
+  if (p.front() == '/' || p.back() == '/' || p.find("//") != std::string::npos)
+    fail(view, fmt::format("output pattern '{}': expected a relative path such as '{{view}}/{{dump}}'", p));
+  for (std::size_t at = 0; (at = p.find('{', at)) != std::string::npos; ++at) {
+    bool known = false;
+    for (std::string_view ph : kPlaceholders) known = known || p.compare(at, ph.size(), ph) == 0;
+    if (!known) fail(view, fmt::format("output pattern '{}': unknown placeholder at {}; expected {{view}}, {{dump}} "
+                                       "or {{layer}}", p, p.substr(at)));
+  }
+  if (p.find('}') != std::string::npos && p.find('{') == std::string::npos)
+    fail(view, fmt::format("output pattern '{}': stray '}}'", p));
+  std::size_t start = 0;
+  while (start <= p.size()) {
+    const std::size_t end = std::min(p.find('/', start), p.size());
+    const std::string_view part(p.data() + start, end - start);
+    if (part == "." || part == "..") fail(view, fmt::format("output pattern '{}': '.' and '..' are not allowed", p));
+    start = end + 1;
+  }
+  if (p.find("{dump}") == std::string::npos)
+    fail(view, fmt::format("output pattern '{}': expected {{dump}}, so steps do not overwrite each other", p));
+  if (layerCount(view) > 1 && p.find("{layer}") == std::string::npos)
+    fail(view, fmt::format("output pattern '{}': the view has {} shell layers; expected {{layer}}", p, layerCount(view)));
+}
+
 }  // namespace
+
+std::string outputStem(const View& view, std::string_view dump, std::optional<std::uint32_t> layer) {
+  std::string p = view.outputPattern;
+  if (p.empty()) p = layer ? "{view}.layer{layer}.{dump}" : "{view}.{dump}";
+  if (layer && p.find("{layer}") == std::string::npos) p += ".layer{layer}";  // layers must not collide
+  const std::string layerText = layer ? fmt::format("{:02}", *layer) : std::string("00");
+  std::string out;
+  for (std::size_t i = 0; i < p.size();) {
+    if (p.compare(i, 6, "{view}") == 0) out += view.name, i += 6;
+    else if (p.compare(i, 6, "{dump}") == 0) out += dump, i += 6;
+    else if (p.compare(i, 7, "{layer}") == 0) out += layerText, i += 7;
+    else out += p[i++];
+  }
+  return out;
+}
+
+std::string outputStem(const View& view, std::uint64_t dump, std::optional<std::uint32_t> layer) {
+  return outputStem(view, fmt::format("{:06}", dump), layer);
+}
 
 void validate(const View& view) {
   constexpr int kMaxSide = 1 << 16;
@@ -44,8 +92,8 @@ void validate(const View& view) {
   if (length(forward) == 0) fail(view, "camera eye equals lookAt; expected distinct points");
   if (length(cross(forward, cam.up)) <= 1e-12 * length(forward) * length(cam.up))
     fail(view, "camera up is parallel to the viewing direction");
-  if (static_cast<unsigned>(cam.projection) > 4)
-    fail(view, fmt::format("projection {}; expected 0..4", static_cast<unsigned>(cam.projection)));
+  if (static_cast<unsigned>(cam.projection) > 5)
+    fail(view, fmt::format("projection {}; expected 0..5", static_cast<unsigned>(cam.projection)));
   if (cam.projection == Projection::Perspective &&
       !(cam.verticalFovDegrees > 0 && cam.verticalFovDegrees < 180))
     fail(view, fmt::format("verticalFovDegrees {}; expected a value in (0, 180)",
@@ -65,6 +113,7 @@ void validate(const View& view) {
       fail(view, fmt::format("shell radius {} is {}; expected ascending radii >= 0", i, view.shellRadii[i]));
   if (static_cast<unsigned>(view.precision) > 3)
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
+  checkOutputPattern(view);
   const PremultipliedRgba& bg = view.background;
   if (!isFinite(bg) || bg.a < 0 || bg.a > 1 || bg.r > bg.a || bg.g > bg.a || bg.b > bg.a ||
       bg.r < 0 || bg.g < 0 || bg.b < 0)
@@ -88,9 +137,18 @@ const char* toString(Projection projection) {
     case Projection::LonLat: return "lonlat";
     case Projection::NorthPole: return "north-pole";
     case Projection::SouthPole: return "south-pole";
+    case Projection::Sphere: return "sphere";
   }
   return "unknown";
 }
+
+std::optional<Projection> projectionFromString(std::string_view name) {
+  for (unsigned p = 0; p <= static_cast<unsigned>(Projection::Sphere); ++p)
+    if (name == toString(static_cast<Projection>(p))) return static_cast<Projection>(p);
+  return std::nullopt;
+}
+
+const char* projectionNames() { return "perspective, orthographic, lonlat, north-pole, south-pole or sphere"; }
 
 std::pair<View, View> stereoPair(const View& view, double eyeSeparation, double convergenceDistance, double nearRadius) {
   const Camera& c = view.camera;

@@ -1,19 +1,200 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/finish/composite.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include "kiln/finish/visibility_order.h"
+
 namespace kiln::finish {
+namespace {
+
+PixelRect intersection(const PixelRect& a, const PixelRect& b) {
+  PixelRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
+  return r.empty() ? PixelRect{} : r;
+}
+
+PixelRect unionOf(const PixelRect& a, const PixelRect& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+// `into` (a sub-image: rect + pixels) gets `src` composited behind it.
+void accumulateInto(PartialPlane& into, const PartialPlane& src) {
+  const PixelRect r = intersection(into.rect, src.rect);
+  if (r.empty()) return;
+  const std::size_t width = static_cast<std::size_t>(r.width());
+  // Threads only pay for large rectangles; a finish rank with many small
+  // partials uses its cores through MPI or job arrays instead.
+#pragma omp parallel for schedule(static) if (r.area() >= (1 << 18))
+  for (int y = r.y0; y < r.y1; ++y) accumulateBehind(&into.at(r.x0, y), &src.at(r.x0, y), width);
+}
+
+PartialPlane blankSubImage(PixelRect rect) {
+  PartialPlane p;
+  p.rect = rect;
+  p.pixels.assign(static_cast<std::size_t>(rect.area()), PremultipliedRgba{});
+  return p;
+}
+
+class TreeCompositor {
+ public:
+  TreeCompositor(const PartialFeed& feed, const std::vector<std::size_t>& order, int fanIn, PixelRect region,
+                 CompositeStats& stats)
+      : feed_(feed), order_(order), fanIn_(fanIn), region_(region), stats_(stats) {}
+
+  // Composites order_[begin, end) behind what `into` holds.
+  void composite(std::size_t begin, std::size_t end, PartialPlane& into) {
+    const std::size_t n = end - begin;
+    if (fanIn_ < 2 || n <= static_cast<std::size_t>(fanIn_)) {
+      for (std::size_t i = begin; i < end; ++i) leaf(order_[i], into);
+      return;
+    }
+    // A balanced split into fanIn contiguous groups: contiguous, because only
+    // neighbours in the visibility order may be composited ahead of the rest.
+    for (int g = 0; g < fanIn_; ++g) {
+      const std::size_t b = begin + n * static_cast<std::size_t>(g) / static_cast<std::size_t>(fanIn_);
+      const std::size_t e = begin + n * static_cast<std::size_t>(g + 1) / static_cast<std::size_t>(fanIn_);
+      if (e - b == 1) {
+        leaf(order_[b], into);
+        continue;
+      }
+      PixelRect rect;
+      for (std::size_t i = b; i < e; ++i) rect = unionOf(rect, feed_.rect(order_[i]));
+      rect = intersection(rect, region_);
+      if (rect.empty()) continue;
+      PartialPlane composer = blankSubImage(rect);
+      held_ += composer.pixels.size() * sizeof(PremultipliedRgba);
+      stats_.peakBufferBytes = std::max(stats_.peakBufferBytes, held_);
+      composite(b, e, composer);
+      accumulateInto(into, composer);
+      held_ -= composer.pixels.size() * sizeof(PremultipliedRgba);
+    }
+  }
+
+ private:
+  void leaf(std::size_t i, PartialPlane& into) {
+    if (intersection(feed_.rect(i), region_).empty()) return;
+    const PartialPlane& partial = feed_.fetch(i, scratch_);
+    accumulateInto(into, partial);
+    stats_.partials++;
+    stats_.pixelBytes += feed_.pixelBytes(i);
+    feed_.release(i);
+  }
+
+  const PartialFeed& feed_;
+  const std::vector<std::size_t>& order_;
+  int fanIn_;
+  PixelRect region_;
+  CompositeStats& stats_;
+  PartialPlane scratch_;
+  std::uint64_t held_ = 0;
+};
+
+// No global order: every pixel sorts the partials its ray meets.
+void compositePerPixel(const View& view, const PartialFeed& feed, PartialPlane& target, CompositeStats& stats) {
+  const std::size_t n = feed.size();
+  std::vector<PartialPlane> held(n);
+  std::vector<Box3> boxes(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    PartialPlane scratch;
+    held[i] = feed.fetch(i, scratch);
+    boxes[i] = feed.box(i);
+    stats.partials++;
+    stats.pixelBytes += feed.pixelBytes(i);
+    feed.release(i);
+  }
+  const CameraRays rays(view);
+  const PixelRect& r = target.rect;
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int y = r.y0; y < r.y1; ++y) {
+    std::vector<std::size_t> covering;
+    for (int x = r.x0; x < r.x1; ++x) {
+      covering.clear();
+      for (std::size_t i = 0; i < n; ++i) {
+        const PixelRect& pr = held[i].rect;
+        if (x >= pr.x0 && x < pr.x1 && y >= pr.y0 && y < pr.y1) covering.push_back(i);
+      }
+      if (covering.empty()) continue;
+      std::vector<std::size_t> along = boxesAlongRay(rays.throughPixel(x, y), boxes, covering);
+      // A partial whose box the ray misses holds nothing there; keep it, last.
+      for (std::size_t i : covering)
+        if (std::find(along.begin(), along.end(), i) == along.end()) along.push_back(i);
+      PremultipliedRgba& dst = target.at(x, y);
+      for (std::size_t i : along) dst = over(dst, held[i].at(x, y));
+    }
+  }
+}
+
+std::size_t bytesPerChannel(PixelPrecision p) {
+  switch (p) {
+    case PixelPrecision::U8: return 1;
+    case PixelPrecision::U16:
+    case PixelPrecision::F16: return 2;
+    case PixelPrecision::F32: return 4;
+  }
+  return 4;
+}
+
+}  // namespace
+
+void accumulateBehind(PremultipliedRgba* dst, const PremultipliedRgba* src, std::size_t n) {
+  // Plain floats so the compiler vectorizes across pixels.
+  float* d = &dst->r;
+  const float* s = &src->r;
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i) {
+    const float t = 1.0f - d[4 * i + 3];
+    d[4 * i + 0] += t * s[4 * i + 0];
+    d[4 * i + 1] += t * s[4 * i + 1];
+    d[4 * i + 2] += t * s[4 * i + 2];
+    d[4 * i + 3] += t * s[4 * i + 3];
+  }
+}
+
+const PartialPlane& DumpFeed::fetch(std::size_t i, PartialPlane& scratch) const {
+  scratch = sources_[i].reader->readPartial(sources_[i].entry);
+  return scratch;
+}
+
+void DumpFeed::release(std::size_t i) const { sources_[i].reader->releasePages(sources_[i].entry); }
+
+std::uint64_t DumpFeed::pixelBytes(std::size_t i) const {
+  return static_cast<std::uint64_t>(rect(i).area()) * 4 * bytesPerChannel(precision_);
+}
+
+RgbaImage compositeView(const View& view, const PartialFeed& feed, const CompositeOptions& options,
+                        CompositeStats* stats) {
+  CompositeStats local;
+  CompositeStats& s = stats ? *stats : local;
+  const PixelRect whole{0, 0, view.width, view.height};
+  const PixelRect region = options.region.empty() ? whole : intersection(options.region, whole);
+  PartialPlane target = blankSubImage(region);
+
+  std::vector<std::size_t> live;  // partials that touch the region
+  for (std::size_t i = 0; i < feed.size(); ++i)
+    if (!intersection(feed.rect(i), region).empty()) live.push_back(i);
+  std::vector<Box3> boxes;
+  std::vector<PixelRect> rects;
+  for (std::size_t i : live) boxes.push_back(feed.box(i)), rects.push_back(feed.rect(i));
+  if (std::optional<std::vector<std::size_t>> order = tryVisibilityOrder(view, boxes, rects)) {
+    for (std::size_t& i : *order) i = live[i];
+    TreeCompositor(feed, *order, options.fanIn, region, s).composite(0, order->size(), target);
+  } else {
+    s.perPixelOrder = true;
+    compositePerPixel(view, feed, target, s);
+  }
+  RgbaImage image(region.width(), region.height());
+  image.pixels = std::move(target.pixels);
+  return image;
+}
 
 RgbaImage compositeFrontToBack(const View& view, const std::vector<const PartialPlane*>& frontToBack) {
+  PartialPlane target = blankSubImage({0, 0, view.width, view.height});
+  for (const PartialPlane* partial : frontToBack) accumulateInto(target, *partial);
   RgbaImage image(view.width, view.height);
-  for (const PartialPlane* partial : frontToBack) {
-    const PixelRect& r = partial->rect;
-#pragma omp parallel for schedule(static)
-    for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x) {
-        PremultipliedRgba& dst = image.at(x, y);
-        dst = over(dst, partial->at(x, y));
-      }
-  }
+  image.pixels = std::move(target.pixels);
   return image;
 }
 
@@ -26,6 +207,20 @@ long long finishOverBackground(const View& view, RgbaImage& image) {
       continue;
     }
     p = over(p, view.background);
+  }
+  return replaced;
+}
+
+long long scrubForAlpha(RgbaImage& image) {
+  long long replaced = 0;
+  for (PremultipliedRgba& p : image.pixels) {
+    if (!isFinite(p)) {
+      p = {};
+      ++replaced;
+      continue;
+    }
+    p.a = std::clamp(p.a, 0.0f, 1.0f);
+    p.r = std::clamp(p.r, 0.0f, p.a), p.g = std::clamp(p.g, 0.0f, p.a), p.b = std::clamp(p.b, 0.0f, p.a);
   }
   return replaced;
 }

@@ -3,6 +3,8 @@
 // arguments before doing any work. CLI11 lives in this file only (it is slow
 // to compile).
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +19,10 @@
 
 #include "kiln/core/error.h"
 #include "kiln/finish/finish_span.h"
+#include "kiln/finish/follow.h"
+#include "kiln/jobs/finish_job.h"
+#include "kiln/jobs/mpi_session.h"
+#include "kiln/jobs/progress.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
 #include "kiln/jobs/demo.h"
@@ -28,26 +34,11 @@
 #if KILN_HAVE_SOLVER_IO
 #include "kiln/jobs/solver_render.h"
 #endif
-#if KILN_HAVE_MPI
-#include <mpi.h>
-#endif
 #include "kiln/render/renderer.h"
 
 namespace {
 
 void progressLine(const std::string& line) { fmt::print(stderr, "kiln: {}\n", line); }
-
-int reportFinish(const kiln::finish::FinishSummary& s, const std::filesystem::path& folder, double seconds) {
-  fmt::print("finished {} dump steps in {:.2f} s: {} images written, {} already present{}\n", s.stepsFinished, seconds,
-             s.imagesWritten, s.imagesKept, folder.empty() ? "" : ", in " + folder.string());
-  if (s.nonFinitePixels > 0) fmt::print("warning: {} non-finite pixels replaced by the background\n", s.nonFinitePixels);
-  if (!s.ok()) {
-    fmt::print(stderr, "kiln finish: {} dump steps failed; nothing of them was written:\n", s.failures.size());
-    for (const std::string& f : s.failures) fmt::print(stderr, "  {}\n", f);
-    return 1;
-  }
-  return 0;
-}
 
 int runDumpInfo(const std::vector<std::string>& files) {
   int status = 0;
@@ -208,6 +199,123 @@ void printMovieSummary(const kiln::jobs::MovieSummary& s, const std::string& pat
 
 }  // namespace
 
+struct FinishFlags {
+  std::string formats, dumps, span, views, tiles, share;
+  bool follow, noSphere, layersOpaque, quiet;
+  double pollSeconds;
+};
+
+std::atomic<bool> stopRequested{false};
+extern "C" void requestStop(int) { stopRequested = true; }
+
+int reportFinish(const kiln::finish::FinishSummary& s, const std::filesystem::path& folder, double seconds) {
+  const double mib = static_cast<double>(s.pixelBytes) / (1 << 20);
+  fmt::print("finished {} of {} (dump, view) items in {:.2f} s: {} images written, {} skipped (up to date), {} failed; "
+             "{} partials, {:.1f} MiB of partial pixels ({:.1f} MiB/s){}\n",
+             s.itemsFinished + s.itemsSkipped, s.items, seconds, s.imagesWritten, s.imagesKept, s.itemsFailed,
+             s.partials, mib, seconds > 0 ? mib / seconds : 0.0, folder.empty() ? "" : ", in " + folder.string());
+  if (s.nonFinitePixels > 0) fmt::print("warning: {} non-finite pixels replaced\n", s.nonFinitePixels);
+  if (!s.ok()) {
+    fmt::print(stderr, "kiln finish: {} items failed (images of other items were written):\n", s.failures.size());
+    for (const std::string& f : s.failures) fmt::print(stderr, "  {}\n", f);
+    return 1;
+  }
+  return 0;
+}
+
+int runFinish(kiln::finish::FinishOptions& finish, const FinishFlags& flags
+#if KILN_HAVE_FFMPEG
+              , MovieFlags* finishMovie
+#endif
+) {
+  const auto started = std::chrono::steady_clock::now();
+  kiln::jobs::MpiSession mpi;
+  finish.extensions = splitList(flags.formats);
+  if (!flags.dumps.empty() && !flags.span.empty()) throw kiln::InvalidArgument("give --dumps or --span, not both");
+  finish.dumps = kiln::finish::parseDumpSpan(flags.dumps.empty() ? flags.span : flags.dumps);
+  if (flags.span.empty() && flags.dumps.empty()) finish.dumps = {};
+  finish.views = splitList(flags.views);
+  finish.assembleSpheres = !flags.noSphere;
+  finish.layersKeepAlpha = !flags.layersOpaque;
+  if (!flags.tiles.empty() && std::sscanf(flags.tiles.c_str(), "%dx%d", &finish.tilesRight, &finish.tilesDown) != 2)
+    throw kiln::InvalidArgument(fmt::format("--tiles '{}': expected RIGHTxDOWN, e.g. 4x2", flags.tiles));
+  finish.share = kiln::jobs::shareFromEnvironment(mpi);
+  if (!flags.share.empty()) {
+    unsigned index = 0, count = 0;
+    if (std::sscanf(flags.share.c_str(), "%u/%u", &index, &count) != 2 || count == 0 || index >= count)
+      throw kiln::InvalidArgument(fmt::format("--share '{}': expected I/N with 0 <= I < N", flags.share));
+    finish.share = {index * finish.share.count + finish.share.index, count * finish.share.count};
+  }
+  const bool root = mpi.rank() == 0;
+  kiln::jobs::ProgressBar bar(fmt::format("finish{}", finish.share.count > 1 ? fmt::format(" [share {}/{}]",
+                                                                                finish.share.index, finish.share.count)
+                                                                             : ""),
+                              root && !flags.quiet);
+  finish.progress = [&](std::size_t done, std::size_t total, const kiln::finish::FinishSummary& s) {
+    bar.update(done, total, fmt::format("{} written, {} skipped, {} failed", s.imagesWritten, s.imagesKept, s.itemsFailed));
+  };
+  finish.log = [&](const std::string& line) {
+    bar.close();
+    fmt::print(stderr, "kiln{}: {}\n", mpi.active() ? fmt::format("[rank {}]", mpi.rank()) : "", line);
+  };
+#if KILN_HAVE_FFMPEG
+  std::unique_ptr<kiln::jobs::MovieAssembler> assembler;
+  std::string movieError;
+  if (!finishMovie->output.empty()) {
+    if (flags.follow || finish.share.count > 1)
+      throw kiln::InvalidArgument("--movie needs the whole span in one process (not --follow, MPI or a job array)");
+    const std::vector<std::string> views = splitList(finishMovie->views);
+    if (views.empty()) throw kiln::InvalidArgument("--movie needs --view NAME (which view to encode)");
+    assembler = std::make_unique<kiln::jobs::MovieAssembler>(
+        finishMovie->output, views, finishMovie->columns, kiln::jobs::parseMissingFrames(finishMovie->missing),
+        movieOptions(*finishMovie), finishMovie->poster, progressLine);
+    finish.onStep = [&](std::uint64_t dump, const std::vector<kiln::finish::FinishedImage>& images) {
+      if (!movieError.empty()) return;
+      std::map<std::string, const kiln::RgbaImage*> byName;
+      for (const auto& f : images) byName[f.view->name] = f.image;
+      try {
+        assembler->addStep(dump, byName);
+      } catch (const kiln::Error& e) {
+        movieError = e.what();
+      }
+    };
+  }
+  if (finish.outputFolder.empty() && !assembler)
+    throw kiln::InvalidArgument("kiln finish needs --out DIR, --movie FILE, or both");
+#else
+  if (finish.outputFolder.empty()) throw kiln::InvalidArgument("kiln finish needs --out DIR");
+#endif
+  kiln::finish::FinishSummary mine;
+  if (flags.follow) {
+    if (finish.share.count > 1) throw kiln::InvalidArgument("--follow runs as one process; expected no MPI or array");
+    std::signal(SIGINT, requestStop);
+    std::signal(SIGTERM, requestStop);
+    kiln::finish::FollowOptions f;
+    f.finish = finish;
+    f.finish.progress = {};
+    f.pollSeconds = flags.pollSeconds;
+    f.stop = &stopRequested;
+    f.log = progressLine;
+    progressLine(fmt::format("following {} (stops at {} or on Ctrl-C)", finish.dumpRoot.string(),
+                             kiln::formats::endMarkerPath(finish.dumpRoot).string()));
+    mine = kiln::finish::followDumps(f);
+  } else {
+    mine = kiln::finish::finishSpan(finish);
+  }
+  bar.close();
+  const kiln::finish::FinishSummary all = kiln::jobs::reduceSummary(mine, mpi);
+  if (!root) return mine.ok() ? 0 : 1;
+  int status = reportFinish(all, finish.outputFolder,
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+#if KILN_HAVE_FFMPEG
+  if (assembler) {
+    if (!movieError.empty()) throw kiln::Error(movieError);
+    printMovieSummary(assembler->finish(), finishMovie->output);
+  }
+#endif
+  return status;
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"kiln: in-situ volume rendering of Cartesian-grid simulations, from bricks to images"};
   app.require_subcommand(1);
@@ -229,14 +337,27 @@ int main(int argc, char** argv) {
 
   // kiln finish
   kiln::finish::FinishOptions finish;
-  std::string finishFormats = "png";
-  std::string span;
+  std::string finishFormats = "png", finishDumps, span, finishViews, finishTiles, finishShare;
+  bool follow = false, noSphere = false, layersOpaque = false, quiet = false;
+  double pollSeconds = 0.5;
   auto* finishCmd = app.add_subcommand("finish", "Composite the dumps of a span of dump steps into images");
   finishCmd->add_option("DUMPDIR", finish.dumpRoot, "Folder holding dump.NNNNNN/ folders")->required();
   finishCmd->add_option("--out", finish.outputFolder, "Image folder (optional with --movie)");
-  finishCmd->add_option("--span", span, "Dump numbers FIRST:LAST (inclusive; either may be empty)");
+  finishCmd->add_option("--dumps", finishDumps, "Dump numbers A:B[:STEP] (inclusive; A: and :B open-ended; A alone)");
+  finishCmd->add_option("--span", span, "Same as --dumps FIRST:LAST (older name)");
+  finishCmd->add_option("--views", finishViews, "Views to finish, names or ids, comma-separated (default: all)");
   finishCmd->add_option("--format", finishFormats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
-  finishCmd->add_flag("--overwrite", finish.overwrite, "Rewrite images that already exist");
+  finishCmd->add_option("--png-bits", finish.pngBits, "PNG depth: 8 or 16")->capture_default_str();
+  finishCmd->add_option("--tiles", finishTiles, "Also write every image cut into RIGHTxDOWN tiles");
+  finishCmd->add_option("--windows", finish.windowDegrees, "Also write lon/lat and sphere images as DEG x DEG windows");
+  finishCmd->add_flag("--no-sphere", noSphere, "Do not assemble lon/lat band + polar caps into a full sphere image");
+  finishCmd->add_flag("--layers-opaque", layersOpaque, "Put shell layers over the background (default: keep alpha)");
+  finishCmd->add_option("--fan-in", finish.fanIn, "Compositing tree fan-in (0: flat, least memory)")->capture_default_str();
+  finishCmd->add_option("--share", finishShare, "Do share I/N of the work (default: from Slurm array task and MPI rank)");
+  finishCmd->add_flag("--overwrite", finish.overwrite, "Rewrite images even when they are newer than their dumps");
+  finishCmd->add_flag("--follow", follow, "Finish steps as a running simulation publishes them; keep VIEW.latest images");
+  finishCmd->add_option("--poll", pollSeconds, "--follow: seconds between looks at DUMPDIR")->capture_default_str();
+  finishCmd->add_flag("-q,--quiet", quiet, "No progress bar");
 #if KILN_HAVE_FFMPEG
   MovieFlags finishMovie;
   finishCmd->add_option("--movie", finishMovie.output, "Also encode the frames, composited in memory, into this movie");
@@ -343,45 +464,13 @@ int main(int argc, char** argv) {
 #endif
       return status;
     }
-    if (finishCmd->parsed()) {
-      finish.extensions = splitList(finishFormats);
-      parseSpan(span, finish.firstDump, finish.lastDump);
-      finish.progress = progressLine;
+    if (finishCmd->parsed()) return runFinish(finish, FinishFlags{finishFormats, finishDumps, span, finishViews,
+                                                         finishTiles, finishShare, follow, noSphere, layersOpaque,
+                                                         quiet, pollSeconds}
 #if KILN_HAVE_FFMPEG
-      std::unique_ptr<kiln::jobs::MovieAssembler> assembler;
-      std::string movieError;
-      if (!finishMovie.output.empty()) {
-        const std::vector<std::string> views = splitList(finishMovie.views);
-        if (views.empty()) throw kiln::InvalidArgument("--movie needs --view NAME (which view to encode)");
-        assembler = std::make_unique<kiln::jobs::MovieAssembler>(
-            finishMovie.output, views, finishMovie.columns, kiln::jobs::parseMissingFrames(finishMovie.missing),
-            movieOptions(finishMovie), finishMovie.poster, progressLine);
-        finish.onStep = [&](std::uint64_t dump, const std::vector<kiln::finish::FinishedImage>& images) {
-          if (!movieError.empty()) return;
-          std::map<std::string, const kiln::RgbaImage*> byName;
-          for (const auto& f : images) byName[f.view->name] = f.image;
-          try {
-            assembler->addStep(dump, byName);
-          } catch (const kiln::Error& e) {
-            movieError = e.what();
-          }
-        };
-      }
-      if (finish.outputFolder.empty() && !assembler)
-        throw kiln::InvalidArgument("kiln finish needs --out DIR, --movie FILE, or both");
-#else
-      if (finish.outputFolder.empty()) throw kiln::InvalidArgument("kiln finish needs --out DIR");
+                                              , &finishMovie
 #endif
-      const kiln::finish::FinishSummary s = kiln::finish::finishSpan(finish);
-      int status = reportFinish(s, finish.outputFolder, elapsed());
-#if KILN_HAVE_FFMPEG
-      if (assembler) {
-        if (!movieError.empty()) throw kiln::Error(movieError);
-        printMovieSummary(assembler->finish(), finishMovie.output);
-      }
-#endif
-      return status;
-    }
+                                              );
 #if KILN_HAVE_FFMPEG
     if (concatCmd->parsed()) {
       std::vector<std::filesystem::path> paths(segments.begin(), segments.end());
@@ -438,28 +527,11 @@ int main(int argc, char** argv) {
     if (renderCmd->parsed()) {
       if (render.input.empty() || render.variable.empty())
         throw kiln::InvalidArgument("kiln render needs INPUT and --var NAME (or --scene SCENE.json --volume FILE)");
-#if KILN_HAVE_MPI
       // Under mpirun every rank reads and renders its own brick.
-      struct MpiSession {
-        bool active = false;
-        MpiSession() {
-          if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
-            MPI_Init(nullptr, nullptr);
-            active = true;
-          }
-        }
-        ~MpiSession() {
-          if (active) MPI_Finalize();
-        }
-      } mpi;
-      int worldRank = 0;
-      if (mpi.active) MPI_Comm_rank(MPI_COMM_WORLD, &worldRank);
+      kiln::jobs::MpiSession mpi;
+      const int worldRank = mpi.rank();
       if (worldRank != 0) render.progress = {};
       else render.progress = progressLine;
-#else
-      const int worldRank = 0;
-      render.progress = progressLine;
-#endif
       const auto pair = [](const std::string& text, const char* flag) {
         double a = 0, b = 0;
         if (std::sscanf(text.c_str(), "%lf:%lf", &a, &b) != 2)
@@ -496,19 +568,15 @@ int main(int argc, char** argv) {
       if (renderOrder == "C" || renderOrder == "c") render.order = kiln::formats::ArrayOrder::C;
       else if (renderOrder == "F" || renderOrder == "f") render.order = kiln::formats::ArrayOrder::Fortran;
       else throw kiln::InvalidArgument(fmt::format("--order '{}': expected C or F", renderOrder));
-#if KILN_HAVE_MPI
       kiln::jobs::SolverRenderSummary s;
       try {
         s = kiln::jobs::renderSolverOutput(render);
       } catch (const kiln::Error& e) {
-        if (!mpi.active) throw;
+        if (!mpi.active()) throw;
         // One rank's failure must not leave the others waiting in a collective.
         fmt::print(stderr, "kiln[rank {}]: {}\n", worldRank, e.what());
-        MPI_Abort(MPI_COMM_WORLD, 2);
+        mpi.abort(2);
       }
-#else
-      const kiln::jobs::SolverRenderSummary s = kiln::jobs::renderSolverOutput(render);
-#endif
       if (worldRank != 0) return 0;
       fmt::print("rendered {} of {} ({} times, {} views, {}x{}x{} bricks) in {:.2f} s\n", render.variable, render.input,
                  s.times.size(), s.views.size(), s.bricks[0], s.bricks[1], s.bricks[2], s.seconds);

@@ -130,7 +130,11 @@ DemoSummary runDemo(const DemoOptions& options, const std::function<void(const s
   finish.overwrite = options.overwrite;
   finish.firstDump = 0;
   finish.lastDump = static_cast<std::uint64_t>(options.dumps - 1);
-  finish.progress = [&](const std::string& line) { progress("finish " + line); };
+  finish.log = [&](const std::string& line) { progress("finish " + line); };
+  finish.progress = [&](std::size_t done, std::size_t total, const finish::FinishSummary& sofar) {
+    if (done == total || done % 8 == 0)
+      progress(fmt::format("finish [{}/{}] dump x view items: {} images written", done, total, sofar.imagesWritten));
+  };
   summary.finish = finish::finishSpan(finish);
   return summary;
 }

@@ -13,7 +13,7 @@
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
 #include "kiln/jobs/decomposition.h"
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::jobs {
@@ -61,22 +61,11 @@ ReferenceScene loadReferenceScene(const std::filesystem::path& path, double opac
     key = "camera";
     const json& camera = j.at("camera");
     const std::string type = camera.at("type").get<std::string>();
-    if (type == "perspective") {
-      scene.view.camera.projection = Projection::Perspective;
-      scene.view.camera.verticalFovDegrees = camera.at("vfov_deg").get<double>();
-    } else if (type == "orthographic") {
-      scene.view.camera.projection = Projection::Orthographic;
-      scene.view.camera.orthoHeight = camera.at("height").get<double>();
-    } else if (type == "lonlat") {
-      scene.view.camera.projection = Projection::LonLat;
-    } else if (type == "north-pole") {
-      scene.view.camera.projection = Projection::NorthPole;
-    } else if (type == "south-pole") {
-      scene.view.camera.projection = Projection::SouthPole;
-    } else {
-      throw InvalidArgument(fmt::format("camera type '{}'; expected perspective, orthographic, lonlat, north-pole or "
-                                        "south-pole", type));
-    }
+    const std::optional<Projection> projection = projectionFromString(type);
+    if (!projection) throw InvalidArgument(fmt::format("camera type '{}'; expected {}", type, projectionNames()));
+    scene.view.camera.projection = *projection;
+    if (type == "perspective") scene.view.camera.verticalFovDegrees = camera.at("vfov_deg").get<double>();
+    if (type == "orthographic") scene.view.camera.orthoHeight = camera.at("height").get<double>();
     scene.view.camera.eye = vec3(camera.at("eye"));
     scene.view.camera.lookAt = vec3(camera.at("look_at"));
     scene.view.camera.up = vec3(camera.at("up"));
@@ -112,12 +101,12 @@ ReferenceScene loadReferenceScene(const std::filesystem::path& path, double opac
 }
 
 double nominalSamples(const View& view, const Box3& box) {
-  const render::CameraRays rays(view);
+  const CameraRays rays(view);
   double length = 0;
   for (int y = 0; y < view.height; ++y)
     for (int x = 0; x < view.width; ++x) {
       double t0, t1;
-      if (render::intersect(rays.throughPixel(x, y), box, t0, t1)) length += std::max(0.0, t1 - std::max(t0, 0.0));
+      if (intersect(rays.throughPixel(x, y), box, t0, t1)) length += std::max(0.0, t1 - std::max(t0, 0.0));
     }
   return length / view.step;
 }

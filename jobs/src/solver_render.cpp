@@ -211,13 +211,10 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
       if (!known.count(std::string(key.str())))
         warn(fmt::format("{}: unknown key '{}' ignored", where, key.str()));
     const std::string projection = t->get_as<std::string>("projection") ? t->get_as<std::string>("projection")->get() : "perspective";
-    if (projection == "orthographic") v.camera.projection = Projection::Orthographic;
-    else if (projection == "lonlat") v.camera.projection = Projection::LonLat;
-    else if (projection == "north-pole") v.camera.projection = Projection::NorthPole;
-    else if (projection == "south-pole") v.camera.projection = Projection::SouthPole;
-    else if (projection != "perspective")
-      throw InvalidArgument(fmt::format("{}: projection '{}'; expected perspective, orthographic, lonlat, north-pole or "
-                                        "south-pole", where, projection));
+    const std::optional<Projection> parsed = projectionFromString(projection);
+    if (!parsed)
+      throw InvalidArgument(fmt::format("{}: projection '{}'; expected {}", where, projection, projectionNames()));
+    v.camera.projection = *parsed;
     if (t->contains("eye")) v.camera.eye = domainPoint(t->get("eye"), domain, where + ": eye");
     if (t->contains("look_at")) v.camera.lookAt = domainPoint(t->get("look_at"), domain, where + ": look_at");
     if (const toml::array* up = (*t)["up"].as_array(); up && up->size() == 3)

@@ -10,7 +10,7 @@
 #include <fmt/ranges.h>
 
 #include "kiln/core/error.h"
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 
 namespace kiln::render {
 

@@ -154,7 +154,8 @@ TEST(FinishSpan, UnwritableOutputFailsCleanly) {
   FinishOptions o = f.options();
   o.outputFolder = f.tmp.path() / "blocker" / "images";
   const FinishSummary s = finishSpan(o);
-  EXPECT_EQ(s.failures.size(), 3u);
+  EXPECT_EQ(s.failures.size(), 6u);  // every (dump, view) item
+  EXPECT_EQ(s.itemsFailed, 6);
   EXPECT_THAT(s.failures[0], HasSubstr("blocker"));
 }
 

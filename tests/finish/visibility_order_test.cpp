@@ -4,13 +4,15 @@
 // visibilityOrder(), for eyes outside, on a face, on a corner and inside.
 #include "test_util.h"
 
+#include <functional>
+#include <numeric>
 #include <random>
 
 #include "kiln/core/error.h"
 #include "kiln/finish/composite.h"
 #include "kiln/finish/visibility_order.h"
 #include "kiln/jobs/decomposition.h"
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 
 namespace kiln::finish {
 namespace {
@@ -42,7 +44,7 @@ View viewFrom(Projection projection, Vec3 eye) {
 }
 
 void expectRaysAgree(const View& view, const std::vector<Box3>& boxes) {
-  const render::CameraRays rays(view);
+  const CameraRays rays(view);
   std::vector<PixelRect> rects;
   for (const Box3& b : boxes) rects.push_back(rays.screenRect(b));
   const std::vector<std::size_t> order = visibilityOrder(view, boxes, rects);
@@ -52,7 +54,7 @@ void expectRaysAgree(const View& view, const std::vector<Box3>& boxes) {
 
   for (int y = 0; y < view.height; y += 3)
     for (int x = 0; x < view.width; x += 3) {
-      const render::Ray ray = rays.throughPixel(x, y);
+      const Ray ray = rays.throughPixel(x, y);
       std::size_t previous = SIZE_MAX;
       for (double t = 0; t < 8; t += 0.002) {
         const Vec3 p = ray.origin + t * ray.direction;
@@ -116,6 +118,176 @@ TEST(Composite, AnyGroupingOfPartialsGivesTheSameImage) {
   const RgbaImage grouped = compositeFrontToBack(v, {&a, &bcPartial});
   EXPECT_EQ(sequential.pixels, grouped.pixels);
   EXPECT_EQ(sequential.at(3, 3), (PremultipliedRgba{0.25f, 0.25f, 0.1875f, 0.9375f}));
+}
+
+}  // namespace
+}  // namespace kiln::finish
+
+namespace kiln::finish {
+namespace {
+
+// Random decompositions: a k-d tree over [-1,1]^3 cut on a 1/8 lattice, some
+// leaves dropped (a solver skipping empty space), some refined 2x2x2 (AMR).
+std::vector<Box3> randomDecomposition(std::mt19937& rng) {
+  std::vector<Box3> leaves;
+  std::uniform_int_distribution<int> coin(0, 99);
+  const std::function<void(Box3, int)> split = [&](Box3 b, int depth) {
+    const int axis = coin(rng) % 3;
+    const double lo = b.lo[axis], hi = b.hi[axis];
+    const int slots = static_cast<int>(std::lround((hi - lo) * 8));
+    if (depth == 0 || slots < 2 || coin(rng) < 15) {
+      leaves.push_back(b);
+      return;
+    }
+    const double at = lo + (1 + coin(rng) % (slots - 1)) / 8.0;
+    Box3 a = b, c = b;
+    a.hi[axis] = at, c.lo[axis] = at;
+    split(a, depth - 1), split(c, depth - 1);
+  };
+  split(Box3{{-1, -1, -1}, {1, 1, 1}}, 6);
+  std::vector<Box3> boxes;
+  for (const Box3& b : leaves) {
+    const int roll = coin(rng);
+    if (roll < 15) continue;  // missing brick
+    if (roll < 30) {          // refined into eight
+      const Vec3 mid = 0.5 * (b.lo + b.hi);
+      for (int i = 0; i < 8; ++i) {
+        Box3 child = b;
+        for (int a = 0; a < 3; ++a) ((i >> a) & 1 ? child.lo[a] : child.hi[a]) = mid[a];
+        boxes.push_back(child);
+      }
+      continue;
+    }
+    boxes.push_back(b);
+  }
+  return boxes;
+}
+
+// Brute force: along each sampled pixel's ray, the boxes it passes through
+// (a positive length) must come in increasing order of the global order.
+void expectPerPixelOrder(const View& view, const std::vector<Box3>& boxes) {
+  const CameraRays rays(view);
+  std::vector<PixelRect> rects;
+  for (const Box3& b : boxes) rects.push_back(rays.screenRect(b));
+  const std::optional<std::vector<std::size_t>> order = tryVisibilityOrder(view, boxes, rects);
+  ASSERT_TRUE(order) << toString(view);
+  ASSERT_EQ(order->size(), boxes.size());
+  std::vector<std::size_t> rank(boxes.size());
+  for (std::size_t i = 0; i < order->size(); ++i) rank[(*order)[i]] = i;
+  std::vector<std::size_t> all(boxes.size());
+  std::iota(all.begin(), all.end(), std::size_t{0});
+  for (int y = 0; y < view.height; y += 2)
+    for (int x = 0; x < view.width; x += 2) {
+      const Ray ray = rays.throughPixel(x, y);
+      std::size_t previous = SIZE_MAX;
+      for (std::size_t b : boxesAlongRay(ray, boxes, all)) {
+        double t0, t1;
+        intersect(ray, boxes[b], t0, t1);
+        if (std::min(t1, Box3::kInf) - std::max(t0, 0.0) < 1e-9) continue;  // grazes a face or edge: no samples
+        if (previous != SIZE_MAX)
+          ASSERT_LT(rank[previous], rank[b]) << toString(view) << " pixel " << x << "," << y << ": " << previous
+                                             << " " << toString(boxes[previous]) << " is met before " << b << " "
+                                             << toString(boxes[b]);
+        previous = b;
+      }
+    }
+}
+
+TEST(VisibilityOrder, RandomDecompositionsAndCamerasAgreeWithPerPixelDepthSorting) {
+  std::mt19937 rng(20261212);
+  std::uniform_real_distribution<double> inside(-0.95, 0.95), outside(2.0, 4.0), sign(-1, 1);
+  for (int trial = 0; trial < 12; ++trial) {
+    const std::vector<Box3> boxes = randomDecomposition(rng);
+    const auto farPoint = [&] {
+      Vec3 d{sign(rng), sign(rng), sign(rng)};
+      return outside(rng) * normalize(d);
+    };
+    const Vec3 in{inside(rng), inside(rng), inside(rng)};
+    // On a lattice plane (a face of many bricks) and on a lattice corner.
+    const Vec3 onFace{std::round(in.x * 8) / 8, in.y, in.z};
+    const Vec3 onCorner{std::round(in.x * 8) / 8, std::round(in.y * 8) / 8, std::round(in.z * 8) / 8};
+    expectPerPixelOrder(viewFrom(Projection::Perspective, farPoint()), boxes);
+    expectPerPixelOrder(viewFrom(Projection::Orthographic, farPoint()), boxes);
+    expectPerPixelOrder(viewFrom(Projection::Perspective, in), boxes);
+    expectPerPixelOrder(viewFrom(Projection::Perspective, onFace), boxes);
+    expectPerPixelOrder(viewFrom(Projection::Perspective, onCorner), boxes);
+    for (Projection p : {Projection::LonLat, Projection::NorthPole, Projection::SouthPole, Projection::Sphere})
+      expectPerPixelOrder(viewFrom(p, in), boxes);
+  }
+}
+
+TEST(VisibilityOrder, ScalesToTheHundredThousandBricksOfTheSrendConfiguration) {
+  // 48^3 = 110,592 bricks (the paper's worker count): the free-cut partition
+  // orders them without the O(n^2) pairs. Checked on a few rays.
+  std::vector<Box3> boxes;
+  constexpr int n = 48;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        boxes.push_back({{-1 + 2.0 * i / n, -1 + 2.0 * j / n, -1 + 2.0 * k / n},
+                         {-1 + 2.0 * (i + 1) / n, -1 + 2.0 * (j + 1) / n, -1 + 2.0 * (k + 1) / n}});
+  View view = viewFrom(Projection::Perspective, {0.013, -0.21, 0.37});
+  view.width = view.height = 8;
+  const std::vector<PixelRect> rects(boxes.size(), PixelRect{0, 0, 8, 8});
+  const std::vector<std::size_t> order = visibilityOrder(view, boxes, rects);
+  ASSERT_EQ(order.size(), boxes.size());
+  EXPECT_TRUE(boxes[order.front()].contains(view.camera.eye));
+}
+
+// Three bricks that hide each other in a cycle seen from (-3, -3, -3): A is
+// in front of B (split along x), B of C (along y), C of A (along z). No
+// global order exists; finish orders each pixel along its own ray.
+TEST(VisibilityOrder, CyclicBricksAreCompositedPerPixel) {
+  const std::vector<Box3> boxes{{{0, 0, 1}, {1, 2, 2}}, {{1, 0, 0}, {2, 1, 2}}, {{0, 1, 0}, {2, 2, 1}}};
+  View view;
+  view.camera.eye = {-3, -3, -3};
+  view.camera.lookAt = {1, 1, 1};
+  view.camera.verticalFovDegrees = 40;
+  view.width = view.height = 48;
+  const std::vector<PixelRect> rects(3, PixelRect{0, 0, 48, 48});
+  EXPECT_FALSE(tryVisibilityOrder(view, boxes, rects));
+  KILN_EXPECT_THROW_WITH(visibilityOrder(view, boxes, rects), Error, ::testing::HasSubstr("cycle"));
+
+  // Each brick paints the pixels whose rays cross it, in its own colour.
+  const CameraRays rays(view);
+  const PremultipliedRgba colours[3] = {{0.6f, 0, 0, 0.6f}, {0, 0.5f, 0, 0.5f}, {0, 0, 0.7f, 0.7f}};
+  std::vector<PartialPlane> partials(3);
+  for (std::size_t b = 0; b < 3; ++b) {
+    partials[b].brickBox = boxes[b];
+    partials[b].brickId = static_cast<std::uint32_t>(b);
+    partials[b].rect = rects[b];
+    partials[b].pixels.assign(48 * 48, {});
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48; ++x) {
+        double t0, t1;
+        if (intersect(rays.throughPixel(x, y), boxes[b], t0, t1) && t1 - t0 > 1e-9) partials[b].at(x, y) = colours[b];
+      }
+  }
+  CompositeStats stats;
+  const RgbaImage image = compositeView(view, MemoryFeed(partials), {}, &stats);
+  EXPECT_TRUE(stats.perPixelOrder);
+  // Reference: each pixel's bricks sorted by the middle of the ray's interval
+  // inside them (disjoint intervals: the same order as their entries).
+  int cyclicPixels = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x) {
+      const Ray ray = rays.throughPixel(x, y);
+      std::vector<std::pair<double, std::size_t>> met;
+      for (std::size_t b = 0; b < 3; ++b) {
+        double t0, t1;
+        if (intersect(ray, boxes[b], t0, t1) && t1 - t0 > 1e-9) met.push_back({0.5 * (t0 + t1), b});
+      }
+      std::sort(met.begin(), met.end());
+      PremultipliedRgba expected{};
+      for (const auto& [t, b] : met) expected = over(expected, partials[b].at(x, y));
+      cyclicPixels += met.size() >= 2;
+      const PremultipliedRgba got = image.at(x, y);
+      ASSERT_NEAR(got.r, expected.r, 1e-6) << x << "," << y;
+      ASSERT_NEAR(got.g, expected.g, 1e-6) << x << "," << y;
+      ASSERT_NEAR(got.b, expected.b, 1e-6) << x << "," << y;
+      ASSERT_NEAR(got.a, expected.a, 1e-6) << x << "," << y;
+    }
+  EXPECT_GT(cyclicPixels, 100);  // the bricks really overlap on screen
 }
 
 }  // namespace

@@ -182,7 +182,7 @@ TEST(Dump, RejectsOtherFilesAndNewerFormats) {
   png[0] = std::byte{0x89};
   KILN_EXPECT_THROW_WITH(decodeDump(png, "x.png"), FormatError, HasSubstr("x.png"), HasSubstr("not a kiln dump"));
   bytes[8] = std::byte{2};  // major version 2
-  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "new.kiln"), FormatError, HasSubstr("new.kiln: dump format 2.0"),
+  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "new.kiln"), FormatError, HasSubstr("new.kiln: dump format 2."),
                          HasSubstr("this build reads 1.x"), HasSubstr("upgrade kiln"));
 }
 

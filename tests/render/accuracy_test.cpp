@@ -9,7 +9,7 @@
 #include <cmath>
 
 #include "kiln/jobs/reference_scene.h"
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::render {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <map>
 
@@ -103,7 +104,7 @@ View decodeView(ByteReader& r) {
   v.name = r.getString("view name");
   v.renderer = r.getString("view renderer");
   const auto projection = r.get<std::uint8_t>("camera projection");
-  if (projection > 4) r.fail(fmt::format("camera projection {}; expected 0..4", projection));
+  if (projection > 5) r.fail(fmt::format("camera projection {}; expected 0..5", projection));
   v.camera.projection = static_cast<Projection>(projection);
   v.camera.eye = getVec3(r, "camera eye");
   v.camera.lookAt = getVec3(r, "camera lookAt");
@@ -136,6 +137,8 @@ View decodeView(ByteReader& r) {
   const auto radii = r.get<std::uint32_t>("shell radius count");
   if (radii > 65536) r.fail(fmt::format("{} shell radii; expected at most 65536", radii));
   for (std::uint32_t i = 0; i < radii; ++i) v.shellRadii.push_back(r.get<double>("shell radius"));
+  // Format 1.1 appended the output-name pattern; a 1.0 record ends here.
+  if (r.remaining() > 0) v.outputPattern = r.getString("output pattern");
   return v;
 }
 
@@ -216,6 +219,7 @@ std::vector<std::byte> encodeViewRecord(const View& v) {
     w.put(v.sphereClip.outerRadius);
     w.put(static_cast<std::uint32_t>(v.shellRadii.size()));
     for (double radius : v.shellRadii) w.put(radius);
+    w.putString(v.outputPattern);
   });
 }
 
@@ -554,6 +558,25 @@ PartialStorage DumpReader::storageOf(const IndexEntry& e) const {
   return {pre.precision, detail::tileCount(pre.rect, pre.tileSize), pre.tilesStored, pre.compressed, pre.dataBytes};
 }
 
+PartialFootprint DumpReader::footprintOf(const IndexEntry& e) const {
+  if (e.type != RecordType::Partial)
+    throw FormatError(fmt::format("{}: offset {}: index entry is not a partial", source_, e.offset));
+  ByteReader r(bytes_.data() + e.offset + kRecordHeaderBytes, e.length - kRecordHeaderBytes - kRecordHashBytes,
+               e.offset + kRecordHeaderBytes, source_);
+  const PartialPrefix pre = decodePartialPrefix(r);
+  return {pre.brickBox, pre.rect};
+}
+
+void DumpReader::releasePages(const IndexEntry& e) const {
+  if (!mapping_) return;  // the caller's buffer: not ours to drop
+  const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const auto begin = reinterpret_cast<std::uintptr_t>(bytes_.data() + e.offset);
+  const auto end = begin + e.length;
+  const std::uintptr_t first = begin & ~(page - 1), last = (end + page - 1) & ~(page - 1);
+  const auto mapEnd = reinterpret_cast<std::uintptr_t>(mapping_) + mappingLength_;
+  ::madvise(reinterpret_cast<void*>(first), std::min(last, (mapEnd + page - 1) & ~(page - 1)) - first, MADV_DONTNEED);
+}
+
 std::vector<PartialPlane> DumpReader::readPartials(std::uint32_t viewId) const {
   std::vector<PartialPlane> out;
   for (const IndexEntry& e : index_)
@@ -654,6 +677,24 @@ std::vector<std::filesystem::path> listDumpFiles(const std::filesystem::path& ro
   if (ec) failIo(folder, "cannot list dump folder", ec.value());
   std::sort(files.begin(), files.end());
   return files;
+}
+
+std::filesystem::path endMarkerPath(const std::filesystem::path& root) { return root / "run.end"; }
+
+void writeEndMarker(const std::filesystem::path& root, std::uint64_t lastDump) {
+  const std::string text = fmt::format("{}\n", lastDump);
+  writeFileAtomically(endMarkerPath(root), std::as_bytes(std::span(text.data(), text.size())));
+}
+
+std::optional<std::uint64_t> readEndMarker(const std::filesystem::path& root) {
+  std::error_code ec;
+  if (!std::filesystem::exists(endMarkerPath(root), ec)) return std::nullopt;
+  FILE* f = std::fopen(endMarkerPath(root).c_str(), "r");
+  unsigned long long last = 0;
+  const bool ok = f && std::fscanf(f, "%llu", &last) == 1;
+  if (f) std::fclose(f);
+  if (!ok) throw FormatError(fmt::format("{}: expected the last dump number", endMarkerPath(root).string()));
+  return last;
 }
 
 }  // namespace kiln::formats

@@ -2,6 +2,9 @@
 #include "kiln/formats/image_io.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <type_traits>
 #include <system_error>
 
 #include <OpenImageIO/imageio.h>
@@ -26,16 +29,30 @@ bool opaque(const RgbaImage& image) {
   return std::all_of(image.pixels.begin(), image.pixels.end(), [](const PremultipliedRgba& p) { return p.a >= 1.0f; });
 }
 
-// Channels to store, as interleaved floats.
-std::vector<float> interleave(const RgbaImage& image, int channels) {
-  std::vector<float> out(image.pixels.size() * static_cast<std::size_t>(channels));
+// Channels to store, interleaved: floats as they are (EXR, premultiplied) or
+// rounded to nearest integers of T, straight when `straight` (PNG).
+template <typename T>
+std::vector<T> interleave(const RgbaImage& image, int channels, bool straight) {
+  std::vector<T> out(image.pixels.size() * static_cast<std::size_t>(channels));
+  const auto store = [](float v) -> T {
+    if constexpr (std::is_floating_point_v<T>) {
+      return v;
+    } else {
+      constexpr float top = static_cast<float>(std::numeric_limits<T>::max());
+      return static_cast<T>(std::lround(std::clamp(v, 0.0f, 1.0f) * top));
+    }
+  };
   for (std::size_t i = 0; i < image.pixels.size(); ++i) {
-    const PremultipliedRgba& p = image.pixels[i];
-    float* o = out.data() + i * static_cast<std::size_t>(channels);
-    o[0] = p.r;
-    o[1] = p.g;
-    o[2] = p.b;
-    if (channels == 4) o[3] = p.a;
+    PremultipliedRgba p = image.pixels[i];
+    if (straight && channels == 4) {
+      if (p.a > 0) p = {p.r / p.a, p.g / p.a, p.b / p.a, p.a};
+      else p = {};
+    }
+    T* o = out.data() + i * static_cast<std::size_t>(channels);
+    o[0] = store(p.r);
+    o[1] = store(p.g);
+    o[2] = store(p.b);
+    if (channels == 4) o[3] = store(p.a);
   }
   return out;
 }
@@ -49,7 +66,7 @@ const std::vector<std::string>& imageExtensions() {
   return extensions;
 }
 
-void writeImage(const fs::path& path, const RgbaImage& image) {
+void writeImage(const fs::path& path, const RgbaImage& image, const ImageWriteOptions& options) {
   const std::string ext = extensionOf(path);
   if (std::find(imageExtensions().begin(), imageExtensions().end(), ext) == imageExtensions().end())
     throw InvalidArgument(fmt::format("{}: unknown image extension '{}'; expected png, ppm or exr", path.string(), ext));
@@ -57,10 +74,18 @@ void writeImage(const fs::path& path, const RgbaImage& image) {
     throw InvalidArgument(fmt::format("{}: image is {}x{} with {} pixels", path.string(), image.width, image.height,
                                       image.pixels.size()));
 
+  if (options.pngBits != 8 && options.pngBits != 16)
+    throw InvalidArgument(fmt::format("{}: PNG depth {} bits; expected 8 or 16", path.string(), options.pngBits));
   // PPM has no alpha: its RGB is the premultiplied colour, i.e. the image over black.
   const int channels = (ext == "ppm" || (ext == "png" && opaque(image))) ? 3 : 4;
-  OIIO::ImageSpec spec(image.width, image.height, channels, ext == "exr" ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
+  const bool wide = ext == "png" && options.pngBits == 16;
+  const OIIO::TypeDesc stored = ext == "exr" ? (options.exrHalf ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT)
+                                : wide       ? OIIO::TypeDesc::UINT16
+                                             : OIIO::TypeDesc::UINT8;
+  OIIO::ImageSpec spec(image.width, image.height, channels, stored);
   if (channels == 4) spec.alpha_channel = 3;
+  // kiln un-premultiplies PNG itself (above), so OpenImageIO must not.
+  if (ext == "png") spec.attribute("oiio:UnassociatedAlpha", 1);
   if (ext == "exr") spec.attribute("compression", "zip");
   spec.attribute("Software", "kiln");
 
@@ -72,9 +97,16 @@ void writeImage(const fs::path& path, const RgbaImage& image) {
   const fs::path temporary = path.parent_path() / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
   auto out = OIIO::ImageOutput::create(ext);
   if (!out) throw IoError(fmt::format("{}: OpenImageIO has no '{}' writer: {}", path.string(), ext, OIIO::geterror()));
-  const std::vector<float> data = interleave(image, channels);
-  const bool ok = out->open(temporary.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, data.data()) &&
-                  out->close();
+  const bool straight = ext == "png";
+  bool ok = out->open(temporary.string(), spec);
+  if (ok && stored == OIIO::TypeDesc::UINT8) {
+    ok = out->write_image(stored, interleave<std::uint8_t>(image, channels, straight).data());
+  } else if (ok && stored == OIIO::TypeDesc::UINT16) {
+    ok = out->write_image(stored, interleave<std::uint16_t>(image, channels, straight).data());
+  } else if (ok) {
+    ok = out->write_image(OIIO::TypeDesc::FLOAT, interleave<float>(image, channels, false).data());
+  }
+  ok = ok && out->close();
   if (!ok) {
     const std::string why = out->geterror();
     fs::remove(temporary, ec);
@@ -89,10 +121,15 @@ void writeImage(const fs::path& path, const RgbaImage& image) {
 }
 
 RgbaImage readImage(const fs::path& path) {
-  auto in = OIIO::ImageInput::open(path.string());
+  // Straight alpha comes in as stored; kiln premultiplies it below.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path.string(), &config);
   if (!in) throw IoError(fmt::format("{}: cannot open image: {}", path.string(), OIIO::geterror()));
   const OIIO::ImageSpec& spec = in->spec();
   const int channels = spec.nchannels;
+  // EXR is premultiplied; formats OpenImageIO flags as unassociated (PNG) are straight.
+  const bool straightAlpha = spec.get_int_attribute("oiio:UnassociatedAlpha", 0) != 0 || extensionOf(path) == "png";
   if (channels != 3 && channels != 4)
     throw FormatError(fmt::format("{}: image has {} channels; expected 3 or 4", path.string(), channels));
   std::vector<float> data(static_cast<std::size_t>(spec.width) * spec.height * channels);
@@ -101,7 +138,9 @@ RgbaImage readImage(const fs::path& path) {
   RgbaImage image(spec.width, spec.height);
   for (std::size_t i = 0; i < image.pixels.size(); ++i) {
     const float* p = data.data() + i * static_cast<std::size_t>(channels);
-    image.pixels[i] = {p[0], p[1], p[2], channels == 4 ? p[3] : 1.0f};
+    const float a = channels == 4 ? p[3] : 1.0f;
+    const bool associated = !straightAlpha || channels == 3;
+    image.pixels[i] = associated ? PremultipliedRgba{p[0], p[1], p[2], a} : PremultipliedRgba{p[0] * a, p[1] * a, p[2] * a, a};
   }
   return image;
 }

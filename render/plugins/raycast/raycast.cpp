@@ -23,7 +23,7 @@
 #include <immintrin.h>
 #endif
 
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::render {

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
+#include <string_view>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,10 +22,22 @@ namespace kiln {
 // -180..180, row 0 at +45) and the two polar caps as square azimuthal
 // equidistant images (colatitude 45 degrees at the middle of each edge), so
 // no rank oversamples near a pole. For these, `up` is the north axis and
-// lookAt - eye points at longitude 0.
-enum class Projection : std::uint8_t { Perspective = 0, Orthographic = 1, LonLat = 2, NorthPole = 3, SouthPole = 4 };
+// lookAt - eye points at longitude 0. `Sphere` is the whole sphere in one
+// equirectangular image (latitudes +90..-90), for targets such as Science On
+// a Sphere; it oversamples the poles, which the band + caps avoid.
+enum class Projection : std::uint8_t {
+  Perspective = 0,
+  Orthographic = 1,
+  LonLat = 2,
+  NorthPole = 3,
+  SouthPole = 4,
+  Sphere = 5
+};
 
 const char* toString(Projection projection);
+// "perspective", "orthographic", "lonlat", "north-pole", "south-pole", "sphere".
+std::optional<Projection> projectionFromString(std::string_view name);
+const char* projectionNames();  // the list above, for error messages
 
 // Keeps the points p with dot(normal, p - point) >= 0: hemispheres and
 // octants are one or three of these.
@@ -90,6 +104,10 @@ struct View {
   PremultipliedRgba background{0, 0, 0, 1};
   // Storage precision of this view's partials in dumps.
   PixelPrecision precision = PixelPrecision::F16;
+  // Finished image names, without extension: `{view}`, `{dump}` (6 digits),
+  // `{layer}` (2 digits), may hold subfolders. Empty: "{view}.{dump}", or
+  // "{view}.layer{layer}.{dump}" for a layered view.
+  std::string outputPattern;
 
   friend bool operator==(const View&, const View&) = default;
 };
@@ -104,7 +122,7 @@ inline std::uint32_t layerCount(const View& view) {
 
 // Whether the camera sees from a centre in every direction (lon/lat, poles).
 inline bool fromCentre(Projection p) {
-  return p == Projection::LonLat || p == Projection::NorthPole || p == Projection::SouthPole;
+  return p == Projection::LonLat || p == Projection::NorthPole || p == Projection::SouthPole || p == Projection::Sphere;
 }
 
 // A stereo pair from one view: eyes offset by +-eyeSeparation/2 along the
@@ -114,5 +132,11 @@ inline bool fromCentre(Projection p) {
 std::pair<View, View> stereoPair(const View& view, double eyeSeparation, double convergenceDistance, double nearRadius);
 
 std::string toString(const View& view);
+
+// The finished image's path, relative to the output folder and without
+// extension, from View::outputPattern. The string form takes a dump "number"
+// such as "latest".
+std::string outputStem(const View& view, std::uint64_t dump, std::optional<std::uint32_t> layer = std::nullopt);
+std::string outputStem(const View& view, std::string_view dump, std::optional<std::uint32_t> layer = std::nullopt);
 
 }  // namespace kiln

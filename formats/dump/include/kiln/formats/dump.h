@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,7 +21,7 @@
 namespace kiln::formats {
 
 inline constexpr std::uint16_t kDumpFormatMajor = 1;
-inline constexpr std::uint16_t kDumpFormatMinor = 0;
+inline constexpr std::uint16_t kDumpFormatMinor = 1;
 
 struct DumpHeader {
   std::uint64_t dumpNumber = 0;
@@ -62,6 +63,11 @@ struct PartialStorage {
   std::uint64_t storedBytes = 0;  // pixel bytes in the file
 };
 
+struct PartialFootprint {
+  Box3 brickBox;
+  PixelRect rect;
+};
+
 // ---- Encoding: one self-contained record at a time, so MPI team members can
 // encode their own records and a team writer can assemble them. -------------
 
@@ -99,6 +105,14 @@ class DumpReader {
   // Decodes (and checksums) the partial of index entry `entry`.
   PartialPlane readPartial(const IndexEntry& entry) const;
   PartialStorage storageOf(const IndexEntry& entry) const;
+  // The brick box and pixel rectangle of a partial, from its record's fixed
+  // start, without decoding or checksumming its pixels: enough to plan the
+  // visibility order before any pixel is read. readPartial still checks all.
+  PartialFootprint footprintOf(const IndexEntry& entry) const;
+  // Drops the mapped pages of a record from this process's memory (they
+  // stay in the page cache), so streaming through a large step keeps the
+  // resident set near one record.
+  void releasePages(const IndexEntry& entry) const;
   // Every partial of one view, in file order.
   std::vector<PartialPlane> readPartials(std::uint32_t viewId) const;
   // Walks every record in file order, checking framing, checksums and that
@@ -139,6 +153,14 @@ std::filesystem::path dumpFilePath(const std::filesystem::path& root, std::uint6
                                    std::uint32_t writerIndex);
 // Dump numbers present under ROOT, ascending. Throws IoError if ROOT is not a folder.
 std::vector<std::uint64_t> listDumpSteps(const std::filesystem::path& root);
+// The end-of-run marker ROOT/run.end: a solver writes it once, after its
+// last dump is published, so `kiln finish --follow` knows to stop. It holds
+// the last dump number as text.
+std::filesystem::path endMarkerPath(const std::filesystem::path& root);
+void writeEndMarker(const std::filesystem::path& root, std::uint64_t lastDump);
+// The last dump number, or nullopt while the run goes on.
+std::optional<std::uint64_t> readEndMarker(const std::filesystem::path& root);
+
 // The *.kiln files of one dump step, sorted by name.
 std::vector<std::filesystem::path> listDumpFiles(const std::filesystem::path& root,
                                                  std::uint64_t dumpNumber);

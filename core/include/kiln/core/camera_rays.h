@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
-// Rays of a view's camera, and the screen footprint of a world box.
+// Rays of a view's camera, the screen footprint of a world box, and the pixel
+// a direction from a centre lands on. In core: the renderer casts these rays,
+// and the finish job orders and resamples with them.
 #pragma once
 
 #include "kiln/core/geometry.h"
 #include "kiln/core/view.h"
 
-namespace kiln::render {
+namespace kiln {
 
 struct Ray {
   Vec3 origin;
@@ -24,6 +26,15 @@ class CameraRays {
   // the image. The whole image when the box reaches behind a perspective eye.
   PixelRect screenRect(const Box3& box) const;
 
+  // Views from a centre: where the ray of `direction` crosses the image, in
+  // continuous pixel coordinates (pixel (x, y) spans [x, x+1) x [y, y+1)),
+  // the inverse of throughPixel. False when the image does not see it.
+  bool pixelOfDirection(Vec3 direction, double& px, double& py) const;
+
+  // The frame of views from a centre: longitude 0 and 90 on the equator.
+  Vec3 east0() const { return east0_; }
+  Vec3 east90() const { return east90_; }
+
  private:
   // Screen coordinates (pixels) of a point in front of the camera.
   bool project(Vec3 p, double& px, double& py) const;
@@ -39,4 +50,4 @@ class CameraRays {
 // box; false when it misses.
 bool intersect(const Ray& ray, const Box3& box, double& tEnter, double& tExit);
 
-}  // namespace kiln::render
+}  // namespace kiln

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-namespace kiln::render {
+namespace kiln {
 
 CameraRays::CameraRays(const View& view) : view_(view) {
   const Camera& c = view.camera;
@@ -35,6 +35,7 @@ Ray CameraRays::throughPixel(int x, int y) const {
   };
   switch (c.projection) {
     case Projection::LonLat: return fromCentreRay(180.0 * sx * degree, 45.0 * sy * degree);
+    case Projection::Sphere: return fromCentreRay(180.0 * sx * degree, 90.0 * sy * degree);
     case Projection::NorthPole:
       return fromCentreRay(std::atan2(sy, sx), (90.0 - 45.0 * std::hypot(sx, sy)) * degree);
     case Projection::SouthPole:
@@ -44,6 +45,36 @@ Ray CameraRays::throughPixel(int x, int y) const {
   if (c.projection == Projection::Perspective)
     return {c.eye, normalize(forward_ + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_)};
   return {c.eye + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_, forward_};
+}
+
+bool CameraRays::pixelOfDirection(Vec3 direction, double& px, double& py) const {
+  const Projection projection = view_.camera.projection;
+  if (!fromCentre(projection)) return false;
+  const Vec3 d = normalize(direction);
+  const double lon = std::atan2(dot(d, east90_), dot(d, east0_));
+  const double latDegrees = std::asin(std::clamp(dot(d, north_), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  double sx = 0, sy = 0;
+  switch (projection) {
+    case Projection::LonLat:
+      sx = lon / std::numbers::pi, sy = latDegrees / 45.0;
+      if (std::abs(sy) > 1) return false;
+      break;
+    case Projection::Sphere: sx = lon / std::numbers::pi, sy = latDegrees / 90.0; break;
+    case Projection::NorthPole: {
+      const double r = (90.0 - latDegrees) / 45.0;
+      sx = r * std::cos(lon), sy = r * std::sin(lon);
+      break;
+    }
+    default: {  // south pole: the mirror image, as throughPixel casts it
+      const double r = (90.0 + latDegrees) / 45.0;
+      sx = r * std::cos(lon), sy = -r * std::sin(lon);
+      break;
+    }
+  }
+  if (std::abs(sx) > 1 || std::abs(sy) > 1) return false;
+  px = 0.5 * (sx + 1.0) * view_.width;
+  py = 0.5 * (1.0 - sy) * view_.height;
+  return true;
 }
 
 bool CameraRays::project(Vec3 p, double& px, double& py) const {
@@ -101,4 +132,4 @@ bool intersect(const Ray& ray, const Box3& box, double& tEnter, double& tExit) {
   return tEnter <= tExit;
 }
 
-}  // namespace kiln::render
+}  // namespace kiln

@@ -3,9 +3,9 @@
 // pixel whose ray meets the box (it may hold more).
 #include <gtest/gtest.h>
 
-#include "kiln/render/camera.h"
+#include "kiln/core/camera_rays.h"
 
-namespace kiln::render {
+namespace kiln {
 namespace {
 
 View smallView(Projection projection, Vec3 eye) {
@@ -67,9 +67,9 @@ TEST(Intersect, AxisParallelRayOnAFace) {
 }
 
 }  // namespace
-}  // namespace kiln::render
+}  // namespace kiln
 
-namespace kiln::render {
+namespace kiln {
 namespace {
 
 View fromCentre(Projection projection, int w, int h) {
@@ -122,4 +122,4 @@ TEST(StereoPair, EyesStraddleTheCentreAndShareANearSphere) {
 }
 
 }  // namespace
-}  // namespace kiln::render
+}  // namespace kiln

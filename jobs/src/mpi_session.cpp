@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/jobs/mpi_session.h"
+
+#include <cstdlib>
+#include <numeric>
+
+#if KILN_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace kiln::jobs {
+
+MpiSession::MpiSession() {
+#if KILN_HAVE_MPI
+  // Launchers set these; without one, stay a single process.
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
+    MPI_Init(nullptr, nullptr);
+    active_ = true;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  }
+#endif
+}
+
+MpiSession::~MpiSession() {
+#if KILN_HAVE_MPI
+  if (active_) MPI_Finalize();
+#endif
+}
+
+void MpiSession::sumToRoot(std::vector<long long>& values) const {
+#if KILN_HAVE_MPI
+  if (!active_) return;
+  std::vector<long long> sums(values.size());
+  MPI_Reduce(values.data(), sums.data(), static_cast<int>(values.size()), MPI_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
+  if (rank_ == 0) values = sums;
+#else
+  (void)values;
+#endif
+}
+
+std::vector<std::string> MpiSession::gatherLinesToRoot(const std::vector<std::string>& lines) const {
+#if KILN_HAVE_MPI
+  if (!active_) return lines;
+  std::string packed;
+  for (const std::string& l : lines) packed += l + '\n';
+  int length = static_cast<int>(packed.size());
+  std::vector<int> lengths(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
+  MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::string all;
+  if (rank_ == 0) {
+    std::exclusive_scan(lengths.begin(), lengths.end(), offsets.begin(), 0);
+    all.resize(static_cast<std::size_t>(offsets.back() + lengths.back()));
+  }
+  MPI_Gatherv(packed.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+  std::vector<std::string> out;
+  for (std::size_t start = 0; start < all.size();) {
+    const std::size_t end = all.find('\n', start);
+    out.push_back(all.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+#else
+  return lines;
+#endif
+}
+
+void MpiSession::abort(int status) const {
+#if KILN_HAVE_MPI
+  if (active_) MPI_Abort(MPI_COMM_WORLD, status);
+#endif
+  std::exit(status);
+}
+
+}  // namespace kiln::jobs
