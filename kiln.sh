@@ -16,6 +16,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libzstd-dev libxxhash-dev nlohmann-json3-dev libtomlplusplus-dev gfortran
   clang libclang-rt-14-dev libomp-14-dev
+  slurm-wlm munge  # the Slurm job-array test starts a one-node cluster on localhost
 )
 
 say() { printf 'kiln.sh: %s\n' "$*" >&2; }

@@ -19,10 +19,10 @@ if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
     LIBS kiln::jobs kiln::solver_io kiln::image_io kiln::dump netCDF::netcdf HDF5::HDF5)
 endif()
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
-  finish/composite_tree_test.cpp
+  finish/composite_tree_test.cpp finish/follow_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
-  render/accuracy_test.cpp LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
+  render/accuracy_test.cpp jobs/sphere_assembly_test.cpp LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
 # ../shared (read-only) holds the reference scene; tests that need it skip without it.
 target_compile_definitions(pipeline_test PRIVATE KILN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
@@ -60,6 +60,19 @@ if(KILN_BUILD_EXAMPLES AND KILN_WITH_MPI)
                    $<TARGET_FILE:c_solver> ${_fortran_solver} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(Examples.SolversUnderMpirunMatchTheDemo PROPERTIES LABELS "mpi" PROCESSORS 2)
 endif()
+
+# Finish jobs split across MPI ranks, and as a Slurm job array on a
+# slurmctld/slurmd the test starts on localhost (skipped where Slurm is absent).
+if(KILN_WITH_MPI)
+  add_test(NAME FinishJobs.UnderMpirunMatchOneProcess
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_mpi_finish.sh $<TARGET_FILE:kiln> ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(FinishJobs.UnderMpirunMatchOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)
+endif()
+add_test(NAME FinishJobs.SlurmArrayOnALocalClusterMatchesOneProcess
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_slurm_finish.sh $<TARGET_FILE:kiln>)
+# RUN_SERIAL: the cluster uses fixed ports 6817/6818.
+set_tests_properties(FinishJobs.SlurmArrayOnALocalClusterMatchesOneProcess PROPERTIES
+  LABELS "slurm" SKIP_RETURN_CODE 77 RUN_SERIAL ON TIMEOUT 180)
 
 # The C API from C.
 add_executable(capi_test capi/capi_test.c)

@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -21,6 +22,7 @@
 #include "kiln/finish/finish_span.h"
 #include "kiln/finish/follow.h"
 #include "kiln/jobs/finish_job.h"
+#include "kiln/jobs/job_plan.h"
 #include "kiln/jobs/mpi_session.h"
 #include "kiln/jobs/progress.h"
 #include "kiln/formats/dump.h"
@@ -378,6 +380,37 @@ int main(int argc, char** argv) {
   concatCmd->add_option("-o,--output", concatOutput, "Joined movie")->required();
 #endif
 
+  // kiln jobs slurm | plan
+  auto* jobsCmd = app.add_subcommand("jobs", "Plan finish jobs, write Slurm scripts")->require_subcommand(1);
+  kiln::jobs::SlurmJob slurm;
+  std::string slurmDumps, slurmViews, slurmFormats = "png", slurmRoot, slurmOut, slurmScriptPath;
+  std::vector<std::string> slurmExtra;
+  auto* slurmCmd = jobsCmd->add_subcommand("slurm", "Write an sbatch script: a job array finishing a span in shares");
+  slurmCmd->add_option("DUMPDIR", slurmRoot, "Dump folder")->required();
+  slurmCmd->add_option("--out", slurmOut, "Image folder")->required();
+  slurmCmd->add_option("--dumps", slurmDumps, "Dump numbers A:B[:STEP]");
+  slurmCmd->add_option("--views", slurmViews, "Views, comma-separated");
+  slurmCmd->add_option("--format", slurmFormats, "Image formats")->capture_default_str();
+  slurmCmd->add_option("--tasks", slurm.arrayTasks, "Array tasks")->capture_default_str();
+  slurmCmd->add_option("--ranks", slurm.ranksPerTask, "MPI ranks per task (srun --mpi=pmix)")->capture_default_str();
+  slurmCmd->add_option("--cpus", slurm.cpusPerRank, "Cores per rank (OpenMP threads)")->capture_default_str();
+  slurmCmd->add_option("--partition", slurm.partition, "Slurm partition");
+  slurmCmd->add_option("--time", slurm.timeLimit, "Time limit, e.g. 01:00:00");
+  slurmCmd->add_option("--log-folder", slurm.logFolder, "Where each task writes its log");
+  slurmCmd->add_option("--script", slurmScriptPath, "Write the script here (default: print it)");
+  slurmCmd->add_option("--finish-args", slurmExtra, "More arguments for kiln finish (e.g. --tiles 4x2)");
+  kiln::jobs::RunShape planShape;
+  bool planPaper = false;
+  std::vector<std::string> planViews;
+  std::string planPrecision = "f16", planFinishRanks;
+  auto* planCmd = jobsCmd->add_subcommand("plan", "Predict dump bytes, files, finish memory and time from measured rates");
+  planCmd->add_flag("--paper", planPaper, "The Srend paper's 110,592-rank, 216-team PPMstar run");
+  planCmd->add_option("--ranks", planShape.ranks, "Solver ranks (bricks)")->capture_default_str();
+  planCmd->add_option("--teams", planShape.teams, "Team writers (dump files per step)")->capture_default_str();
+  planCmd->add_option("--view", planViews, "WxH[xLAYERS][*COUNT], repeatable (default 1024x512)");
+  planCmd->add_option("--precision", planPrecision, "Partial precision: u8, u16, f16, f32")->capture_default_str();
+  planCmd->add_option("--finish-ranks", planFinishRanks, "Finish rank counts to predict, comma-separated");
+
   // kiln dump info | verify
   std::vector<std::string> dumpFiles;
   auto* dumpCmd = app.add_subcommand("dump", "Inspect dump files");
@@ -585,6 +618,56 @@ int main(int argc, char** argv) {
       return 0;
     }
 #endif
+    if (slurmCmd->parsed()) {
+      slurm.kiln = std::filesystem::canonical("/proc/self/exe");
+      slurm.finishArguments = {std::filesystem::absolute(slurmRoot).string(), "--out",
+                               std::filesystem::absolute(slurmOut).string(), "--format", slurmFormats, "-q"};
+      if (!slurmDumps.empty()) {
+        kiln::finish::parseDumpSpan(slurmDumps);  // fail now, not in every task
+        slurm.finishArguments.insert(slurm.finishArguments.end(), {"--dumps", slurmDumps});
+      }
+      if (!slurmViews.empty()) slurm.finishArguments.insert(slurm.finishArguments.end(), {"--views", slurmViews});
+      slurm.finishArguments.insert(slurm.finishArguments.end(), slurmExtra.begin(), slurmExtra.end());
+      if (slurm.logFolder.empty()) slurm.logFolder = std::filesystem::absolute(slurmOut) / "logs";
+      const std::string script = kiln::jobs::slurmScript(slurm);
+      if (slurmScriptPath.empty()) {
+        fmt::print("{}", script);
+      } else {
+        kiln::formats::writeFileAtomically(slurmScriptPath, std::as_bytes(std::span(script.data(), script.size())));
+        std::filesystem::create_directories(slurm.logFolder);
+        fmt::print("wrote {}: sbatch {} ({} array tasks x {} ranks; logs in {})\n", slurmScriptPath, slurmScriptPath,
+                   slurm.arrayTasks, slurm.ranksPerTask, slurm.logFolder.string());
+      }
+      return 0;
+    }
+    if (planCmd->parsed()) {
+      kiln::jobs::RunShape shape = planPaper ? kiln::jobs::srendPaperShape() : planShape;
+      for (const std::string& v : planViews) {
+        kiln::jobs::PlannedView pv;
+        int n = std::sscanf(v.c_str(), "%dx%dx%d*%d", &pv.width, &pv.height, &pv.layers, &pv.count);
+        if (n == 2 && v.find('*') != std::string::npos) n = std::sscanf(v.c_str(), "%dx%d*%d", &pv.width, &pv.height, &pv.count);
+        if (n < 2 || pv.width < 1 || pv.height < 1 || pv.layers < 1 || pv.count < 1)
+          throw kiln::InvalidArgument(fmt::format("--view '{}': expected WxH[xLAYERS][*COUNT]", v));
+        if (planPaper && shape.views.size() == kiln::jobs::srendPaperShape().views.size()) shape.views.clear();
+        shape.views.push_back(pv);
+      }
+      if (shape.views.empty()) shape.views.push_back({});
+      const std::map<std::string, kiln::PixelPrecision> precisions{{"u8", kiln::PixelPrecision::U8},
+          {"u16", kiln::PixelPrecision::U16}, {"f16", kiln::PixelPrecision::F16}, {"f32", kiln::PixelPrecision::F32}};
+      if (!precisions.count(planPrecision))
+        throw kiln::InvalidArgument(fmt::format("--precision '{}': expected u8, u16, f16 or f32", planPrecision));
+      shape.precision = precisions.at(planPrecision);
+      if (!planFinishRanks.empty()) {
+        shape.finishRanks.clear();
+        for (const std::string& r : splitList(planFinishRanks)) shape.finishRanks.push_back(std::stoi(r));
+      }
+      const kiln::jobs::MeasuredRates rates = kiln::jobs::measureRates(shape.precision);
+      fmt::print("{}", kiln::jobs::formatPlan(shape, rates, kiln::jobs::planRun(shape, rates)));
+      if (planPaper)
+        fmt::print("paper (section 7): 36 GB per dump from 216 teams; 8 GB of incoming buffers + 2.2 GB target for 16 "
+                   "shells at 4096x2048 RGBA; about 7 minutes on one thread per dump; 82 images\n");
+      return 0;
+    }
     if (dumpInfo->parsed()) return runDumpInfo(dumpFiles);
     if (dumpVerify->parsed()) return runDumpVerify(dumpFiles);
     if (compareCmd->parsed()) return runCompare(compareA, compareB, tolerance);

@@ -7,6 +7,8 @@
 
 #include <fstream>
 
+#include <fmt/format.h>
+
 #include "kiln/core/error.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump.h"
@@ -157,6 +159,137 @@ TEST(FinishSpan, UnwritableOutputFailsCleanly) {
   EXPECT_EQ(s.failures.size(), 6u);  // every (dump, view) item
   EXPECT_EQ(s.itemsFailed, 6);
   EXPECT_THAT(s.failures[0], HasSubstr("blocker"));
+}
+
+}  // namespace
+}  // namespace kiln::finish
+
+namespace kiln::finish {
+namespace {
+
+TEST(DumpSpan, ParsesRangesStepsAndOpenEnds) {
+  const DumpSpan s = parseDumpSpan("10:40:10");
+  EXPECT_TRUE(s.contains(10) && s.contains(20) && s.contains(40));
+  EXPECT_FALSE(s.contains(15) || s.contains(50) || s.contains(0));
+  EXPECT_TRUE(parseDumpSpan("7").contains(7));
+  EXPECT_FALSE(parseDumpSpan("7").contains(8));
+  EXPECT_TRUE(parseDumpSpan(":5").contains(0));
+  EXPECT_TRUE(parseDumpSpan("5:").contains(500));
+  for (const char* bad : {"5:3", "a:b", "1:2:0", "1:2:3:4"})
+    KILN_EXPECT_THROW_WITH(parseDumpSpan(bad), InvalidArgument, HasSubstr(fmt::format("dump span '{}'", bad)));
+}
+
+TEST(FinishSpan, DumpsWithAStepAndAViewListSelectTheWork) {
+  Fixture f;
+  FinishOptions o = f.options();
+  o.dumps = parseDumpSpan("3:5:2");
+  o.views = {"star-top"};
+  const FinishSummary s = finishSpan(o);
+  ASSERT_TRUE(s.ok()) << s.failures.front();
+  EXPECT_EQ(filesIn(f.images), (std::vector<std::string>{"star-top.000003.png", "star-top.000005.png"}));
+  o.views = {"nope"};
+  const FinishSummary bad = finishSpan(o);
+  ASSERT_EQ(bad.failures.size(), 2u);
+  EXPECT_THAT(bad.failures[0], HasSubstr("dump 3: no view 'nope'; it has star, star-top"));
+}
+
+TEST(FinishSpan, RerunSkipsImagesNewerThanTheirDumpsAndRedoesStaleOnes) {
+  Fixture f;
+  ASSERT_TRUE(finishSpan(f.options()).ok());
+  const FinishSummary again = finishSpan(f.options());
+  EXPECT_EQ(again.itemsSkipped, 6);
+  EXPECT_EQ(again.imagesWritten, 0);
+  // A dump republished after its images: its step is finished again.
+  const auto later = fs::last_write_time(f.images / "star.000004.png") + std::chrono::seconds(5);
+  for (const fs::path& p : formats::listDumpFiles(f.dumps, 4)) fs::last_write_time(p, later);
+  const FinishSummary stale = finishSpan(f.options());
+  EXPECT_EQ(stale.itemsFinished, 2);
+  EXPECT_EQ(stale.itemsSkipped, 4);
+}
+
+TEST(FinishSpan, SharesSplitTheItemsDisjointlyAndCompletely) {
+  Fixture f;
+  const std::vector<WorkItem> items = planSpan(f.options());
+  ASSERT_EQ(items.size(), 6u);
+  for (unsigned count : {1u, 2u, 4u, 7u}) {
+    std::vector<int> seen(items.size(), 0);
+    for (unsigned i = 0; i < count; ++i)
+      for (std::size_t k : itemsOfShare(items, {i, count})) seen[k]++;
+    EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; })) << count << " shares";
+  }
+  // Share images together equal the single job's.
+  FinishOptions o = f.options();
+  o.share = {0, 2};
+  const FinishSummary a = finishSpan(o);
+  o.share = {1, 2};
+  const FinishSummary b = finishSpan(o);
+  EXPECT_EQ(a.imagesWritten + b.imagesWritten, 6);
+  EXPECT_GT(a.imagesWritten, 0);
+  EXPECT_GT(b.imagesWritten, 0);
+  EXPECT_EQ(filesIn(f.images).size(), 6u);
+}
+
+TEST(FinishSpan, SixteenBitPngKeepsLowAlphaColourAndLayersKeepAlpha) {
+  Fixture f;
+  FinishOptions o = f.options();
+  o.pngBits = 16;
+  o.dumps = parseDumpSpan("4");
+  ASSERT_TRUE(finishSpan(o).ok());
+  // The file holds straight colour at 16 bits: back as premultiplied it is
+  // the composite within a 16-bit step.
+  std::vector<DumpFile> files;
+  for (const fs::path& p : formats::listDumpFiles(f.dumps, 4)) files.push_back({p, formats::readDumpFile(p)});
+  const AssembledStep step = assembleStep(4, files);
+  const RgbaImage expected = finishView(step.views.at(0), step.partials.at(0));
+  const RgbaImage got = formats::readImage(f.images / "star.000004.png");
+  for (std::size_t i = 0; i < got.pixels.size(); ++i) {
+    ASSERT_NEAR(got.pixels[i].r, expected.pixels[i].r, 2.0 / 65535);
+    ASSERT_NEAR(got.pixels[i].a, expected.pixels[i].a, 1.0 / 65535);
+  }
+  // A faint straight-alpha pixel: colour survives 8-bit alpha of 3/255.
+  RgbaImage faint(2, 1);
+  faint.pixels = {{0.6f * 3 / 255, 0.2f * 3 / 255, 0, 3.0f / 255}, {0, 0, 0, 0}};
+  formats::writeImage(f.tmp.path() / "faint.png", faint);
+  const RgbaImage back = formats::readImage(f.tmp.path() / "faint.png");
+  EXPECT_NEAR(back.pixels[0].r / back.pixels[0].a, 0.6, 0.5 / 255);
+  EXPECT_NEAR(back.pixels[0].g / back.pixels[0].a, 0.2, 0.5 / 255);
+  EXPECT_EQ(back.pixels[1], (PremultipliedRgba{0, 0, 0, 0}));
+}
+
+TEST(FinishSpan, TilesAndOutputPatternsNameEveryPiece) {
+  Fixture f;
+  // Re-publish dump 3 with a pattern in the views, as a solver would set it.
+  for (const fs::path& path : formats::listDumpFiles(f.dumps, 3)) {
+    formats::DumpContents c = formats::readDumpFile(path);
+    for (View& v : c.views) v.outputPattern = "{view}/{dump}";
+    formats::writeDumpFile(path, c);
+  }
+  FinishOptions o = f.options();
+  o.dumps = parseDumpSpan("3");
+  o.tilesRight = 2;
+  o.tilesDown = 2;
+  ASSERT_TRUE(finishSpan(o).ok());
+  EXPECT_EQ(filesIn(f.images / "star"),
+            (std::vector<std::string>{"000003.png", "000003.tile0x0.png", "000003.tile0x1.png", "000003.tile1x0.png",
+                                      "000003.tile1x1.png"}));
+  const RgbaImage whole = formats::readImage(f.images / "star" / "000003.png");
+  const RgbaImage tile = formats::readImage(f.images / "star" / "000003.tile1x1.png");
+  EXPECT_EQ(tile.width, whole.width - whole.width / 2);
+  EXPECT_EQ(tile.at(0, 0), whole.at(whole.width / 2, whole.height / 2));
+}
+
+TEST(FinishSpan, CompositingTreesWriteTheFlatImages) {
+  Fixture f;
+  FinishOptions flat = f.options();
+  flat.dumps = parseDumpSpan("5");
+  ASSERT_TRUE(finishSpan(flat).ok());
+  FinishOptions tree = flat;
+  tree.fanIn = 2;
+  tree.outputFolder = f.tmp.path() / "tree";
+  tree.extensions = {"png"};
+  ASSERT_TRUE(finishSpan(tree).ok());
+  EXPECT_EQ(formats::readImage(f.images / "star.000005.png").pixels,
+            formats::readImage(tree.outputFolder / "star.000005.png").pixels);
 }
 
 }  // namespace

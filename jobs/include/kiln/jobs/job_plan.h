@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: Apache-2.0
+// `kiln jobs plan`: from a run's shape (ranks, teams, views, image sizes,
+// shells, precision) and per-core rates measured on this machine, predict
+// dump bytes and files per step, finish memory, and finish time per dump.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "kiln/core/view.h"
+
+namespace kiln::jobs {
+
+struct PlannedView {
+  int width = 1024, height = 512;
+  int layers = 1;        // shells
+  double depth = 0;      // bricks a ray crosses per layer; 0: cbrt(ranks) for one layer, 1.5 per shell
+  int count = 1;         // identical views
+};
+
+struct RunShape {
+  long long ranks = 64;
+  long long teams = 8;   // dump files per step (one per team writer)
+  std::vector<PlannedView> views;
+  PixelPrecision precision = PixelPrecision::F16;
+  std::vector<int> finishRanks{1, 8, 64};
+};
+
+// Per-core rates, measured by measureRates() in well under a second.
+struct MeasuredRates {
+  double encodeBytesPerSecond = 0;     // raw partial pixel bytes (stored precision) encoded per second
+  double decodeBytesPerSecond = 0;     // same bytes decoded (zstd, unshuffle, convert to float)
+  double compositeBytesPerSecond = 0;  // float partial bytes composited ("over") per second
+  double pngPixelsPerSecond = 0;       // finished pixels written as PNG per second
+  double storedOverRaw = 0;            // dump bytes / raw pixel bytes for a typical partial
+};
+
+MeasuredRates measureRates(PixelPrecision precision);
+
+struct PlanResult {
+  double partialPixels = 0;    // per dump, all views and layers
+  double dumpBytes = 0;        // per dump
+  long long filesPerDump = 0;
+  long long images = 0;        // per dump (one per view layer)
+  double finishMemoryBytes = 0;      // kiln: one target + one partial + indexes
+  double srendBufferBytes = 0;       // the paper's finisher: one buffer per team
+  double srendTargetBytes = 0;       // the paper's finisher: every shell's target at once
+  double cpuSecondsPerDump = 0;      // decode + composite + write, one core
+  std::vector<std::pair<int, double>> secondsPerDump;  // (finish ranks, seconds)
+};
+
+PlanResult planRun(const RunShape& shape, const MeasuredRates& rates);
+
+// The paper's 110,592-rank, 216-team PPMstar configuration (section 7).
+RunShape srendPaperShape();
+
+std::string formatPlan(const RunShape& shape, const MeasuredRates& rates, const PlanResult& plan);
+
+}  // namespace kiln::jobs

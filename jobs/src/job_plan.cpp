@@ -1,0 +1,142 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/jobs/job_plan.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include "kiln/finish/composite.h"
+#include "kiln/formats/dump.h"
+#include "kiln/formats/image_io.h"
+
+namespace kiln::jobs {
+namespace {
+
+double bytesPerChannel(PixelPrecision p) {
+  return p == PixelPrecision::U8 ? 1 : p == PixelPrecision::F32 ? 4 : 2;
+}
+
+// A partial like a brick's: a soft blob of colour fading to transparent edges.
+PartialPlane samplePartial(int side) {
+  PartialPlane p;
+  p.rect = {0, 0, side, side};
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      const double u = (x + 0.5) / side - 0.5, v = (y + 0.5) / side - 0.5;
+      const float a = static_cast<float>(std::max(0.0, 0.9 - 3.2 * (u * u + v * v)) * (0.8 + 0.2 * std::sin(9 * u + 5 * v)));
+      p.pixels.push_back({a * 0.9f, a * static_cast<float>(0.5 + 0.4 * std::sin(7 * v)), a * 0.3f, a});
+    }
+  return p;
+}
+
+template <typename F>
+double bestSeconds(F&& run, int repeats) {
+  double best = 1e30;
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return best;
+}
+
+}  // namespace
+
+MeasuredRates measureRates(PixelPrecision precision) {
+  MeasuredRates r;
+  View view;
+  view.width = view.height = 512;
+  view.precision = precision;
+  const PartialPlane partial = samplePartial(512);
+  const double rawBytes = 512.0 * 512 * 4 * bytesPerChannel(precision);
+  std::vector<std::byte> record;
+  r.encodeBytesPerSecond = rawBytes / bestSeconds([&] { record = formats::encodePartialRecord(partial, view, {}); }, 3);
+  r.storedOverRaw = static_cast<double>(record.size()) / rawBytes;
+  const std::vector<std::byte> file = formats::assembleDump({}, {formats::encodeViewRecord(view), record});
+  const formats::DumpReader reader(file, "plan");
+  const formats::IndexEntry entry = reader.index().back();
+  PartialPlane decoded;
+  r.decodeBytesPerSecond = rawBytes / bestSeconds([&] { decoded = reader.readPartial(entry); }, 3);
+  RgbaImage target(512, 512);
+  r.compositeBytesPerSecond =
+      512.0 * 512 * 16 * 8 / bestSeconds([&] {
+        for (int i = 0; i < 8; ++i)
+          for (int y = 0; y < 512; ++y) finish::accumulateBehind(&target.at(0, y), &partial.at(0, y), 512);
+      }, 3);
+  const std::filesystem::path png = std::filesystem::temp_directory_path() / fmt::format("kiln-plan-{}.png", ::getpid());
+  RgbaImage image(512, 512);
+  for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = over(partial.pixels[i], {0, 0, 0, 1});
+  r.pngPixelsPerSecond = 512.0 * 512 / bestSeconds([&] { formats::writeImage(png, image); }, 2);
+  std::error_code ec;
+  std::filesystem::remove(png, ec);
+  return r;
+}
+
+PlanResult planRun(const RunShape& shape, const MeasuredRates& rates) {
+  PlanResult plan;
+  plan.filesPerDump = shape.teams;
+  const double perPixel = 4 * bytesPerChannel(shape.precision);
+  double largestTarget = 0, largestPartial = 0;
+  for (const PlannedView& v : shape.views) {
+    const double pixels = static_cast<double>(v.width) * v.height;
+    const double depth = v.depth > 0 ? v.depth : v.layers > 1 ? 1.5 : std::cbrt(static_cast<double>(shape.ranks));
+    // Each brick's footprint is about pixels * depth / ranks, stored in 16^2
+    // tiles: edge tiles add ((side + 16) / side)^2.
+    const double footprint = std::max(1.0, pixels * depth / static_cast<double>(shape.ranks));
+    const double side = std::sqrt(footprint);
+    const double stored = pixels * depth * std::pow((side + 16) / side, 2);
+    const double layerViews = static_cast<double>(v.layers) * v.count;
+    plan.partialPixels += stored * layerViews;
+    plan.dumpBytes += stored * layerViews * perPixel * rates.storedOverRaw + 120.0 * shape.ranks * layerViews;
+    plan.images += v.layers * v.count;
+    largestTarget = std::max(largestTarget, pixels * 16);
+    largestPartial = std::max(largestPartial, std::min(pixels, (side + 16) * (side + 16)) * 16);
+    plan.srendBufferBytes = std::max(plan.srendBufferBytes, static_cast<double>(shape.teams) * pixels * 4);
+    plan.srendTargetBytes = std::max(plan.srendTargetBytes, static_cast<double>(v.layers) * pixels * 16);
+    plan.cpuSecondsPerDump += layerViews * pixels / rates.pngPixelsPerSecond;
+  }
+  plan.cpuSecondsPerDump += plan.partialPixels * perPixel / rates.decodeBytesPerSecond +
+                            plan.partialPixels * 16 / rates.compositeBytesPerSecond;
+  // One target and one partial at a time, plus the mapped index of every file.
+  plan.finishMemoryBytes = largestTarget + largestPartial + static_cast<double>(shape.ranks) * 48;
+  for (int p : shape.finishRanks) plan.secondsPerDump.push_back({p, plan.cpuSecondsPerDump / p});
+  return plan;
+}
+
+RunShape srendPaperShape() {
+  RunShape s;
+  s.ranks = 110592;
+  s.teams = 216;
+  // 27 render calls: two inside-out views of 16 shells and one outside-in of
+  // 32 at 4096x2048 RGBA, and 24 monitoring views (hemispheres, octants,
+  // slabs) at 2048x1024. The shapes are our reading of the paper's text.
+  s.views = {{4096, 2048, 16, 0, 2}, {4096, 2048, 32, 0, 1}, {2048, 1024, 1, 0, 24}};
+  s.finishRanks = {1, 16, 216};
+  return s;
+}
+
+std::string formatPlan(const RunShape& shape, const MeasuredRates& rates, const PlanResult& plan) {
+  const auto gib = [](double b) { return b / (1024.0 * 1024 * 1024); };
+  std::string s;
+  s += fmt::format("run: {} ranks in {} teams, {} views, {} partials\n", shape.ranks, shape.teams, shape.views.size(),
+                   toString(shape.precision));
+  s += fmt::format("rates on this machine (one core): encode {:.0f} MB/s, decode {:.0f} MB/s, composite {:.0f} MB/s, "
+                   "PNG {:.1f} Mpixel/s; dump bytes / raw pixel bytes {:.3f}\n",
+                   rates.encodeBytesPerSecond / 1e6, rates.decodeBytesPerSecond / 1e6,
+                   rates.compositeBytesPerSecond / 1e6, rates.pngPixelsPerSecond / 1e6, rates.storedOverRaw);
+  s += fmt::format("per dump: {:.2f} Gpixel of partials, {:.1f} GiB in {} files, {} images\n", plan.partialPixels / 1e9,
+                   gib(plan.dumpBytes), plan.filesPerDump, plan.images);
+  s += fmt::format("finish memory per rank: {:.2f} GiB (one target and one partial at a time); a Srend-style finisher "
+                   "holding a buffer per team and every shell: {:.1f} GiB + {:.1f} GiB\n",
+                   gib(plan.finishMemoryBytes), gib(plan.srendBufferBytes), gib(plan.srendTargetBytes));
+  s += fmt::format("finish work per dump: {:.0f} core-seconds\n", plan.cpuSecondsPerDump);
+  for (const auto& [ranks, seconds] : plan.secondsPerDump)
+    s += fmt::format("  {:>5} finish ranks: {:8.1f} s per dump\n", ranks, seconds);
+  return s;
+}
+
+}  // namespace kiln::jobs

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# kiln finish under mpirun: the (dump, view) items are split across ranks by
+# cost, each rank writes its own images, and together they equal the images
+# of one process exactly; a corrupt dump fails its items (exit status 1)
+# while every other image is still written.
+# Usage: check_mpi_finish.sh KILN MPIEXEC
+set -euo pipefail
+kiln=$1 mpiexec=$2
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+"$kiln" demo --out "$work/demo" --gallery --no-movie --dumps 3 --grid 24 --image 64x48 --bricks 2x2x1 >/dev/null 2>&1
+"$kiln" finish "$work/demo/dumps" --out "$work/one" -q >/dev/null
+for ranks in 2 3; do
+  "$mpiexec" -np "$ranks" "$kiln" finish "$work/demo/dumps" --out "$work/mpi$ranks" -q > "$work/log$ranks"
+  diff <(cd "$work/one" && ls) <(cd "$work/mpi$ranks" && ls) || { echo "$ranks ranks wrote other files"; exit 1; }
+  for f in "$work/one"/*.png; do "$kiln" compare "$f" "$work/mpi$ranks/$(basename "$f")" --tolerance 0 >/dev/null; done
+  grep -q "written" "$work/log$ranks"
+done
+ls "$work/one" | grep -q "sphere.000002.png" || { echo "no assembled sphere image"; exit 1; }
+# A flipped byte in one rank file of dump 1: its items fail, the rest is written.
+printf '\x7f' | dd of="$work/demo/dumps/dump.000001/rank.000002.kiln" bs=1 seek=400 conv=notrunc 2>/dev/null
+set +e
+"$mpiexec" -np 2 "$kiln" finish "$work/demo/dumps" --out "$work/bad" -q > "$work/badlog" 2> "$work/baderr"
+status=$?
+set -e
+[ "$status" -ne 0 ] || { echo "a corrupt dump did not fail the job"; exit 1; }
+grep -q "rank.000002.kiln" "$work/baderr" || { echo "the error does not name the file:"; cat "$work/baderr"; exit 1; }
+[ -f "$work/bad/star.000002.png" ] || { echo "the other dumps were not finished"; exit 1; }
+echo "kiln finish under mpirun matches one process; a corrupt dump fails only its items"
