@@ -140,17 +140,9 @@ std::size_t bytesPerChannel(PixelPrecision p) {
 }  // namespace
 
 void accumulateBehind(PremultipliedRgba* dst, const PremultipliedRgba* src, std::size_t n) {
-  // Plain floats so the compiler vectorizes across pixels.
-  float* d = &dst->r;
-  const float* s = &src->r;
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) {
-    const float t = 1.0f - d[4 * i + 3];
-    d[4 * i + 0] += t * s[4 * i + 0];
-    d[4 * i + 1] += t * s[4 * i + 1];
-    d[4 * i + 2] += t * s[4 * i + 2];
-    d[4 * i + 3] += t * s[4 * i + 3];
-  }
+  // A plain loop over pixels: GCC vectorizes it (measured faster than
+  // hand-flattened float arrays with `omp simd`, see bench_finish).
+  for (std::size_t i = 0; i < n; ++i) dst[i] = over(dst[i], src[i]);
 }
 
 const PartialPlane& DumpFeed::fetch(std::size_t i, PartialPlane& scratch) const {
