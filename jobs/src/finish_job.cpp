@@ -24,8 +24,12 @@ std::string shellQuoted(const std::string& word) {
                            std::string::npos)
     return word;
   std::string out = "'";
-  for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
+  for (char c : word) {
+    if (c == '\'') out += "'\\''";
+    else out += c;
+  }
+  out += '\'';
+  return out;
 }
 
 }  // namespace
@@ -89,8 +93,7 @@ std::string slurmScript(const SlurmJob& job) {
   std::string command = shellQuoted(job.kiln.string()) + " finish";
   for (const std::string& a : job.finishArguments) command += " " + shellQuoted(a);
   // kiln exits 1 when some item failed: the task fails, so `sbatch --wait` and afterok see it.
-  if (job.ranksPerTask > 1) s += "exec srun --mpi=pmix " + command + "\n";
-  else s += "exec " + command + "\n";
+  s += fmt::format("exec {}{}\n", job.ranksPerTask > 1 ? "srun --mpi=pmix " : "", command);
   return s;
 }
 

@@ -77,7 +77,9 @@ TEST(CompositeTree, EveryFanInGivesTheFlatResultBitForBitOnDyadicPixels) {
     const RgbaImage tree = compositeView(view, MemoryFeed(partials), o, &stats);
     EXPECT_EQ(maxDifference(tree, flat), 0.0f) << "fan-in " << fanIn;
     EXPECT_EQ(stats.partials, partials.size());
-    if (static_cast<std::size_t>(fanIn) < partials.size()) EXPECT_GT(stats.peakBufferBytes, 0u);
+    if (static_cast<std::size_t>(fanIn) < partials.size()) {
+      EXPECT_GT(stats.peakBufferBytes, 0u);
+    }
   }
 }
 

@@ -184,10 +184,11 @@ void expectPerPixelOrder(const View& view, const std::vector<Box3>& boxes) {
         double t0, t1;
         intersect(ray, boxes[b], t0, t1);
         if (std::min(t1, Box3::kInf) - std::max(t0, 0.0) < 1e-9) continue;  // grazes a face or edge: no samples
-        if (previous != SIZE_MAX)
+        if (previous != SIZE_MAX) {
           ASSERT_LT(rank[previous], rank[b]) << toString(view) << " pixel " << x << "," << y << ": " << previous
                                              << " " << toString(boxes[previous]) << " is met before " << b << " "
                                              << toString(boxes[b]);
+        }
         previous = b;
       }
     }
