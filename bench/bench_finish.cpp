@@ -81,8 +81,10 @@ long maxRssKiB() {
 }
 
 // Child mode: finish one dump folder, print "rss_kib seconds pixel_bytes stored_bytes partials".
-int runChild(const fs::path& root) {
+int runChild(const fs::path& root, int bandRows) {
   finish::FinishOptions o;
+  o.bandRows = bandRows;
+  o.overwrite = true;
   o.dumpRoot = root;
   o.outputFolder = root / "images";
   o.extensions = {"exr"};
@@ -105,8 +107,8 @@ struct ChildResult {
   unsigned long long pixelBytes = 0, storedBytes = 0, partials = 0;
 };
 
-ChildResult finishInChild(const char* self, const fs::path& root) {
-  const std::string command = fmt::format("OMP_NUM_THREADS=1 '{}' --child '{}'", self, root.string());
+ChildResult finishInChild(const char* self, const fs::path& root, int bandRows = 0) {
+  const std::string command = fmt::format("OMP_NUM_THREADS=1 '{}' --child '{}' {}", self, root.string(), bandRows);
   FILE* pipe = ::popen(command.c_str(), "r");
   ChildResult r;
   if (!pipe || std::fscanf(pipe, "%ld %ld %lf %llu %llu %llu", &r.baseKiB, &r.rssKiB, &r.seconds, &r.pixelBytes,
@@ -158,19 +160,24 @@ void peakMemory(const char* self, bool quick) {
   fmt::print("\nfinishing from dumps into a {}x{} target ({:.0f} MiB float), one core, f16 partials, EXR out\n"
              "(peak RSS of a child process less its RSS before the finish, i.e. its shared libraries):\n",
              view.width, view.height, targetMiB);
-  fmt::print("  {:>8} {:>14} {:>12} {:>12} {:>10} {:>12} {:>14}\n", "partials", "peak RSS - base", "all partials",
+  fmt::print("  {:>8} {:>14} {:>12} {:>12} {:>10} {:>12} {:>14}\n", "partials", "peak RSS - base", "decoded (f32)",
              "dump bytes", "seconds", "decoded MB/s", "stored MB/s");
   for (int n : {2, 4, 8}) {
     const fs::path root = fs::temp_directory_path() / fmt::format("kiln-bench-finish-{}-{}", ::getpid(), n);
     writeGridDumps(root, n, view);
-    const ChildResult r = finishInChild(self, root);
+    for (int bandRows : {0, view.height / 8}) {
+      if (bandRows > 0 && n == 4) continue;
+      const ChildResult r = finishInChild(self, root, bandRows);
+      // What holding every decoded partial (float) at once would take.
+      const double allMiB = static_cast<double>(r.pixelBytes) / 2 * 4 / (1 << 20);  // f16 bytes -> float bytes
+      fmt::print("  {:>8} {:>11.0f} MiB {:>8.0f} MiB {:>8.0f} MiB {:>10.2f} {:>12.0f} {:>14.0f}{}\n", r.partials,
+                 static_cast<double>(r.rssKiB - r.baseKiB) / 1024, allMiB, static_cast<double>(r.storedBytes) / (1 << 20),
+                 r.seconds, static_cast<double>(r.pixelBytes) / r.seconds / 1e6,
+                 static_cast<double>(r.storedBytes) / r.seconds / 1e6,
+                 bandRows > 0 ? fmt::format("   (--band-rows {})", bandRows) : "");
+    }
     std::error_code ec;
     fs::remove_all(root, ec);
-    // What holding every decoded partial (float) at once would take.
-    const double allMiB = static_cast<double>(r.pixelBytes) / 2 * 4 / (1 << 20);  // f16 bytes -> float bytes
-    fmt::print("  {:>8} {:>11.0f} MiB {:>8.0f} MiB {:>8.0f} MiB {:>10.2f} {:>12.0f} {:>14.0f}\n", r.partials,
-               static_cast<double>(r.rssKiB - r.baseKiB) / 1024, allMiB, static_cast<double>(r.storedBytes) / (1 << 20), r.seconds,
-               static_cast<double>(r.pixelBytes) / r.seconds / 1e6, static_cast<double>(r.storedBytes) / r.seconds / 1e6);
   }
 }
 
@@ -222,7 +229,7 @@ void bigConfiguration(const char* self, bool quick) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 3 && std::strcmp(argv[1], "--child") == 0) return runChild(argv[2]);
+  if (argc == 4 && std::strcmp(argv[1], "--child") == 0) return runChild(argv[2], std::atoi(argv[3]));
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   compositingThroughput(quick);
   peakMemory(argv[0], quick);

@@ -127,6 +127,9 @@ int main(int argc, char** argv) {
     check(kiln_end_dump(kiln), rank);
   }
   check(kiln_close(kiln), rank);
+  /* Every rank's last dump is published: tell `kiln finish --follow` the run is over. */
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (rank == 0) check(kiln_end_run(root, (uint64_t)(dumps - 1)), rank);
   if (rank == 0) printf("c_solver: %d ranks, %d dump steps written to %s\n", size, dumps, root);
   free(cells);
   MPI_Finalize();

@@ -28,7 +28,8 @@ module kiln
   private
 
   integer(c_int32_t), parameter, public :: KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1, KILN_LONLAT = 2, &
-                                           KILN_NORTH_POLE = 3, KILN_SOUTH_POLE = 4
+                                           KILN_NORTH_POLE = 3, KILN_SOUTH_POLE = 4, &
+                                           KILN_SPHERE = 5
   integer, parameter, public :: KILN_MAX_HALF_SPACES = 3, KILN_MAX_SHELL_RADII = 65
   integer(c_int32_t), parameter, public :: KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, &
                                            KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3
@@ -58,6 +59,7 @@ module kiln
     real(c_double) :: shell_radii(KILN_MAX_SHELL_RADII)
     character(kind=c_char) :: name(64)
     character(kind=c_char) :: renderer(32)
+    character(kind=c_char) :: output_pattern(128)
   end type
 
   ! Mirrors struct kiln_brick (kiln.h). size excludes ghosts.
@@ -71,7 +73,8 @@ module kiln
     real(c_double) :: cell_size(3)
   end type
 
-  public :: kiln_view_init, kiln_view_set_name, kiln_brick_init, kiln_open, kiln_open_team, kiln_begin_dump, kiln_end_dump, &
+  public :: kiln_view_init, kiln_view_set_name, kiln_view_set_output_pattern
+  public :: kiln_brick_init, kiln_open, kiln_open_team, kiln_begin_dump, kiln_end_dump, &
             kiln_flush, kiln_close, kiln_render, kiln_render_color, kiln_last_error
 
   interface kiln_render
@@ -182,6 +185,17 @@ contains
     view%name = c_null_char
     do i = 1, min(len_trim(name), size(view%name) - 1)
       view%name(i) = name(i:i)
+    end do
+  end subroutine
+
+  ! Image names without extension: {view}, {dump}, {layer} and subfolders (at most 127 characters).
+  subroutine kiln_view_set_output_pattern(view, pattern)
+    type(kiln_view), intent(inout) :: view
+    character(*), intent(in) :: pattern
+    integer :: i
+    view%output_pattern = c_null_char
+    do i = 1, min(len_trim(pattern), size(view%output_pattern) - 1)
+      view%output_pattern(i) = pattern(i:i)
     end do
   end subroutine
 

@@ -33,7 +33,8 @@ typedef enum kiln_status {
   KILN_ERROR_INTERNAL = 6
 } kiln_status;
 
-enum { KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1, KILN_LONLAT = 2, KILN_NORTH_POLE = 3, KILN_SOUTH_POLE = 4 };
+enum { KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1, KILN_LONLAT = 2, KILN_NORTH_POLE = 3, KILN_SOUTH_POLE = 4,
+       KILN_SPHERE = 5 /* the whole sphere, equirectangular, latitudes +90..-90 */ };
 enum { KILN_MAX_HALF_SPACES = 3, KILN_MAX_SHELL_RADII = 65 };
 enum { KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3 };
 
@@ -63,6 +64,8 @@ typedef struct kiln_view {
   double shell_radii[KILN_MAX_SHELL_RADII];
   char name[64];                 /* images are NAME.NNNNNN.png; NUL-terminated */
   char renderer[32];             /* "raycast" */
+  char output_pattern[128];      /* image names without extension: {view}, {dump}, {layer}, subfolders
+                                    ("shells/{view}/{dump}.L{layer}"); "" for NAME.NNNNNN */
 } kiln_view;
 
 /* The brick one rank owns, as a view of its cell array: x fastest (Fortran

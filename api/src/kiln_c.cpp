@@ -70,8 +70,9 @@ View toView(const kiln_view& v) {
   view.id = v.id;
   view.name = fixedString(v.name, sizeof v.name);
   view.renderer = fixedString(v.renderer, sizeof v.renderer);
-  if (v.projection < KILN_PERSPECTIVE || v.projection > KILN_SOUTH_POLE)
-    throw InvalidArgument(fmt::format("view {} '{}': projection {}; expected KILN_PERSPECTIVE .. KILN_SOUTH_POLE (0..4)",
+  view.outputPattern = fixedString(v.output_pattern, sizeof v.output_pattern);
+  if (v.projection < KILN_PERSPECTIVE || v.projection > KILN_SPHERE)
+    throw InvalidArgument(fmt::format("view {} '{}': projection {}; expected KILN_PERSPECTIVE .. KILN_SPHERE (0..5)",
                                       v.id, view.name, v.projection));
   if (v.half_space_count < 0 || v.half_space_count > KILN_MAX_HALF_SPACES)
     throw InvalidArgument(fmt::format("view {} '{}': half_space_count {}; expected 0..{}", v.id, view.name,

@@ -372,6 +372,7 @@ class ItemFinisher {
            std::vector<std::optional<std::uint32_t>>* keepLayers) {
     const bool layered = layeredItem(item);
     const std::vector<View> outViews = outputViews(o_, item);
+    if (o_.bandRows > 0 && outViews.size() == 1 && !keep && !o_.outputFolder.empty()) return runInBands(item, readers);
     for (std::uint32_t layer : item.layers) {
       std::vector<RgbaImage> raw;
       for (const View& view : item.views) raw.push_back(composite(item, view, layer, readers));
@@ -395,7 +396,7 @@ class ItemFinisher {
   }
 
  private:
-  RgbaImage composite(const WorkItem& item, const View& view, std::uint32_t layer, const Readers& readers) {
+  std::vector<PartialSource> sourcesOf(const View& view, std::uint32_t layer, const Readers& readers) {
     std::vector<PartialSource> sources;
     for (const auto& reader : readers)
       for (const formats::IndexEntry& e : reader->index())
@@ -403,19 +404,61 @@ class ItemFinisher {
           sources.push_back({reader.get(), e, reader->footprintOf(e)});
           s_.storedBytes += e.length;
         }
+    return sources;
+  }
+
+  RgbaImage composite(const WorkItem& item, const View& view, std::uint32_t layer, const DumpFeed& feed,
+                      PixelRect region = {}) {
     CompositeOptions options;
     options.fanIn = o_.fanIn;
+    options.region = region;
     CompositeStats stats;
     RgbaImage image;
     try {
-      image = compositeView(view, DumpFeed(std::move(sources), view.precision), options, &stats);
+      image = compositeView(view, feed, options, &stats);
     } catch (const Error& e) {
       throw Error(fmt::format("dump {} view {} '{}'{}: {}", item.dump, view.id, view.name,
                               layeredItem(item) ? fmt::format(" layer {}", layer) : "", e.what()));
     }
-    s_.partials += stats.partials;
+    if (region.empty()) s_.partials += stats.partials;  // bands count their partials once, below
     s_.pixelBytes += stats.pixelBytes;
     return image;
+  }
+
+  RgbaImage composite(const WorkItem& item, const View& view, std::uint32_t layer, const Readers& readers) {
+    return composite(item, view, layer, DumpFeed(sourcesOf(view, layer, readers), view.precision));
+  }
+
+  // A single view finished o_.bandRows rows at a time: memory is one band and
+  // one partial; a partial spanning several bands is decoded for each.
+  void runInBands(const WorkItem& item, const Readers& readers) {
+    const View& view = item.views.front();
+    const bool layered = layeredItem(item);
+    const bool keepAlpha = layered && o_.layersKeepAlpha;
+    formats::ImageWriteOptions writeOptions;
+    writeOptions.pngBits = o_.pngBits;
+    for (std::uint32_t layer : item.layers) {
+      const std::optional<std::uint32_t> tag = layered ? std::optional(layer) : std::nullopt;
+      std::vector<std::unique_ptr<formats::ImageRowWriter>> writers;
+      std::vector<std::string> dumps{fmt::format("{:06}", item.dump)};
+      if (o_.writeLatest) dumps.push_back("latest");
+      for (const std::string& dump : dumps)
+        for (const std::string& ext : o_.extensions)
+          writers.push_back(std::make_unique<formats::ImageRowWriter>(
+              o_.outputFolder / (outputStem(view, dump, tag) + "." + ext), view.width, view.height,
+              keepAlpha || view.background.a < 1, writeOptions));
+      const DumpFeed feed(sourcesOf(view, layer, readers), view.precision);
+      s_.partials += feed.size();
+      for (int y0 = 0; y0 < view.height; y0 += o_.bandRows) {
+        const PixelRect band{0, y0, view.width, std::min(view.height, y0 + o_.bandRows)};
+        RgbaImage rows = composite(item, view, layer, feed, band);
+        if (keepAlpha) s_.nonFinitePixels += scrubForAlpha(rows);
+        else s_.nonFinitePixels += finishOverBackground(view, rows);
+        for (auto& w : writers) w->write(rows);
+      }
+      for (auto& w : writers) w->close();
+      s_.imagesWritten += static_cast<int>(o_.extensions.size());
+    }
   }
 
   void write(const View& view, const RgbaImage& image, std::string_view dump, std::optional<std::uint32_t> layer) {
@@ -452,6 +495,9 @@ void checkOptions(const FinishOptions& o) {
     throw InvalidArgument(fmt::format("window size {} degrees; expected 0 (none) or up to 360", o.windowDegrees));
   if (o.fanIn == 1 || o.fanIn < 0)
     throw InvalidArgument(fmt::format("compositing fan-in {}; expected 0 (flat) or at least 2", o.fanIn));
+  if (o.bandRows < 0) throw InvalidArgument(fmt::format("band rows {}; expected 0 (whole images) or more", o.bandRows));
+  if (o.bandRows > 0 && (o.tilesRight * o.tilesDown > 1 || o.windowDegrees > 0))
+    throw InvalidArgument("finish: bands write whole images only; expected no --tiles or --windows with --band-rows");
   if (o.onStep && o.share.count != 1)
     throw InvalidArgument("finish: a movie needs the whole span in one job; expected one share, not several");
 }

@@ -355,6 +355,7 @@ int main(int argc, char** argv) {
   finishCmd->add_flag("--no-sphere", noSphere, "Do not assemble lon/lat band + polar caps into a full sphere image");
   finishCmd->add_flag("--layers-opaque", layersOpaque, "Put shell layers over the background (default: keep alpha)");
   finishCmd->add_option("--fan-in", finish.fanIn, "Compositing tree fan-in (0: flat, least memory)")->capture_default_str();
+  finishCmd->add_option("--band-rows", finish.bandRows, "Finish big images this many rows at a time (0: whole)")->capture_default_str();
   finishCmd->add_option("--share", finishShare, "Do share I/N of the work (default: from Slurm array task and MPI rank)");
   finishCmd->add_flag("--overwrite", finish.overwrite, "Rewrite images even when they are newer than their dumps");
   finishCmd->add_flag("--follow", follow, "Finish steps as a running simulation publishes them; keep VIEW.latest images");

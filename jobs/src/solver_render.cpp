@@ -198,7 +198,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
   static const std::set<std::string> known{"name",  "projection", "eye",       "look_at",    "up",
                                            "fov",   "height_fraction", "width", "height",   "step",
                                            "precision", "background", "near", "half_spaces", "sphere",
-                                           "shells"};
+                                           "shells", "output"};
   std::vector<View> views;
   for (std::size_t i = 0; i < list->size(); ++i) {
     const toml::table* t = (*list)[i].as_table();
@@ -215,6 +215,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     if (!parsed)
       throw InvalidArgument(fmt::format("{}: projection '{}'; expected {}", where, projection, projectionNames()));
     v.camera.projection = *parsed;
+    v.outputPattern = (*t)["output"].value_or(std::string());
     if (t->contains("eye")) v.camera.eye = domainPoint(t->get("eye"), domain, where + ": eye");
     if (t->contains("look_at")) v.camera.lookAt = domainPoint(t->get("look_at"), domain, where + ": look_at");
     if (const toml::array* up = (*t)["up"].as_array(); up && up->size() == 3)

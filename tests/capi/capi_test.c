@@ -107,6 +107,27 @@ int main(int argc, char** argv) {
   snprintf(path, sizeof path, "%s/dump.000005/rank.000000.kiln", root);
   CHECK(stat(path, &st) == 0 && st.st_size > 0);
 
+  /* The end-of-run marker `kiln finish --follow` stops at. */
+  CHECK(kiln_end_run(root, 5) == KILN_OK);
+  snprintf(path, sizeof path, "%s/run.end", root);
+  FILE* marker = fopen(path, "r");
+  unsigned long long last = 0;
+  CHECK(marker && fscanf(marker, "%llu", &last) == 1 && last == 5);
+  fclose(marker);
+  CHECK_ERROR(kiln_end_run(NULL, 1), KILN_ERROR_INVALID_ARGUMENT, "dump_root");
+
+  /* A bad output pattern is refused with the view named. */
+  {
+    kiln_session* p = NULL;
+    kiln_view patterned = view;
+    snprintf(patterned.output_pattern, sizeof patterned.output_pattern, "%s", "{view}/no-dump-number");
+    CHECK(kiln_open(&p, root, 0, 1, 1) == KILN_OK);
+    CHECK(kiln_begin_dump(p, 6) == KILN_OK);
+    CHECK_ERROR(kiln_render_f32(p, &patterned, &brick, cells, 0, 1, 2, points), KILN_ERROR_INVALID_ARGUMENT,
+                "output pattern");
+    CHECK(kiln_close(p) == KILN_OK);
+  }
+
   /* An unwritable folder: reported at flush (the write is in the background). */
   snprintf(path, sizeof path, "%s/dump.000005/rank.000000.kiln/below", root);
   CHECK(kiln_open(&s, path, 0, 1, 1) == KILN_OK);

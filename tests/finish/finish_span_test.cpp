@@ -294,3 +294,26 @@ TEST(FinishSpan, CompositingTreesWriteTheFlatImages) {
 
 }  // namespace
 }  // namespace kiln::finish
+
+namespace kiln::finish {
+namespace {
+
+TEST(FinishSpan, BandsOfRowsWriteTheSameImagesAsWholeTargets) {
+  Fixture f;
+  FinishOptions whole = f.options({"png", "exr"});
+  whole.dumps = parseDumpSpan("4");
+  ASSERT_TRUE(finishSpan(whole).ok());
+  FinishOptions bands = whole;
+  bands.bandRows = 5;  // 24 rows: bands of 5, 5, 5, 5, 4
+  bands.outputFolder = f.tmp.path() / "bands";
+  const FinishSummary s = finishSpan(bands);
+  ASSERT_TRUE(s.ok()) << s.failures.front();
+  EXPECT_EQ(s.imagesWritten, 4);
+  for (const char* name : {"star.000004.png", "star.000004.exr", "star-top.000004.png"})
+    EXPECT_EQ(formats::readImage(f.images / name).pixels, formats::readImage(bands.outputFolder / name).pixels) << name;
+  bands.tilesRight = 2;
+  KILN_EXPECT_THROW_WITH(finishSpan(bands), InvalidArgument, HasSubstr("--band-rows"));
+}
+
+}  // namespace
+}  // namespace kiln::finish

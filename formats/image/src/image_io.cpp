@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <limits>
 #include <type_traits>
 #include <system_error>
@@ -66,27 +67,48 @@ const std::vector<std::string>& imageExtensions() {
   return extensions;
 }
 
-void writeImage(const fs::path& path, const RgbaImage& image, const ImageWriteOptions& options) {
-  const std::string ext = extensionOf(path);
-  if (std::find(imageExtensions().begin(), imageExtensions().end(), ext) == imageExtensions().end())
-    throw InvalidArgument(fmt::format("{}: unknown image extension '{}'; expected png, ppm or exr", path.string(), ext));
-  if (image.width < 1 || image.height < 1 || image.pixels.size() != static_cast<std::size_t>(image.width) * image.height)
-    throw InvalidArgument(fmt::format("{}: image is {}x{} with {} pixels", path.string(), image.width, image.height,
-                                      image.pixels.size()));
+struct ImageRowWriter::Impl {
+  fs::path path, temporary;
+  std::string ext;
+  int width = 0, height = 0, channels = 4, nextRow = 0;
+  OIIO::TypeDesc stored;
+  std::unique_ptr<OIIO::ImageOutput> out;
+  bool closed = false;
 
+  void fail(const std::string& why) {
+    if (out) out->close();
+    out.reset();
+    std::error_code ec;
+    fs::remove(temporary, ec);
+    closed = true;
+    throw IoError(fmt::format("{}: cannot write image: {}", path.string(), why));
+  }
+};
+
+ImageRowWriter::ImageRowWriter(const fs::path& path, int width, int height, bool alpha,
+                               const ImageWriteOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.path = path;
+  m.ext = extensionOf(path);
+  m.width = width;
+  m.height = height;
+  if (std::find(imageExtensions().begin(), imageExtensions().end(), m.ext) == imageExtensions().end())
+    throw InvalidArgument(fmt::format("{}: unknown image extension '{}'; expected png, ppm or exr", path.string(), m.ext));
+  if (width < 1 || height < 1) throw InvalidArgument(fmt::format("{}: image is {}x{}", path.string(), width, height));
   if (options.pngBits != 8 && options.pngBits != 16)
     throw InvalidArgument(fmt::format("{}: PNG depth {} bits; expected 8 or 16", path.string(), options.pngBits));
   // PPM has no alpha: its RGB is the premultiplied colour, i.e. the image over black.
-  const int channels = (ext == "ppm" || (ext == "png" && opaque(image))) ? 3 : 4;
-  const bool wide = ext == "png" && options.pngBits == 16;
-  const OIIO::TypeDesc stored = ext == "exr" ? (options.exrHalf ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT)
-                                : wide       ? OIIO::TypeDesc::UINT16
-                                             : OIIO::TypeDesc::UINT8;
-  OIIO::ImageSpec spec(image.width, image.height, channels, stored);
-  if (channels == 4) spec.alpha_channel = 3;
-  // kiln un-premultiplies PNG itself (above), so OpenImageIO must not.
-  if (ext == "png") spec.attribute("oiio:UnassociatedAlpha", 1);
-  if (ext == "exr") spec.attribute("compression", "zip");
+  m.channels = (m.ext == "ppm" || (m.ext == "png" && !alpha)) ? 3 : 4;
+  const bool wide = m.ext == "png" && options.pngBits == 16;
+  m.stored = m.ext == "exr" ? (options.exrHalf ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT)
+             : wide         ? OIIO::TypeDesc::UINT16
+                            : OIIO::TypeDesc::UINT8;
+  OIIO::ImageSpec spec(width, height, m.channels, m.stored);
+  if (m.channels == 4) spec.alpha_channel = 3;
+  // kiln un-premultiplies PNG itself, so OpenImageIO must not.
+  if (m.ext == "png") spec.attribute("oiio:UnassociatedAlpha", 1);
+  if (m.ext == "exr") spec.attribute("compression", "zip");
   spec.attribute("Software", "kiln");
 
   std::error_code ec;
@@ -94,30 +116,65 @@ void writeImage(const fs::path& path, const RgbaImage& image, const ImageWriteOp
     fs::create_directories(path.parent_path(), ec);
     if (ec) throw IoError(fmt::format("{}: cannot create folder: {}", path.parent_path().string(), ec.message()));
   }
-  const fs::path temporary = path.parent_path() / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
-  auto out = OIIO::ImageOutput::create(ext);
-  if (!out) throw IoError(fmt::format("{}: OpenImageIO has no '{}' writer: {}", path.string(), ext, OIIO::geterror()));
-  const bool straight = ext == "png";
-  bool ok = out->open(temporary.string(), spec);
-  if (ok && stored == OIIO::TypeDesc::UINT8) {
-    ok = out->write_image(stored, interleave<std::uint8_t>(image, channels, straight).data());
-  } else if (ok && stored == OIIO::TypeDesc::UINT16) {
-    ok = out->write_image(stored, interleave<std::uint16_t>(image, channels, straight).data());
-  } else if (ok) {
-    ok = out->write_image(OIIO::TypeDesc::FLOAT, interleave<float>(image, channels, false).data());
+  m.temporary = path.parent_path() / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
+  m.out = OIIO::ImageOutput::create(m.ext);
+  if (!m.out) throw IoError(fmt::format("{}: OpenImageIO has no '{}' writer: {}", path.string(), m.ext, OIIO::geterror()));
+  if (!m.out->open(m.temporary.string(), spec)) m.fail(m.out->geterror());
+}
+
+ImageRowWriter::~ImageRowWriter() {
+  if (impl_ && !impl_->closed) {
+    // Never finished: nothing appears under the final name.
+    if (impl_->out) impl_->out->close();
+    std::error_code ec;
+    fs::remove(impl_->temporary, ec);
   }
-  ok = ok && out->close();
-  if (!ok) {
-    const std::string why = out->geterror();
-    fs::remove(temporary, ec);
-    throw IoError(fmt::format("{}: cannot write image: {}", path.string(), why));
-  }
-  fs::rename(temporary, path, ec);
+}
+
+void ImageRowWriter::write(const RgbaImage& rows) {
+  Impl& m = *impl_;
+  if (m.closed) throw InvalidArgument(fmt::format("{}: rows written after close", m.path.string()));
+  if (rows.width != m.width || rows.height < 1 || m.nextRow + rows.height > m.height ||
+      rows.pixels.size() != static_cast<std::size_t>(rows.width) * rows.height)
+    throw InvalidArgument(fmt::format("{}: {}x{} rows at row {} do not fit the {}x{} image", m.path.string(), rows.width,
+                                      rows.height, m.nextRow, m.width, m.height));
+  const bool straight = m.ext == "png";
+  const int y0 = m.nextRow, y1 = m.nextRow + rows.height;
+  bool ok;
+  if (m.stored == OIIO::TypeDesc::UINT8)
+    ok = m.out->write_scanlines(y0, y1, 0, m.stored, interleave<std::uint8_t>(rows, m.channels, straight).data());
+  else if (m.stored == OIIO::TypeDesc::UINT16)
+    ok = m.out->write_scanlines(y0, y1, 0, m.stored, interleave<std::uint16_t>(rows, m.channels, straight).data());
+  else
+    ok = m.out->write_scanlines(y0, y1, 0, OIIO::TypeDesc::FLOAT, interleave<float>(rows, m.channels, false).data());
+  if (!ok) m.fail(m.out->geterror());
+  m.nextRow = y1;
+}
+
+void ImageRowWriter::close() {
+  Impl& m = *impl_;
+  if (m.closed) return;
+  if (m.nextRow != m.height)
+    m.fail(fmt::format("closed after {} of {} rows", m.nextRow, m.height));
+  if (!m.out->close()) m.fail(m.out->geterror());
+  m.out.reset();
+  m.closed = true;
+  std::error_code ec;
+  fs::rename(m.temporary, m.path, ec);
   if (ec) {
     std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw IoError(fmt::format("{}: cannot rename the temporary image into place: {}", path.string(), ec.message()));
+    fs::remove(m.temporary, ignored);
+    throw IoError(fmt::format("{}: cannot rename the temporary image into place: {}", m.path.string(), ec.message()));
   }
+}
+
+void writeImage(const fs::path& path, const RgbaImage& image, const ImageWriteOptions& options) {
+  if (image.width < 1 || image.height < 1 || image.pixels.size() != static_cast<std::size_t>(image.width) * image.height)
+    throw InvalidArgument(fmt::format("{}: image is {}x{} with {} pixels", path.string(), image.width, image.height,
+                                      image.pixels.size()));
+  ImageRowWriter writer(path, image.width, image.height, !opaque(image), options);
+  writer.write(image);
+  writer.close();
 }
 
 RgbaImage readImage(const fs::path& path) {

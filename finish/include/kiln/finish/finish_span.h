@@ -84,6 +84,10 @@ struct FinishOptions {
   bool assembleSpheres = true;         // band + north + south -> "<prefix>sphere" images
   bool layersKeepAlpha = true;         // shell layers: no background, straight-alpha PNG / premultiplied EXR
   int fanIn = 0;                       // compositing tree (0: flat), see CompositeOptions
+  // > 0: finish single views this many rows at a time and stream the rows to
+  // the image files, for targets too large to hold (16384 x 8192 float is
+  // 2 GiB). Sphere groups, tiles and windows need whole images.
+  int bandRows = 0;
   bool overwrite = false;              // false: keep images newer than their dumps
   bool writeLatest = false;            // also replace "{dump}=latest" images (follow mode)
   WorkShare share;

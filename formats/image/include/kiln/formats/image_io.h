@@ -9,6 +9,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,26 @@ struct ImageWriteOptions {
   bool exrHalf = false;  // EXR channels as half instead of float
 };
 void writeImage(const std::filesystem::path& path, const RgbaImage& image, const ImageWriteOptions& options = {});
+
+// Writes an image a band of rows at a time, for targets too large to hold
+// whole: rows go to a temporary file that close() renames into place (and
+// the destructor removes when close() was never reached). `alpha` false
+// writes PNG as RGB (the caller knows the image is opaque).
+class ImageRowWriter {
+ public:
+  ImageRowWriter(const std::filesystem::path& path, int width, int height, bool alpha,
+                 const ImageWriteOptions& options = {});
+  ~ImageRowWriter();
+  ImageRowWriter(const ImageRowWriter&) = delete;
+  ImageRowWriter& operator=(const ImageRowWriter&) = delete;
+  // The next rows.height rows, top to bottom; rows.width is the image's.
+  void write(const RgbaImage& rows);
+  void close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Reads an image back as premultiplied float RGBA (alpha 1 when the file has
 // none). Used by tests and by `kiln diff`-style tools.
