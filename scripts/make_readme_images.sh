@@ -15,7 +15,7 @@ cp "$work/demo/images/star.000003.png" docs/images/star-dump3.png
 cp "$work/demo/images/star-top.000003.png" docs/images/star-top-dump3.png
 # Every view kind.
 "$kiln" demo --out "$work/gallery" --gallery --grid 96 --image 200x200 --dumps 1 --format png --no-movie
-for v in star-cut star-left star-right star-lonlat star-north star-south; do
+for v in star-cut star-left star-right star-lonlat star-north star-south star-sphere; do
   cp "$work/gallery/images/$v.000000.png" "docs/images/view-$v.png"
 done
 # The README's WRF example, end to end.
