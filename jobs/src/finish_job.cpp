@@ -91,7 +91,10 @@ std::string slurmScript(const SlurmJob& job) {
   s += "set -euo pipefail\n";
   s += fmt::format("export OMP_NUM_THREADS={}\n", job.cpusPerRank);
   std::string command = shellQuoted(job.kiln.string()) + " finish";
-  for (const std::string& a : job.finishArguments) command += " " + shellQuoted(a);
+  for (const std::string& a : job.finishArguments) {
+    command += ' ';
+    command += shellQuoted(a);
+  }
   // kiln exits 1 when some item failed: the task fails, so `sbatch --wait` and afterok see it.
   s += fmt::format("exec {}{}\n", job.ranksPerTask > 1 ? "srun --mpi=pmix " : "", command);
   return s;
