@@ -20,6 +20,10 @@ add_subdirectory(api)
 if(KILN_WITH_OIIO)
   # Visibility order and compositing; knows nothing of the solver.
   add_subdirectory(finish)
+  # Shell exploration files and the web explorer, on top of finish.
+  if(KILN_WITH_EXPLORER)
+    add_subdirectory(explore)
+  endif()
   # Demo, finish driver and the `kiln` command-line tool.
   add_subdirectory(jobs)
 endif()

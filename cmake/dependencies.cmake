@@ -40,6 +40,11 @@ if(KILN_WITH_FFMPEG)
   pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libavutil libswscale)
 endif()
 
+if(KILN_WITH_EXPLORER AND KILN_WITH_OIIO)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)  # Debian's libcpp-httplib-dev
+  find_package(Threads REQUIRED)
+endif()
+
 if(KILN_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)
   include(GoogleTest)

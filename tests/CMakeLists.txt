@@ -26,6 +26,19 @@ kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/deco
 # ../shared (read-only) holds the reference scene; tests that need it skip without it.
 target_compile_definitions(pipeline_test PRIVATE KILN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
+if(KILN_WITH_EXPLORER)
+  kiln_add_test(explore_test SOURCES explore/exploration_test.cpp
+    LIBS kiln::explore kiln::exploration kiln::finish kiln::jobs)
+  # The explorer page in headless chromium over WebDriver (skipped without it).
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME Explorer.InHeadlessChromiumMatchesTheRangeComposite
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/explore/browser_test.py $<TARGET_FILE:kiln>)
+    set_tests_properties(Explorer.InHeadlessChromiumMatchesTheRangeComposite PROPERTIES
+      LABELS "browser" SKIP_RETURN_CODE 77 TIMEOUT 180)
+  endif()
+endif()
+
 # The solver side stays light: render + dump only.
 add_executable(solver_loop solver_side/solver_loop.cpp)
 target_link_libraries(solver_loop PRIVATE kiln::render kiln::dump kiln_warnings)

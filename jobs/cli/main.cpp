@@ -19,6 +19,7 @@
 #include <fmt/ranges.h>
 
 #include "kiln/core/error.h"
+#include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/finish/follow.h"
 #include "kiln/jobs/finish_job.h"
@@ -28,6 +29,10 @@
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
 #include "kiln/jobs/demo.h"
+#if KILN_HAVE_EXPLORER
+#include "kiln/explore/exploration.h"
+#include "kiln/explore/server.h"
+#endif
 #include "kiln/jobs/features.h"
 #if KILN_HAVE_FFMPEG
 #include "kiln/jobs/movie_job.h"
@@ -412,6 +417,45 @@ int main(int argc, char** argv) {
   planCmd->add_option("--precision", planPrecision, "Partial precision: u8, u16, f16, f32")->capture_default_str();
   planCmd->add_option("--finish-ranks", planFinishRanks, "Finish rank counts to predict, comma-separated");
 
+#if KILN_HAVE_EXPLORER
+  // kiln explore build | info | range | serve | export
+  auto* exploreCmd = app.add_subcommand("explore", "Shell exploration files: build, range composites, browser explorer")
+                         ->require_subcommand(1);
+  kiln::explore::BuildOptions exploreBuild;
+  std::string exploreDumps, explorePrecision = "f16", exploreShells, exploreRanges, exploreMovie;
+  std::uint64_t exploreDump = 0;
+  std::filesystem::path exploreFile, exploreOut;
+  std::vector<std::filesystem::path> exploreFiles;
+  kiln::explore::ServeOptions exploreServe;
+  auto* buildCmd = exploreCmd->add_subcommand("build", "Write every shell of a view for a span of dumps into an HDF5 file");
+  buildCmd->add_option("DUMPDIR", exploreBuild.dumpRoot, "Dump folder")->required();
+  buildCmd->add_option("--view", exploreBuild.view, "The shell view's name")->required();
+  buildCmd->add_option("-o,--output", exploreBuild.output, "Exploration file (.h5)")->required();
+  buildCmd->add_option("--dumps", exploreDumps, "Dump numbers A:B[:STEP]");
+  buildCmd->add_option("--variable", exploreBuild.variable, "What the shells show (default: the view name)");
+  buildCmd->add_option("--precision", explorePrecision, "Stored layers: u8, u16, f16, f32")->capture_default_str();
+  buildCmd->add_flag("--append", exploreBuild.append, "Add the dumps to an existing file");
+  auto* infoCmd = exploreCmd->add_subcommand("info", "What an exploration file holds");
+  infoCmd->add_option("FILE", exploreFile, "Exploration file")->required();
+  auto* rangeCmd = exploreCmd->add_subcommand("range", "Composite shells I..J of one dump into an image");
+  rangeCmd->add_option("FILE", exploreFile, "Exploration file")->required();
+  rangeCmd->add_option("--dump", exploreDump, "Dump number")->required();
+  rangeCmd->add_option("--shells", exploreShells, "I:J (0 innermost, inclusive)")->required();
+  rangeCmd->add_option("--out", exploreOut, "Image (.png, .ppm, .exr)")->required();
+  auto* serveCmd = exploreCmd->add_subcommand("serve", "Serve the browser explorer (and a live gallery) on localhost");
+  serveCmd->add_option("FILE", exploreServe.files, "Exploration files: one, or two variables side by side");
+  serveCmd->add_option("--gallery", exploreServe.gallery, "A finish output folder: show its newest image per view");
+  serveCmd->add_option("--port", exploreServe.port, "Port (0: any free one)")->capture_default_str();
+  serveCmd->add_option("--host", exploreServe.host, "Address to listen on")->capture_default_str();
+  serveCmd->add_option("--max-width", exploreServe.maxWidth, "Reduce wider layers for the browser")->capture_default_str();
+  auto* exportCmd = exploreCmd->add_subcommand("export", "Write shell ranges as PNG images (and movies) for plain viewers");
+  exportCmd->add_option("FILE", exploreFile, "Exploration file")->required();
+  exportCmd->add_option("--out", exploreOut, "Folder")->required();
+  exportCmd->add_option("--ranges", exploreRanges, "I:J,I:J,... (default: every contiguous range)");
+  exportCmd->add_option("--dumps", exploreDumps, "Dump numbers A:B[:STEP]");
+  exportCmd->add_option("--movie", exploreMovie, "Also one movie per range over the dumps: mp4, webm or mkv");
+#endif
+
   // kiln dump info | verify
   std::vector<std::string> dumpFiles;
   auto* dumpCmd = app.add_subcommand("dump", "Inspect dump files");
@@ -616,6 +660,77 @@ int main(int argc, char** argv) {
                  s.times.size(), s.views.size(), s.bricks[0], s.bricks[1], s.bricks[2], s.seconds);
       if (!render.dumpRoot.empty()) fmt::print("dumps in {}: kiln finish {} --out IMAGES\n", render.dumpRoot.string(), render.dumpRoot.string());
       for (const auto& image : s.images) fmt::print("image {}\n", image.string());
+      return 0;
+    }
+#endif
+#if KILN_HAVE_EXPLORER
+    const auto precisionOf = [](const std::string& name) {
+      for (kiln::PixelPrecision p : {kiln::PixelPrecision::U8, kiln::PixelPrecision::U16, kiln::PixelPrecision::F16,
+                                     kiln::PixelPrecision::F32})
+        if (name == kiln::toString(p)) return p;
+      throw kiln::InvalidArgument(fmt::format("--precision '{}': expected u8, u16, f16 or f32", name));
+    };
+    const auto shellPair = [](const std::string& text) {
+      int i = 0, j = 0;
+      if (std::sscanf(text.c_str(), "%d:%d", &i, &j) != 2)
+        throw kiln::InvalidArgument(fmt::format("shells '{}': expected I:J", text));
+      return std::pair{i, j};
+    };
+    if (buildCmd->parsed()) {
+      exploreBuild.dumps = kiln::finish::parseDumpSpan(exploreDumps);
+      exploreBuild.precision = precisionOf(explorePrecision);
+      exploreBuild.log = progressLine;
+      const kiln::explore::BuildSummary b = kiln::explore::buildExploration(exploreBuild);
+      const kiln::formats::ExplorationReader r(exploreBuild.output);
+      fmt::print("{}: {} dumps added ({} in the file), {} shells of {}x{}, {} bytes\n", exploreBuild.output.string(),
+                 b.dumps, r.info().dumps.size(), r.info().layers(), r.info().width(), r.info().height(),
+                 std::filesystem::file_size(exploreBuild.output));
+      for (const std::string& f : b.failures) fmt::print(stderr, "kiln: skipped: {}\n", f);
+      return b.failures.empty() ? 0 : 1;
+    }
+    if (infoCmd->parsed()) {
+      const kiln::formats::ExplorationReader r(exploreFile);
+      const kiln::formats::ExplorationInfo& i = r.info();
+      fmt::print("{}: variable '{}', view '{}' ({}), {} shells ({}), {}x{} {} RGBA, dumps {}\n", exploreFile.string(),
+                 i.variable, i.view.name, kiln::toString(i.view.camera.projection), i.layers(),
+                 i.order == kiln::formats::LayerOrder::InsideOut ? "inside-out" : "outside-in", i.width(), i.height(),
+                 kiln::toString(i.precision), fmt::join(i.dumps, ", "));
+      fmt::print("shell radii: {}\n", fmt::join(i.view.shellRadii, ", "));
+      return 0;
+    }
+    if (rangeCmd->parsed()) {
+      const kiln::formats::ExplorationReader r(exploreFile);
+      const auto [i, j] = shellPair(exploreShells);
+      const auto [first, last] = kiln::explore::frontToBackRange(r.info(), i, j);
+      kiln::RgbaImage image = kiln::explore::loadCompositor(r, r.dumpIndex(exploreDump)).composite(first, last);
+      kiln::finish::finishOverBackground(r.info().view, image);
+      kiln::formats::writeImage(exploreOut, image);
+      fmt::print("{}: shells {}..{} of dump {}\n", exploreOut.string(), i, j, exploreDump);
+      return 0;
+    }
+    if (serveCmd->parsed()) {
+      std::signal(SIGINT, requestStop);
+      std::signal(SIGTERM, requestStop);
+      exploreServe.stop = &stopRequested;
+      exploreServe.onListening = [](const std::string& url) {
+        fmt::print("kiln explore: serving {} (Ctrl-C stops)\n", url);
+        std::fflush(stdout);
+      };
+      kiln::explore::serve(exploreServe);
+      return 0;
+    }
+    if (exportCmd->parsed()) {
+      const kiln::formats::ExplorationReader r(exploreFile);
+      kiln::explore::ExportOptions e;
+      e.output = exploreOut;
+      e.dumps = kiln::finish::parseDumpSpan(exploreDumps);
+      for (const std::string& range : splitList(exploreRanges)) e.ranges.push_back(shellPair(range));
+      e.movieExtension = exploreMovie;
+      kiln::jobs::ProgressBar bar("export");
+      e.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
+      const kiln::explore::ExportSummary x = kiln::explore::exportSequences(r, e);
+      bar.close();
+      fmt::print("{}: {} ranges, {} images, {} movies\n", exploreOut.string(), x.ranges, x.images, x.movies);
       return 0;
     }
 #endif

@@ -70,7 +70,15 @@ std::vector<View> demoViewGallery(int gridCells, int size) {
   const auto [left, right] = stereoPair(views[0], 0.25, 4.2, 2.5);
   View l = left, r = right;
   l.id = 6, r.id = 7;
-  for (View* v : {&band, &north, &south, &cut, &l, &r}) views.push_back(*v);
+  // Eight concentric shells seen from the centre, each its own layer with
+  // alpha: the input of `kiln explore build` (the paper's shell sequences).
+  View shells = band;
+  shells.id = 8;
+  shells.name = "star-shells";
+  shells.sphereClip = {};
+  for (int i = 0; i <= 8; ++i) shells.shellRadii.push_back(0.1 + 0.85 * i / 8);
+  shells.outputPattern = "shells/{view}.layer{layer}.{dump}";
+  for (View* v : {&band, &north, &south, &cut, &l, &r, &shells}) views.push_back(*v);
   return views;
 }
 

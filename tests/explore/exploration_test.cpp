@@ -1,0 +1,198 @@
+// SPDX-License-Identifier: Apache-2.0
+// Exploration files and range compositing: every range I..J from the sparse
+// table equals the direct composite of its shells; file round trips at every
+// precision; appending keeps earlier dumps intact (and an interrupted append
+// changes nothing); a truncated file is named in a clear error.
+#include "test_util.h"
+
+#include <fstream>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "kiln/core/error.h"
+#include "kiln/explore/exploration.h"
+#include "kiln/finish/composite.h"
+#include "kiln/formats/exploration_file.h"
+#include "kiln/jobs/demo.h"
+
+namespace kiln::explore {
+namespace {
+
+using kiln::testing::TempFolder;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+std::vector<RgbaImage> randomLayers(std::mt19937& rng, int n, int w, int h) {
+  std::uniform_real_distribution<float> unit(0, 1);
+  std::vector<RgbaImage> layers;
+  for (int l = 0; l < n; ++l) {
+    RgbaImage image(w, h);
+    for (PremultipliedRgba& p : image.pixels) {
+      const float a = unit(rng) < 0.2f ? 0.0f : unit(rng) * 0.6f;
+      p = {a * unit(rng), a * unit(rng), a * unit(rng), a};
+    }
+    layers.push_back(std::move(image));
+  }
+  return layers;
+}
+
+float maxDifference(const RgbaImage& a, const RgbaImage& b) {
+  float worst = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    const PremultipliedRgba &p = a.pixels[i], &q = b.pixels[i];
+    worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+  }
+  return worst;
+}
+
+TEST(RangeCompositor, EveryRangeEqualsTheDirectCompositeOfItsLayers) {
+  std::mt19937 rng(9);
+  for (int n : {1, 2, 5, 8, 13, 16}) {
+    const std::vector<RgbaImage> layers = randomLayers(rng, n, 17, 9);
+    const RangeCompositor table(layers);
+    int ranges = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = i; j < n; ++j) {
+        RgbaImage direct(17, 9);
+        for (int k = i; k <= j; ++k) finish::accumulateBehind(direct.pixels.data(), layers[k].pixels.data(), direct.pixels.size());
+        // Two stored entries of 16 bits each, one "over": within 2/65535.
+        ASSERT_LE(maxDifference(table.composite(i, j), direct), 2.0f / 65535) << n << " layers, range " << i << ".." << j;
+        ++ranges;
+      }
+    EXPECT_EQ(ranges, n * (n + 1) / 2);
+  }
+  EXPECT_EQ(allRanges(16).size(), 136u);
+  EXPECT_EQ(allRanges(32).size(), 528u);
+  const RangeCompositor table(randomLayers(rng, 4, 2, 2));
+  KILN_EXPECT_THROW_WITH(table.composite(3, 1), InvalidArgument, HasSubstr("layer range 3..1"));
+}
+
+formats::ExplorationInfo shellInfo(PixelPrecision precision, int layers = 3) {
+  formats::ExplorationInfo info;
+  info.view.name = "fv";
+  info.view.camera.projection = Projection::LonLat;
+  info.view.camera.eye = {0, 0, 0};
+  info.view.camera.lookAt = {1, 0, 0};
+  info.view.width = 24;
+  info.view.height = 6;
+  for (int i = 0; i <= layers; ++i) info.view.shellRadii.push_back(0.2 + 0.1 * i);
+  info.variable = "FV";
+  info.precision = precision;
+  return info;
+}
+
+TEST(ExplorationFile, RoundTripsAtEveryPrecision) {
+  TempFolder tmp;
+  std::mt19937 rng(4);
+  for (auto [precision, tolerance] : {std::pair{PixelPrecision::F32, 0.0f}, std::pair{PixelPrecision::F16, 1.0f / 2048},
+                                      std::pair{PixelPrecision::U16, 0.5f / 65535}, std::pair{PixelPrecision::U8, 0.5f / 255}}) {
+    const fs::path path = tmp.path() / fmt::format("{}.h5", toString(precision));
+    const formats::ExplorationInfo info = shellInfo(precision);
+    std::vector<formats::ExplorationStep> steps{{10, randomLayers(rng, 3, 24, 6)}, {20, randomLayers(rng, 3, 24, 6)}};
+    formats::writeExploration(path, info, steps, false);
+    const formats::ExplorationReader r(path);
+    EXPECT_EQ(r.info().dumps, (std::vector<std::uint64_t>{10, 20}));
+    EXPECT_EQ(r.info().variable, "FV");
+    EXPECT_EQ(r.info().view, info.view);
+    EXPECT_EQ(r.info().precision, precision);
+    for (std::size_t d = 0; d < 2; ++d)
+      for (int l = 0; l < 3; ++l)
+        EXPECT_LE(maxDifference(r.readLayer(d, l), steps[d].layers[static_cast<std::size_t>(l)]), tolerance * 1.0001f)
+            << toString(precision) << " dump " << d << " layer " << l;
+    KILN_EXPECT_THROW_WITH(r.dumpIndex(15), InvalidArgument, HasSubstr("no dump 15; it holds 10, 20"));
+  }
+}
+
+TEST(ExplorationFile, AppendingKeepsEarlierDumpsAndAnInterruptedAppendChangesNothing) {
+  TempFolder tmp;
+  std::mt19937 rng(5);
+  const fs::path path = tmp.path() / "fv.h5";
+  const formats::ExplorationInfo info = shellInfo(PixelPrecision::F32);
+  const std::vector<RgbaImage> first = randomLayers(rng, 3, 24, 6);
+  formats::writeExploration(path, info, {{1, first}}, false);
+  formats::writeExploration(path, info, {{2, randomLayers(rng, 3, 24, 6)}, {3, randomLayers(rng, 3, 24, 6)}}, true);
+  {
+    const formats::ExplorationReader r(path);
+    EXPECT_EQ(r.info().dumps, (std::vector<std::uint64_t>{1, 2, 3}));
+    for (int l = 0; l < 3; ++l) EXPECT_EQ(r.readLayer(0, l).pixels, first[static_cast<std::size_t>(l)].pixels);
+  }
+  KILN_EXPECT_THROW_WITH(formats::writeExploration(path, info, {{2, first}}, true), InvalidArgument,
+                         HasSubstr("already holds dump 2"));
+  formats::ExplorationInfo other = info;
+  other.variable = "ENUC";
+  KILN_EXPECT_THROW_WITH(formats::writeExploration(path, other, {{4, first}}, true), InvalidArgument,
+                         HasSubstr("cannot append 'ENUC'"));
+  const auto size = fs::file_size(path);
+  {
+    formats::ExplorationWriter interrupted(path, info, true);
+    interrupted.add({4, first});
+  }  // destroyed without commit, like a killed job
+  EXPECT_EQ(fs::file_size(path), size);
+  EXPECT_EQ(formats::ExplorationReader(path).info().dumps.size(), 3u);
+  std::size_t leftovers = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(tmp.path())) ++leftovers;
+  EXPECT_EQ(leftovers, 1u) << "no temporary file is left behind";
+}
+
+TEST(ExplorationFile, ATruncatedOrForeignFileIsAClearError) {
+  TempFolder tmp;
+  std::mt19937 rng(6);
+  const fs::path path = tmp.path() / "fv.h5";
+  formats::writeExploration(path, shellInfo(PixelPrecision::F16), {{1, randomLayers(rng, 3, 24, 6)}}, false);
+  fs::resize_file(path, fs::file_size(path) / 2);
+  KILN_EXPECT_THROW_WITH(formats::ExplorationReader{path}, FormatError, HasSubstr(path.string()));
+  { std::ofstream(tmp.path() / "x.h5") << "not hdf5"; }
+  KILN_EXPECT_THROW_WITH(formats::ExplorationReader{tmp.path() / "x.h5"}, FormatError, HasSubstr("not an HDF5 file"));
+  KILN_EXPECT_THROW_WITH(formats::ExplorationReader{tmp.path() / "none.h5"}, IoError, HasSubstr("no such"));
+}
+
+TEST(ExplorationBuild, ShellsOfDemoDumpsRoundTripAndRangesMatchTheFinishedLayers) {
+  TempFolder tmp;
+  const std::vector<View> views = jobs::demoViewGallery(16, 32);
+  for (std::uint64_t d : {0, 1}) jobs::renderDemoStep(tmp.path() / "dumps", d, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  BuildOptions b;
+  b.dumpRoot = tmp.path() / "dumps";
+  b.view = "star-shells";
+  b.precision = PixelPrecision::F32;
+  b.output = tmp.path() / "shells.h5";
+  EXPECT_EQ(buildExploration(b).dumps, 2u);
+  const formats::ExplorationReader r(b.output);
+  EXPECT_EQ(r.info().layers(), 8);
+  EXPECT_EQ(r.info().order, formats::LayerOrder::InsideOut);
+  // Against the finish job's own layer images of the same dumps.
+  finish::FinishOptions f;
+  f.dumpRoot = b.dumpRoot;
+  f.views = {"star-shells"};
+  std::vector<RgbaImage> finished(8);
+  f.onStep = [&](std::uint64_t dump, const std::vector<finish::FinishedImage>& images) {
+    if (dump != 1) return;
+    for (const auto& i : images) finished[*i.layer] = *i.image;
+  };
+  ASSERT_TRUE(finish::finishSpan(f).ok());
+  for (int l = 0; l < 8; ++l) EXPECT_EQ(r.readLayer(1, l).pixels, finished[static_cast<std::size_t>(l)].pixels);
+  const RgbaImage direct = compositeShellsDirectly(r, 1, 2, 6);
+  EXPECT_LE(maxDifference(loadCompositor(r, 1).composite(2, 6), direct), 2.0f / 65535);
+  float alpha = 0;
+  for (const PremultipliedRgba& p : direct.pixels) alpha = std::max(alpha, p.a);
+  EXPECT_GT(alpha, 0.05f) << "the shells hold something";
+  // Appending the next dump.
+  jobs::renderDemoStep(b.dumpRoot, 2, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  b.append = true;
+  b.dumps = finish::parseDumpSpan("2");
+  EXPECT_EQ(buildExploration(b).dumps, 1u);
+  EXPECT_EQ(formats::ExplorationReader(b.output).info().dumps, (std::vector<std::uint64_t>{0, 1, 2}));
+}
+
+TEST(ExplorationOrder, OutsideInViewsCompositeOuterShellsFirst) {
+  formats::ExplorationInfo info = shellInfo(PixelPrecision::F16, 4);
+  info.view.camera.eye = {3, 0, 0};
+  EXPECT_EQ(formats::layerOrderOf(info.view), formats::LayerOrder::OutsideIn);
+  info.order = formats::LayerOrder::OutsideIn;
+  EXPECT_EQ(frontToBackRange(info, 0, 1), (std::pair{2, 3}));
+  EXPECT_EQ(frontToBackRange(info, 1, 3), (std::pair{0, 2}));
+  KILN_EXPECT_THROW_WITH(frontToBackRange(info, 2, 4), InvalidArgument, HasSubstr("shells 2:4"));
+}
+
+}  // namespace
+}  // namespace kiln::explore
