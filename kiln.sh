@@ -17,6 +17,8 @@ PACKAGES=(
   libzstd-dev libxxhash-dev nlohmann-json3-dev libtomlplusplus-dev gfortran
   clang libclang-rt-14-dev libomp-14-dev
   slurm-wlm munge  # the Slurm job-array test starts a one-node cluster on localhost
+  libcpp-httplib-dev  # kiln explore serve
+  chromium chromium-driver python3  # the explorer's headless-browser test
 )
 
 say() { printf 'kiln.sh: %s\n' "$*" >&2; }

@@ -10,3 +10,8 @@ add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE kiln::jobs kiln::render kiln_warnings OpenMP::OpenMP_CXX)
 add_executable(bench_finish bench_finish.cpp)
 target_link_libraries(bench_finish PRIVATE kiln::jobs kiln::finish kiln::dump kiln_warnings fmt::fmt)
+if(KILN_WITH_EXPLORER)
+  add_executable(bench_explore bench_explore.cpp)
+  target_link_libraries(bench_explore PRIVATE kiln::explore kiln::exploration kiln::finish kiln_warnings fmt::fmt
+    OpenMP::OpenMP_CXX)
+endif()

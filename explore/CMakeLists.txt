@@ -7,6 +7,8 @@ kiln_add_library(kiln_explore kiln::explore src/range_compositor.cpp src/explora
   ${CMAKE_CURRENT_BINARY_DIR}/explorer_page.cpp)
 target_link_libraries(kiln_explore PUBLIC kiln::core kiln::finish kiln::exploration
   PRIVATE kiln::image_io fmt::fmt nlohmann_json::nlohmann_json PkgConfig::HTTPLIB OpenMP::OpenMP_CXX Threads::Threads)
+# The query kernels must vectorize (bench_explore measures them).
+set_source_files_properties(src/range_compositor.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 if(KILN_WITH_FFMPEG)
   target_link_libraries(kiln_explore PRIVATE kiln::movie)
   target_compile_definitions(kiln_explore PRIVATE KILN_HAVE_FFMPEG=1)

@@ -2,6 +2,8 @@
 // Helpers shared by the test suites.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -51,6 +53,16 @@ inline float maxChannelDifference(const RgbaImage& a, const RgbaImage& b) {
 // one of the given substrings.
 #define KILN_EXPECT_THROW_WITH(statement, E, ...)                                                     \
   EXPECT_THAT([&] { statement; }, ::testing::ThrowsMessage<E>(::testing::AllOf(__VA_ARGS__)))
+
+// The largest per-channel difference of two images of one size.
+inline float maxDifference(const RgbaImage& a, const RgbaImage& b) {
+  float worst = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    const PremultipliedRgba &p = a.pixels[i], &q = b.pixels[i];
+    worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+  }
+  return worst;
+}
 
 }  // namespace kiln::testing
 

@@ -4,6 +4,10 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include <sys/mman.h>
 
 #include <fmt/format.h>
 
@@ -14,20 +18,26 @@ namespace {
 
 constexpr float kScale = 65535.0f, kInverse = 1.0f / 65535.0f;
 
-std::uint16_t quantize(float v) { return static_cast<std::uint16_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * kScale)); }
-
-std::vector<std::uint16_t> store(const std::vector<PremultipliedRgba>& pixels) {
-  std::vector<std::uint16_t> out(pixels.size() * 4);
-  for (std::size_t i = 0; i < pixels.size(); ++i) {
-    out[4 * i + 0] = quantize(pixels[i].r);
-    out[4 * i + 1] = quantize(pixels[i].g);
-    out[4 * i + 2] = quantize(pixels[i].b);
-    out[4 * i + 3] = quantize(pixels[i].a);
-  }
-  return out;
-}
+// Round to nearest (>= 0 after the clamp, so + 0.5 and truncation is nearest).
+// std::max(0, v) puts NaN at 0; min/max keep the loop vectorizable.
+std::uint16_t quantize(float v) { return static_cast<std::uint16_t>(std::min(std::max(0.0f, v), 1.0f) * kScale + 0.5f); }
 
 }  // namespace
+
+RangeCompositor::Stored RangeCompositor::store(const std::vector<PremultipliedRgba>& pixels) {
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  const std::size_t values = pixels.size() * 4;
+  const std::size_t bytes = (values * sizeof(std::uint16_t) + kHuge - 1) / kHuge * kHuge;
+  void* memory = nullptr;
+  if (posix_memalign(&memory, kHuge, bytes) != 0) throw std::bad_alloc();
+  ::madvise(memory, bytes, MADV_HUGEPAGE);  // a hint: ignored where THP is off
+  Stored s{std::shared_ptr<std::uint16_t[]>(static_cast<std::uint16_t*>(memory), [](std::uint16_t* p) { std::free(p); }),
+           values};
+  std::uint16_t* out = s.values.get();
+  const float* in = &pixels.front().r;
+  for (std::size_t i = 0; i < values; ++i) out[i] = quantize(in[i]);
+  return s;
+}
 
 RangeCompositor::RangeCompositor(const std::vector<RgbaImage>& frontToBack) {
   n_ = static_cast<int>(frontToBack.size());
@@ -65,51 +75,95 @@ RangeCompositor::RangeCompositor(const std::vector<RgbaImage>& frontToBack) {
 
 std::size_t RangeCompositor::tableBytes() const {
   std::size_t bytes = 0;
-  for (const Stored& s : table_) bytes += s.size() * sizeof(std::uint16_t);
+  for (const Stored& s : table_) bytes += s.size * sizeof(std::uint16_t);
   return bytes;
 }
 
-template <typename Emit>
-void RangeCompositor::forRange(int first, int last, Emit&& emit) const {
+namespace {
+
+// The two kernels of a query, written as plain loops over restrict pointers
+// so the compiler vectorizes them (this file is built at -O3).
+void expand(const std::uint16_t* __restrict a, float* __restrict out, std::size_t values) {
+  for (std::size_t i = 0; i < values; ++i) out[i] = static_cast<float>(a[i]) * kInverse;
+}
+
+void overStored(const std::uint16_t* __restrict front, const std::uint16_t* __restrict back, float* __restrict out,
+                std::size_t pixels) {
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const float t = 1.0f - static_cast<float>(front[4 * p + 3]) * kInverse;
+    for (int c = 0; c < 4; ++c)
+      out[4 * p + c] = (static_cast<float>(front[4 * p + c]) + t * static_cast<float>(back[4 * p + c])) * kInverse;
+  }
+}
+
+std::uint8_t toByte(float v) { return static_cast<std::uint8_t>(std::min(std::max(0.0f, v), 1.0f) * 255.0f + 0.5f); }
+
+}  // namespace
+
+std::pair<const std::uint16_t*, const std::uint16_t*> RangeCompositor::entries(int first, int last) const {
   if (first < 0 || last >= n_ || first > last)
     throw InvalidArgument(fmt::format("layer range {}..{}; expected 0 <= first <= last < {}", first, last, n_));
-  const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
-  if (first == last) {
-    const std::uint16_t* a = table_[static_cast<std::size_t>(first)].data();
-#pragma omp parallel for schedule(static) if (pixels > (1u << 18))
-    for (std::size_t p = 0; p < pixels; ++p)
-      emit(p, PremultipliedRgba{a[4 * p] * kInverse, a[4 * p + 1] * kInverse, a[4 * p + 2] * kInverse,
-                                a[4 * p + 3] * kInverse});
-    return;
-  }
-  // The level whose blocks put first and last in different halves.
+  if (first == last) return {table_[static_cast<std::size_t>(first)].data(), nullptr};
+  // The level whose blocks put first and last in different halves; level 1's
+  // halves are single layers (level 0).
   const int h = static_cast<int>(std::bit_width(static_cast<unsigned>(first ^ last)));
-  const std::uint16_t* front = (h == 1 ? table_[static_cast<std::size_t>(first)] : entry(h, first)).data();
-  const std::uint16_t* back = (h == 1 ? table_[static_cast<std::size_t>(last)] : entry(h, last)).data();
-#pragma omp parallel for schedule(static) if (pixels > (1u << 18))
-  for (std::size_t p = 0; p < pixels; ++p) {
-    const float t = 1.0f - front[4 * p + 3] * kInverse;
-    emit(p, PremultipliedRgba{(front[4 * p] + t * back[4 * p]) * kInverse, (front[4 * p + 1] + t * back[4 * p + 1]) * kInverse,
-                              (front[4 * p + 2] + t * back[4 * p + 2]) * kInverse,
-                              (front[4 * p + 3] + t * back[4 * p + 3]) * kInverse});
+  if (h == 1) return {table_[static_cast<std::size_t>(first)].data(), table_[static_cast<std::size_t>(last)].data()};
+  return {entry(h, first).data(), entry(h, last).data()};
+}
+
+void RangeCompositor::composite(int first, int last, RgbaImage& out) const {
+  const auto [front, back] = entries(first, last);
+  if (out.width != width_ || out.height != height_) out = RgbaImage(width_, height_);
+  const std::size_t pixels = out.pixels.size();
+  float* o = &out.pixels.front().r;
+  // Rows in parallel when the caller's OpenMP allows it; one core is the measured case.
+  const std::size_t chunk = 1 << 16;
+#pragma omp parallel for schedule(static) if (pixels > (1u << 20))
+  for (std::size_t start = 0; start < pixels; start += chunk) {
+    const std::size_t n = std::min(chunk, pixels - start);
+    if (back) overStored(front + 4 * start, back + 4 * start, o + 4 * start, n);
+    else expand(front + 4 * start, o + 4 * start, 4 * n);
   }
 }
 
 RgbaImage RangeCompositor::composite(int first, int last) const {
-  RgbaImage out(width_, height_);
-  forRange(first, last, [&](std::size_t p, PremultipliedRgba v) { out.pixels[p] = v; });
+  RgbaImage out;
+  composite(first, last, out);
   return out;
 }
 
 std::vector<std::uint8_t> RangeCompositor::compositeRgba8(int first, int last, PremultipliedRgba background) const {
-  std::vector<std::uint8_t> out(static_cast<std::size_t>(width_) * height_ * 4);
-  const auto byte = [](float v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); };
-  forRange(first, last, [&](std::size_t p, PremultipliedRgba v) {
-    const PremultipliedRgba c = over(v, background);
-    // Straight colour for the canvas; opaque backgrounds make it the premultiplied one.
-    const float a = c.a > 0 ? c.a : 1.0f;
-    out[4 * p] = byte(c.r / a), out[4 * p + 1] = byte(c.g / a), out[4 * p + 2] = byte(c.b / a), out[4 * p + 3] = byte(c.a);
-  });
+  const auto [front, back] = entries(first, last);
+  const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
+  std::vector<std::uint8_t> out(pixels * 4);
+  std::vector<float> row(4 * static_cast<std::size_t>(width_));
+  for (int y = 0; y < height_; ++y) {
+    const std::size_t at = static_cast<std::size_t>(y) * width_ * 4;
+    if (back) overStored(front + at, back + at, row.data(), static_cast<std::size_t>(width_));
+    else expand(front + at, row.data(), row.size());
+    std::uint8_t* o8 = &out[at];
+    if (background.a >= 1.0f) {  // opaque: straight colour is the premultiplied one
+      for (int x = 0; x < width_; ++x) {
+        const float* v = &row[4 * static_cast<std::size_t>(x)];
+        const float t = 1.0f - v[3];
+        o8[4 * x] = toByte(v[0] + t * background.r);
+        o8[4 * x + 1] = toByte(v[1] + t * background.g);
+        o8[4 * x + 2] = toByte(v[2] + t * background.b);
+        o8[4 * x + 3] = 255;
+      }
+      continue;
+    }
+    for (int x = 0; x < width_; ++x) {
+      const float* v = &row[4 * static_cast<std::size_t>(x)];
+      const float t = 1.0f - v[3];
+      const PremultipliedRgba c{v[0] + t * background.r, v[1] + t * background.g, v[2] + t * background.b,
+                                v[3] + t * background.a};
+      // Straight colour for the canvas; opaque backgrounds make it the premultiplied one.
+      const float a = c.a > 0 ? c.a : 1.0f;
+      std::uint8_t* o = &out[at + 4 * static_cast<std::size_t>(x)];
+      o[0] = toByte(c.r / a), o[1] = toByte(c.g / a), o[2] = toByte(c.b / a), o[3] = toByte(c.a);
+    }
+  }
   return out;
 }
 

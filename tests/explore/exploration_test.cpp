@@ -19,6 +19,7 @@
 namespace kiln::explore {
 namespace {
 
+using kiln::testing::maxDifference;
 using kiln::testing::TempFolder;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
@@ -35,15 +36,6 @@ std::vector<RgbaImage> randomLayers(std::mt19937& rng, int n, int w, int h) {
     layers.push_back(std::move(image));
   }
   return layers;
-}
-
-float maxDifference(const RgbaImage& a, const RgbaImage& b) {
-  float worst = 0;
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
-    const PremultipliedRgba &p = a.pixels[i], &q = b.pixels[i];
-    worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
-  }
-  return worst;
 }
 
 TEST(RangeCompositor, EveryRangeEqualsTheDirectCompositeOfItsLayers) {

@@ -16,6 +16,7 @@
 namespace kiln::finish {
 namespace {
 
+using kiln::testing::maxDifference;
 using kiln::testing::TempFolder;
 
 // A 4x4x2 grid of bricks (4x2x2 when dyadic) seen from outside, each with a
@@ -54,15 +55,6 @@ View gridView() {
   v.width = 64;
   v.height = 48;
   return v;
-}
-
-float maxDifference(const RgbaImage& a, const RgbaImage& b) {
-  float worst = 0;
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
-    const PremultipliedRgba &p = a.pixels[i], &q = b.pixels[i];
-    worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
-  }
-  return worst;
 }
 
 TEST(CompositeTree, EveryFanInGivesTheFlatResultBitForBitOnDyadicPixels) {

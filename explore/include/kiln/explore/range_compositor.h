@@ -9,6 +9,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "kiln/core/partial_plane.h"
@@ -28,16 +30,25 @@ class RangeCompositor {
 
   // Front-to-back layers first..last (inclusive), premultiplied.
   RgbaImage composite(int first, int last) const;
+  // The same into a caller's image (reused between queries: no allocation).
+  void composite(int first, int last, RgbaImage& out) const;
   // The same over `background`, as 8-bit RGBA rows (what the browser shows).
   std::vector<std::uint8_t> compositeRgba8(int first, int last, PremultipliedRgba background) const;
   // "over" operations per pixel a range costs: 0 for one layer, else 1.
   static int overPerPixel(int first, int last) { return first == last ? 0 : 1; }
 
  private:
-  using Stored = std::vector<std::uint16_t>;  // 4 per pixel
+  // 4 values per pixel, in memory that asks for transparent huge pages
+  // (a query streams two 8-byte-per-pixel images: fewer TLB misses).
+  struct Stored {
+    std::shared_ptr<std::uint16_t[]> values;
+    std::size_t size = 0;
+    const std::uint16_t* data() const { return values.get(); }
+  };
+  static Stored store(const std::vector<PremultipliedRgba>& pixels);
   const Stored& entry(int level, int i) const { return table_[static_cast<std::size_t>(level) * n_ + i]; }
-  template <typename Emit>
-  void forRange(int first, int last, Emit&& emit) const;
+  // The stored images a range reads: one (back null) or front and back.
+  std::pair<const std::uint16_t*, const std::uint16_t*> entries(int first, int last) const;
 
   int n_ = 0, levels_ = 0, width_ = 0, height_ = 0;
   std::vector<Stored> table_;  // level 0: the layers; level h >= 2: half-block composites
