@@ -4,6 +4,7 @@
 // under 50 ms), as a ratio against compositing the range's layers directly
 // in the same process; the table's build time and memory; and exploration
 // file bytes per dump at each precision.
+// Every time is the best of three runs of that range.
 // Run: build/bench/bench_explore [--size WxH] [--shells N]   (default 4096x2048, 32; ~15 GB of memory)
 #include <omp.h>
 
@@ -70,29 +71,38 @@ int main(int argc, char** argv) {
     ranges.push_back({i, j});
   }
   double tableWorst = 0, tableSum = 0, directSum = 0, directWorst = 0, bytesSum = 0;
+  std::pair<int, int> worstRange;
   float worstError = 0;
   RgbaImage fast;  // reused between queries, as a server does
   table.composite(0, 1, fast);
   for (const auto& [i, j] : ranges) {
-    t0 = Clock::now();
-    table.composite(i, j, fast);
-    const double t = since(t0);
-    t0 = Clock::now();
-    const std::vector<std::uint8_t> bytes = table.compositeRgba8(i, j, {0, 0, 0, 1});
-    bytesSum += since(t0);
-    t0 = Clock::now();
+    // Best of three for each (this shared 2-core VM is noisy).
+    double t = 1e30, b = 1e30, d = 1e30;
     RgbaImage direct(width, height);
-    for (int k = i; k <= j; ++k) finish::accumulateBehind(direct.pixels.data(), layers[k].pixels.data(), direct.pixels.size());
-    const double d = since(t0);
+    for (int repeat = 0; repeat < 3; ++repeat) {
+      t0 = Clock::now();
+      table.composite(i, j, fast);
+      t = std::min(t, since(t0));
+      t0 = Clock::now();
+      const std::vector<std::uint8_t> bytes = table.compositeRgba8(i, j, {0, 0, 0, 1});
+      b = std::min(b, since(t0));
+      t0 = Clock::now();
+      std::fill(direct.pixels.begin(), direct.pixels.end(), PremultipliedRgba{});
+      for (int k = i; k <= j; ++k)
+        finish::accumulateBehind(direct.pixels.data(), layers[k].pixels.data(), direct.pixels.size());
+      d = std::min(d, since(t0));
+    }
+    bytesSum += b;
     tableSum += t, directSum += d;
-    tableWorst = std::max(tableWorst, t), directWorst = std::max(directWorst, d);
+    if (t > tableWorst) tableWorst = t, worstRange = {i, j};
+    directWorst = std::max(directWorst, d);
     for (std::size_t p = 0; p < fast.pixels.size(); p += 97)
       worstError = std::max({worstError, std::abs(fast.pixels[p].r - direct.pixels[p].r),
                              std::abs(fast.pixels[p].a - direct.pixels[p].a)});
   }
   const double n = static_cast<double>(ranges.size());
-  fmt::print("  sparse table: {:.1f} ms per range on average, {:.1f} ms worst (goal < 50 ms); 1 \"over\" per pixel\n",
-             1e3 * tableSum / n, 1e3 * tableWorst);
+  fmt::print("  sparse table: {:.1f} ms per range on average, {:.1f} ms worst (shells {}..{}; goal < 50 ms); 1 \"over\" "
+             "per pixel\n", 1e3 * tableSum / n, 1e3 * tableWorst, worstRange.first, worstRange.second);
   fmt::print("  sparse table to 8-bit RGBA over the background (what the browser gets): {:.1f} ms per range\n",
              1e3 * bytesSum / n);
   fmt::print("  direct (baseline): {:.1f} ms per range on average, {:.1f} ms worst -> the table is {:.1f}x faster\n",

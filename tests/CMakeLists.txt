@@ -28,7 +28,11 @@ target_compile_definitions(pipeline_test PRIVATE KILN_SHARED_DIR="${PROJECT_SOUR
 
 if(KILN_WITH_EXPLORER)
   kiln_add_test(explore_test SOURCES explore/exploration_test.cpp
-    LIBS kiln::explore kiln::exploration kiln::finish kiln::jobs)
+    LIBS kiln::explore kiln::exploration kiln::finish kiln::jobs kiln::image_io)
+  if(KILN_WITH_FFMPEG)
+    target_link_libraries(explore_test PRIVATE kiln::movie)
+    target_compile_definitions(explore_test PRIVATE KILN_HAVE_FFMPEG=1)
+  endif()
   # The explorer page in headless chromium over WebDriver (skipped without it).
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)

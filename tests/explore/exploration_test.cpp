@@ -14,6 +14,10 @@
 #include "kiln/explore/exploration.h"
 #include "kiln/finish/composite.h"
 #include "kiln/formats/exploration_file.h"
+#include "kiln/formats/image_io.h"
+#if KILN_HAVE_FFMPEG
+#include "kiln/formats/movie.h"
+#endif
 #include "kiln/jobs/demo.h"
 
 namespace kiln::explore {
@@ -174,6 +178,38 @@ TEST(ExplorationBuild, ShellsOfDemoDumpsRoundTripAndRangesMatchTheFinishedLayers
   b.dumps = finish::parseDumpSpan("2");
   EXPECT_EQ(buildExploration(b).dumps, 1u);
   EXPECT_EQ(formats::ExplorationReader(b.output).info().dumps, (std::vector<std::uint64_t>{0, 1, 2}));
+}
+
+TEST(ExplorationExport, WritesEveryRangeAsImagesAndMovies) {
+  TempFolder tmp;
+  std::mt19937 rng(8);
+  formats::ExplorationInfo info = shellInfo(PixelPrecision::U16, 4);
+  info.view.width = 32, info.view.height = 8;
+  const fs::path file = tmp.path() / "fv.h5";
+  formats::writeExploration(file, info, {{3, randomLayers(rng, 4, 32, 8)}, {4, randomLayers(rng, 4, 32, 8)}}, false);
+  const formats::ExplorationReader r(file);
+  ExportOptions all;
+  all.output = tmp.path() / "all";
+  const ExportSummary s = exportSequences(r, all);
+  EXPECT_EQ(s.ranges, 10u);       // 4 shells: 4 * 5 / 2
+  EXPECT_EQ(s.images, 2u * 10u);  // every range of both dumps
+  // An exported image is the range composite over the background, rounded once.
+  RgbaImage expected = compositeShellsDirectly(r, 1, 1, 2);
+  finish::finishOverBackground(r.info().view, expected);
+  EXPECT_LE(maxDifference(formats::readImage(all.output / "FV.s01-02.000004.png"), expected), 0.5f / 255 + 2.0f / 65535);
+#if KILN_HAVE_FFMPEG
+  ExportOptions movies;
+  movies.output = tmp.path() / "movies";
+  movies.ranges = {{0, 3}, {2, 2}};
+  movies.images = false;
+  movies.movieExtension = "mkv";
+  EXPECT_EQ(exportSequences(r, movies).movies, 2u);
+  EXPECT_EQ(formats::decodeMovie(movies.output / "FV.s00-03.mkv").frames.size(), 2u);
+#endif
+  ExportOptions bad;
+  bad.output = tmp.path() / "bad";
+  bad.ranges = {{0, 9}};
+  KILN_EXPECT_THROW_WITH(exportSequences(r, bad), InvalidArgument, HasSubstr("shells 0:9"));
 }
 
 TEST(ExplorationOrder, OutsideInViewsCompositeOuterShellsFirst) {
