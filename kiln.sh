@@ -52,7 +52,7 @@ fuzz() {
     CXXFLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
     LDFLAGS="-fsanitize=address,undefined" \
     cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKILN_BUILD_FUZZERS=ON -DKILN_WITH_OIIO=OFF \
-      -DKILN_WITH_MPI=OFF -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF -DKILN_BUILD_FORTRAN=OFF \
+      -DKILN_WITH_MPI=OFF -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF -DKILN_WITH_EXPLORER=OFF -DKILN_BUILD_FORTRAN=OFF \
       -DKILN_BUILD_EXAMPLES=OFF >"$dir.log" 2>&1 &&
     cmake --build "$dir" --target dump_reader_fuzz dump_fuzz_seeds >>"$dir.log" 2>&1 || { cat "$dir.log"; exit 1; }
   rm -rf "$dir/corpus" && mkdir -p "$dir/corpus"
@@ -78,7 +78,7 @@ case "$cmd" in
     # The solver side alone must build without OpenImageIO, HDF5, netCDF, FFmpeg and MPI.
     say "solver-side build (KILN_WITH_OIIO/MPI/HDF5/NETCDF/FFMPEG=OFF) in $BUILD_DIR-solver"
     cmake -S . -B "$BUILD_DIR-solver" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKILN_WITH_OIIO=OFF -DKILN_WITH_MPI=OFF \
-      -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF >"$BUILD_DIR-solver.log" 2>&1 &&
+      -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF -DKILN_WITH_EXPLORER=OFF >"$BUILD_DIR-solver.log" 2>&1 &&
       cmake --build "$BUILD_DIR-solver" >>"$BUILD_DIR-solver.log" 2>&1 || { cat "$BUILD_DIR-solver.log"; exit 1; }
     say "solver-side build OK"
     fuzz "${KILN_FUZZ_SECONDS:-30}"

@@ -15,7 +15,7 @@ option(KILN_WERROR "Treat compiler warnings as errors" OFF)
 
 if(NOT KILN_WITH_OIIO)
   message(STATUS "kiln: KILN_WITH_OIIO=OFF builds only the solver side (core, dump, render)")
-  foreach(_opt KILN_BUILD_TESTS KILN_BUILD_BENCHMARKS)
+  foreach(_opt KILN_BUILD_TESTS KILN_BUILD_BENCHMARKS KILN_WITH_EXPLORER)
     if(${_opt})
       message(STATUS "kiln: ${_opt} needs KILN_WITH_OIIO; turning it off")
       set(${_opt} OFF)
