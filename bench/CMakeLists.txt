@@ -15,3 +15,9 @@ if(KILN_WITH_EXPLORER)
   target_link_libraries(bench_explore PRIVATE kiln::explore kiln::exploration kiln::finish kiln_warnings fmt::fmt
     OpenMP::OpenMP_CXX)
 endif()
+# The plain-view comparison: the raycast plugin built a second time with no
+# optional effect compiled in, registered as "raycast-plain".
+add_executable(bench_effects bench_effects.cpp ${PROJECT_SOURCE_DIR}/render/plugins/raycast/raycast.cpp)
+target_compile_definitions(bench_effects PRIVATE KILN_RAYCAST_EFFECTS=0 KILN_RAYCAST_NAME="raycast-plain"
+  KILN_RAYCAST_REGISTER=registerRaycastPlain)
+target_link_libraries(bench_effects PRIVATE kiln::jobs kiln::render kiln_warnings fmt::fmt OpenMP::OpenMP_CXX)

@@ -1,6 +1,6 @@
 # kiln::jobs: the demo pipeline and job-level helpers; on top of render and finish.
 kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/analytic_fields.cpp src/demo.cpp src/features.cpp src/reference_scene.cpp
-  src/mpi_session.cpp src/progress.cpp src/finish_job.cpp src/job_plan.cpp)
+  src/mpi_session.cpp src/progress.cpp src/finish_job.cpp src/job_plan.cpp src/accuracy.cpp)
 target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::render kiln::finish
   PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX zstd::libzstd_shared PkgConfig::XXHASH
   nlohmann_json::nlohmann_json)

@@ -22,7 +22,7 @@ kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish
   finish/composite_tree_test.cpp finish/follow_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::jobs)
 kiln_add_test(pipeline_test SOURCES jobs/partition_invariance_test.cpp jobs/decomposition_test.cpp
-  render/accuracy_test.cpp jobs/sphere_assembly_test.cpp LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
+  render/accuracy_test.cpp render/effects_test.cpp jobs/sphere_assembly_test.cpp LIBS kiln::jobs kiln::finish kiln::render kiln::dump)
 # ../shared (read-only) holds the reference scene; tests that need it skip without it.
 target_compile_definitions(pipeline_test PRIVATE KILN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
@@ -42,6 +42,13 @@ if(KILN_WITH_EXPLORER)
       LABELS "browser" SKIP_RETURN_CODE 77 TIMEOUT 180)
   endif()
 endif()
+
+# Hard numerical cases, labelled so `ctest -L hard` runs them alone.
+add_executable(hard_case_test render/hard_cases_test.cpp)
+target_link_libraries(hard_case_test PRIVATE kiln::render kiln::finish kiln::jobs kiln_warnings fmt::fmt GTest::gtest_main
+  GTest::gmock)
+target_include_directories(hard_case_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(hard_case_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "hard")
 
 # The solver side stays light: render + dump only.
 add_executable(solver_loop solver_side/solver_loop.cpp)

@@ -114,6 +114,18 @@ void validate(const View& view) {
   if (static_cast<unsigned>(view.precision) > 3)
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   checkOutputPattern(view);
+  if (static_cast<unsigned>(view.reconstruction) > 2)
+    fail(view, fmt::format("reconstruction {}; expected trilinear, nearest or cubic-bspline",
+                           static_cast<unsigned>(view.reconstruction)));
+  const Effects& e = view.effects;
+  if (e.shading && (!finite(e.lightDirection) || length(e.lightDirection) == 0) && !e.headlight)
+    fail(view, "effects: a fixed light needs a nonzero finite direction");
+  if (!(e.ambient >= 0 && e.diffuse >= 0 && e.specular >= 0 && e.shininess >= 1))
+    fail(view, "effects: ambient, diffuse, specular >= 0 and shininess >= 1 expected");
+  if (!(e.depthCue >= 0 && e.depthCue <= 1) || !(e.cueFar > e.cueNear))
+    fail(view, "effects: depth cue in [0, 1] with cueNear < cueFar expected");
+  if (!(e.highlightWidth >= 0) || !isFinite(e.highlight))
+    fail(view, "effects: a highlight width >= 0 and a finite highlight colour expected");
   const PremultipliedRgba& bg = view.background;
   if (!isFinite(bg) || bg.a < 0 || bg.a > 1 || bg.r > bg.a || bg.g > bg.a || bg.b > bg.a ||
       bg.r < 0 || bg.g < 0 || bg.b < 0)
@@ -138,6 +150,15 @@ const char* toString(Projection projection) {
     case Projection::NorthPole: return "north-pole";
     case Projection::SouthPole: return "south-pole";
     case Projection::Sphere: return "sphere";
+  }
+  return "unknown";
+}
+
+const char* toString(Reconstruction r) {
+  switch (r) {
+    case Reconstruction::Trilinear: return "trilinear";
+    case Reconstruction::Nearest: return "nearest";
+    case Reconstruction::CubicBSpline: return "cubic-bspline";
   }
   return "unknown";
 }

@@ -164,6 +164,27 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
   const PixelRect region = options.region.empty() ? whole : intersection(options.region, whole);
   PartialPlane target = blankSubImage(region);
 
+  if (view.effects.maximumIntensity) {
+    // Maximum-intensity partials combine by per-channel max: no order needed.
+    PartialPlane scratch;
+    for (std::size_t i = 0; i < feed.size(); ++i) {
+      const PixelRect r = intersection(feed.rect(i), region);
+      if (r.empty()) continue;
+      const PartialPlane& p = feed.fetch(i, scratch);
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) {
+          PremultipliedRgba& d = target.at(x, y);
+          const PremultipliedRgba& q = p.at(x, y);
+          d = {std::max(d.r, q.r), std::max(d.g, q.g), std::max(d.b, q.b), std::max(d.a, q.a)};
+        }
+      s.partials++;
+      s.pixelBytes += feed.pixelBytes(i);
+      feed.release(i);
+    }
+    RgbaImage image(region.width(), region.height());
+    image.pixels = std::move(target.pixels);
+    return image;
+  }
   std::vector<std::size_t> live;  // partials that touch the region
   for (std::size_t i = 0; i < feed.size(); ++i)
     if (!intersection(feed.rect(i), region).empty()) live.push_back(i);

@@ -28,6 +28,7 @@
 #include "kiln/jobs/progress.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
+#include "kiln/jobs/accuracy.h"
 #include "kiln/jobs/demo.h"
 #if KILN_HAVE_EXPLORER
 #include "kiln/explore/exploration.h"
@@ -456,6 +457,20 @@ int main(int argc, char** argv) {
   exportCmd->add_option("--movie", exploreMovie, "Also one movie per range over the dumps: mp4, webm or mkv");
 #endif
 
+  // kiln bench accuracy
+  auto* benchCmd = app.add_subcommand("bench", "Measurements")->require_subcommand(1);
+  kiln::jobs::AccuracyOptions accuracy;
+  accuracy.scene = "../shared/bench/scene.json";
+  std::filesystem::path accuracyOut = "accuracy";
+  auto* accuracyCmd = benchCmd->add_subcommand("accuracy", "Time and error of every accuracy knob on the reference scene");
+  accuracyCmd->add_option("--scene", accuracy.scene, "The reference scene")->capture_default_str();
+  accuracyCmd->add_option("--cells", accuracy.cells, "Cells per side the analytic volumes are sampled on")->capture_default_str();
+  accuracyCmd->add_option("--size", accuracy.size, "Image width and height")->capture_default_str();
+  accuracyCmd->add_option("--opacity-scale", accuracy.opacityScale, "Scene opacity scale (0.05: the thin variant)")
+      ->capture_default_str();
+  accuracyCmd->add_option("--repeats", accuracy.repeats, "Timed runs per point (the best counts)")->capture_default_str();
+  accuracyCmd->add_option("--out", accuracyOut, "Folder for accuracy.csv and accuracy.md")->capture_default_str();
+
   // kiln dump info | verify
   std::vector<std::string> dumpFiles;
   auto* dumpCmd = app.add_subcommand("dump", "Inspect dump files");
@@ -734,6 +749,14 @@ int main(int argc, char** argv) {
       return 0;
     }
 #endif
+    if (accuracyCmd->parsed()) {
+      accuracy.progress = progressLine;
+      const kiln::jobs::AccuracyReport report = kiln::jobs::runAccuracySweep(accuracy);
+      kiln::jobs::writeAccuracyReport(report, accuracyOut);
+      fmt::print("{} points; {}/accuracy.csv and accuracy.md (plot: scripts/plot_accuracy.py)\n", report.points.size(),
+                 accuracyOut.string());
+      return 0;
+    }
     if (slurmCmd->parsed()) {
       slurm.kiln = std::filesystem::canonical("/proc/self/exe");
       slurm.finishArguments = {std::filesystem::absolute(slurmRoot).string(), "--out",

@@ -198,7 +198,8 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
   static const std::set<std::string> known{"name",  "projection", "eye",       "look_at",    "up",
                                            "fov",   "height_fraction", "width", "height",   "step",
                                            "precision", "background", "near", "half_spaces", "sphere",
-                                           "shells", "output"};
+                                           "shells", "output", "reconstruction", "opacity_correction",
+                                           "effects"};
   std::vector<View> views;
   for (std::size_t i = 0; i < list->size(); ++i) {
     const toml::table* t = (*list)[i].as_table();
@@ -255,6 +256,34 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     }
     if (const toml::array* shells = (*t)["shells"].as_array())
       for (const auto& r : *shells) v.shellRadii.push_back(r.value_or(0.0) * largest);
+    // reconstruction = "trilinear" | "nearest" | "cubic-bspline"; opacity_correction = true;
+    // effects = {shading = true, light = [x, y, z] (omit: headlight), depth_cue = 0.5, mip = true, highlight = 0.01}
+    const std::string reconstruction = (*t)["reconstruction"].value_or(std::string("trilinear"));
+    bool knownReconstruction = false;
+    for (Reconstruction r : {Reconstruction::Trilinear, Reconstruction::Nearest, Reconstruction::CubicBSpline})
+      if (reconstruction == toString(r)) v.reconstruction = r, knownReconstruction = true;
+    if (!knownReconstruction)
+      throw InvalidArgument(fmt::format("{}: reconstruction '{}'; expected trilinear, nearest or cubic-bspline", where,
+                                        reconstruction));
+    v.opacityCorrection = (*t)["opacity_correction"].value_or(true);
+    if (const toml::table* fx = (*t)["effects"].as_table()) {
+      Effects& e = v.effects;
+      e.shading = (*fx)["shading"].value_or(false);
+      if (const toml::array* light = (*fx)["light"].as_array(); light && light->size() == 3) {
+        e.headlight = false;
+        e.lightDirection = {(*light)[0].value_or(0.0), (*light)[1].value_or(0.0), (*light)[2].value_or(0.0)};
+      }
+      e.depthCue = static_cast<float>((*fx)["depth_cue"].value_or(0.0));
+      if (e.depthCue > 0) {  // fades across the domain, seen from the eye
+        const double d = length(v.camera.eye - 0.5 * (domain.lo + domain.hi));
+        e.cueNear = std::max(0.0, d - 0.5 * largest), e.cueFar = d + 0.5 * largest;
+      }
+      e.maximumIntensity = (*fx)["mip"].value_or(false);
+      e.highlightWidth = (*fx)["highlight"].value_or(0.0) * largest;
+      for (const auto& [key, value] : *fx)
+        if (!std::set<std::string>{"shading", "light", "depth_cue", "mip", "highlight"}.count(std::string(key.str())))
+          warn(fmt::format("{}: effects: unknown key '{}' ignored", where, key.str()));
+    }
     try {
       validate(v);
     } catch (const InvalidArgument& e) {

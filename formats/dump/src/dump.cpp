@@ -139,6 +139,22 @@ View decodeView(ByteReader& r) {
   for (std::uint32_t i = 0; i < radii; ++i) v.shellRadii.push_back(r.get<double>("shell radius"));
   // Format 1.1 appended the output-name pattern; a 1.0 record ends here.
   if (r.remaining() > 0) v.outputPattern = r.getString("output pattern");
+  // Format 1.2 appended accuracy and effects; older records keep the defaults.
+  if (r.remaining() > 0) {
+    const auto reconstruction = r.get<std::uint8_t>("reconstruction");
+    if (reconstruction > 2) r.fail(fmt::format("reconstruction {}; expected 0..2", reconstruction));
+    v.reconstruction = static_cast<Reconstruction>(reconstruction);
+    v.opacityCorrection = r.get<std::uint8_t>("opacity correction") != 0;
+    const auto flags = r.get<std::uint8_t>("effect flags");
+    Effects& e = v.effects;
+    e.shading = flags & 1, e.headlight = flags & 2, e.maximumIntensity = flags & 4;
+    e.lightDirection = getVec3(r, "light direction");
+    for (float* f : {&e.ambient, &e.diffuse, &e.specular, &e.shininess, &e.depthCue}) *f = r.get<float>("effect parameter");
+    e.cueNear = r.get<double>("depth cue near");
+    e.cueFar = r.get<double>("depth cue far");
+    e.highlightWidth = r.get<double>("highlight width");
+    e.highlight = r.get<PremultipliedRgba>("highlight colour");
+  }
   return v;
 }
 
@@ -220,6 +236,17 @@ std::vector<std::byte> encodeViewRecord(const View& v) {
     w.put(static_cast<std::uint32_t>(v.shellRadii.size()));
     for (double radius : v.shellRadii) w.put(radius);
     w.putString(v.outputPattern);
+    // Format 1.2: reconstruction, opacity correction, effects.
+    const Effects& e = v.effects;
+    w.put(static_cast<std::uint8_t>(v.reconstruction));
+    w.put(static_cast<std::uint8_t>(v.opacityCorrection));
+    w.put(static_cast<std::uint8_t>((e.shading ? 1 : 0) | (e.headlight ? 2 : 0) | (e.maximumIntensity ? 4 : 0)));
+    putVec3(w, e.lightDirection);
+    for (float f : {e.ambient, e.diffuse, e.specular, e.shininess, e.depthCue}) w.put(f);
+    w.put(e.cueNear);
+    w.put(e.cueFar);
+    w.put(e.highlightWidth);
+    w.put(e.highlight);
   });
 }
 

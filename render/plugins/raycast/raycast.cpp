@@ -19,6 +19,12 @@
 #include <vector>
 
 #include <omp.h>
+
+#ifndef KILN_RAYCAST_EFFECTS
+#define KILN_RAYCAST_EFFECTS 1
+#define KILN_RAYCAST_NAME "raycast"
+#define KILN_RAYCAST_REGISTER registerRaycast
+#endif
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
 #endif
@@ -95,8 +101,49 @@ class TrilinearSampler {
   void toLocal(Vec3 p, double (&u)[3]) const {
     for (int a = 0; a < 3; ++a) u[a] = (p[a] - lo_[a]) * invCell_[a] + shift_[a];
   }
+  double cellScale(int axis) const { return invCell_[axis]; }  // local units per world unit
   void localStep(Vec3 direction, double step, double (&du)[3]) const {
     for (int a = 0; a < 3; ++a) du[a] = direction[a] * step * invCell_[a];
+  }
+
+  // The view's reconstruction; trilinear is operator() itself (and the packets').
+  void reconstruct(Reconstruction mode, const float (&u)[3], float (&out)[Channels]) const {
+    if (mode == Reconstruction::Nearest) return nearest(u, out);
+    if (mode == Reconstruction::CubicBSpline) return cubicBSpline(u, out);
+    (*this)(u, out);
+  }
+
+  void nearest(const float (&u)[3], float (&out)[Channels]) const {
+    std::int64_t i[3];
+    for (int a = 0; a < 3; ++a) i[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(u[a] + 0.5f)), 0, last_[a]);
+    const T* v = values_ + (i[0] + i[1] * strideY_ + i[2] * strideZ_) * Channels;
+    for (int c = 0; c < Channels; ++c) out[c] = static_cast<float>(v[c]);
+  }
+
+  // Uniform cubic B-spline over 4^3 cells (indices clamped at the array edge).
+  void cubicBSpline(const float (&u)[3], float (&out)[Channels]) const {
+    std::int64_t index[3][4];
+    float weight[3][4];
+    for (int a = 0; a < 3; ++a) {
+      const float f0 = std::floor(u[a]);
+      const float f = u[a] - f0;
+      const auto i = static_cast<std::int64_t>(f0);
+      const float g = 1.0f - f;
+      weight[a][0] = g * g * g / 6.0f;
+      weight[a][1] = (3.0f * f * f * f - 6.0f * f * f + 4.0f) / 6.0f;
+      weight[a][2] = (-3.0f * f * f * f + 3.0f * f * f + 3.0f * f + 1.0f) / 6.0f;
+      weight[a][3] = f * f * f / 6.0f;
+      for (int k = 0; k < 4; ++k) index[a][k] = std::clamp<std::int64_t>(i - 1 + k, 0, last_[a]);
+    }
+    for (int c = 0; c < Channels; ++c) out[c] = 0;
+    for (int z = 0; z < 4; ++z)
+      for (int y = 0; y < 4; ++y) {
+        const float wyz = weight[1][y] * weight[2][z];
+        const T* row = values_ + (index[1][y] * strideY_ + index[2][z] * strideZ_) * Channels;
+        for (int x = 0; x < 4; ++x)
+          for (int c = 0; c < Channels; ++c)
+            out[c] += weight[0][x] * wyz * static_cast<float>(row[index[0][x] * Channels + c]);
+      }
   }
 
   void operator()(const float (&u)[3], float (&out)[Channels]) const {
@@ -230,8 +277,10 @@ class MacrocellGrid {
 template <class T>
 class ScalarClassifier {
  public:
-  ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax, CorrectedTable table)
-      : sample_(values, brick, valueMin, valueMax), table_(std::move(table)) {
+  ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax, CorrectedTable table,
+                   Reconstruction mode)
+      : sample_(values, brick, valueMin, valueMax), table_(std::move(table)), mode_(mode), valueMin_(valueMin),
+        valueRange_(valueMax - valueMin) {
     scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
     offset_ = -valueMin * scale_;
     // Nonzero-alpha entries counted up to each index: any in [i, j] in O(1).
@@ -244,23 +293,37 @@ class ScalarClassifier {
       return opaque[j + 1] == opaque[i];
     });
   }
-  const MacrocellGrid* macrocells() const { return &*macrocells_; }
+  // A cubic B-spline reads a cell beyond the blocks' value ranges: no skipping.
+  const MacrocellGrid* macrocells() const { return mode_ == Reconstruction::CubicBSpline ? nullptr : &*macrocells_; }
   const CorrectedTable& table() const { return table_; }
+  Reconstruction mode() const { return mode_; }
+  // The reconstructed value (NaN where data is missing), and its place in the range.
+  float value(const float (&u)[3]) const {
+    float v[1];
+    if (mode_ == Reconstruction::Trilinear) sample_(u, v);
+    else sample_.reconstruct(mode_, u, v);
+    return v[0];
+  }
+  float normalized(float v) const { return std::clamp((v - valueMin_) / valueRange_, 0.0f, 1.0f); }
+  PremultipliedRgba classify(float v) const {
+    return table_.at(std::clamp(v * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)));
+  }
   float scale() const { return scale_; }
   float offset() const { return offset_; }
   const TrilinearSampler<T, 1>& sampler() const { return sample_; }
   // False when the sample is missing data (NaN): it is skipped.
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
-    float v[1];
-    sample_(u, v);
-    if (std::isnan(v[0])) return false;
-    out = table_.at(std::clamp(v[0] * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)));
+    const float v = value(u);
+    if (std::isnan(v)) return false;
+    out = classify(v);
     return true;
   }
 
  private:
   TrilinearSampler<T, 1> sample_;
   CorrectedTable table_;
+  Reconstruction mode_;
+  float valueMin_, valueRange_;
   float scale_, offset_;
   std::optional<MacrocellGrid> macrocells_;
 };
@@ -271,8 +334,8 @@ class ScalarClassifier {
 template <int Channels>
 class ColorClassifier {
  public:
-  ColorClassifier(const std::uint8_t* values, const Brick& brick, float opacity, double exponent)
-      : sample_(values, brick, 0.0f, 255.0f) {
+  ColorClassifier(const std::uint8_t* values, const Brick& brick, float opacity, double exponent, Reconstruction mode)
+      : sample_(values, brick, 0.0f, 255.0f), mode_(mode) {
     CorrectedTable levels;
     for (int i = 0; i < 256; ++i)
       levels.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
@@ -282,7 +345,7 @@ class ColorClassifier {
   const MacrocellGrid* macrocells() const { return nullptr; }
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
     float v[Channels];
-    sample_(u, v);
+    sample_.reconstruct(mode_, u, v);
     const float a = alpha_.at(Channels == 4 ? v[3] * kRefine : 0.0f).a;
     const float k = a / 255.0f;
     out = {k * v[0], k * v[1], k * v[2], a};
@@ -292,8 +355,40 @@ class ColorClassifier {
  private:
   static constexpr int kRefine = 8;
   TrilinearSampler<std::uint8_t, Channels> sample_;
+  Reconstruction mode_;
   CorrectedTable alpha_;
 };
+
+// Front-to-back "over" of one sample into a ray, in two regimes so neither
+// thin nor thick material loses precision in float: below half opacity the
+// alpha accumulates (a += (1 - a) s.a keeps tiny opacities), above it the
+// transmittance does (T -= T s.a keeps T's relative precision near 0, where
+// a += ... would stall at float's spacing below 1). At the switch T = 1 - a
+// exactly. The packet kernels do the same per lane, compensation included.
+struct Compensation {
+  float r = 0, g = 0, b = 0;
+};
+
+inline void kahanAdd(float& sum, float& comp, float term) {
+  const float y = term - comp, t = sum + y;
+  comp = (t - sum) - y;
+  sum = t;
+}
+
+inline void accumulate(PremultipliedRgba& acc, float& transmittance, Compensation& c, const PremultipliedRgba& s) {
+  const bool thick = acc.a >= 0.5f;
+  const float transmit = thick ? transmittance : 1.0f - acc.a;
+  // Colour sums are compensated (Kahan): thousands of tiny terms behind
+  // thick material would otherwise round away against a sum near 1.
+  kahanAdd(acc.r, c.r, transmit * s.r), kahanAdd(acc.g, c.g, transmit * s.g), kahanAdd(acc.b, c.b, transmit * s.b);
+  if (thick) {
+    transmittance = std::fma(-transmittance, s.a, transmittance);
+    acc.a = 1.0f - transmittance;
+  } else {
+    acc.a = std::fma(transmit, s.a, acc.a);
+    transmittance = 1.0f - acc.a;
+  }
+}
 
 // The parameter intervals [t0, t1) of a ray inside the view's clipping:
 // near/far, half-spaces, the sphere clip and the request's shell layer. At
@@ -420,6 +515,12 @@ KILN_AVX2 __m256 stepsToFace(__m256 u, __m256 d, __m256i blk) {
   const __m256 gt = _mm256_cmp_ps(d, zero, _CMP_GT_OQ), lt = _mm256_cmp_ps(d, zero, _CMP_LT_OQ);
   return _mm256_blendv_ps(_mm256_blendv_ps(_mm256_set1_ps(1e9f), down, lt), up, gt);
 }
+// Compensated (Kahan) sum += term, per lane.
+KILN_AVX2 void kahan8(__m256& sum, __m256& comp, __m256 term) {
+  const __m256 y = _mm256_sub_ps(term, comp), t = _mm256_add_ps(sum, y);
+  comp = _mm256_sub_ps(_mm256_sub_ps(t, sum), y);
+  sum = t;
+}
 KILN_AVX2 __m256 lerp8(__m256 p, __m256 q, __m256 w) { return _mm256_fmadd_ps(w, _mm256_sub_ps(q, p), p); }
 KILN_AVX2 __m256 gather8(const float* base, __m256i index, __m256 mask) {
   return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, index, mask, 4);
@@ -452,7 +553,9 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
   const __m256i len = _mm256_load_si256(reinterpret_cast<const __m256i*>(steps));
   __m256i j = _mm256_setzero_si256();
   __m256 r = _mm256_setzero_ps(), g = r, b = r, a = r;
-  const __m256 one = _mm256_set1_ps(1.0f), stop = _mm256_set1_ps(c.stopAt);
+  const __m256 one = _mm256_set1_ps(1.0f), stop = _mm256_set1_ps(c.stopAt), half = _mm256_set1_ps(0.5f);
+  __m256 tr = one;  // transmittance, exact once a lane is past half opacity (see accumulate())
+  __m256 cr = _mm256_setzero_ps(), cg = cr, cb = cr;  // Kahan compensation of the colour sums
   const __m256i sy = _mm256_set1_epi32(c.strideY), sz = _mm256_set1_epi32(c.strideZ);
   const __m256 scale = _mm256_set1_ps(c.scale), offset = _mm256_set1_ps(c.offset);
   const __m256 tableLast = _mm256_set1_ps(static_cast<float>(c.tableLast));
@@ -526,9 +629,14 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     const __m256i e0 = _mm256_slli_epi32(t0, 2);
     const __m256 sr = gather8(c.table, e0, smask), sg = gather8(c.table + 1, e0, smask);
     const __m256 sb = gather8(c.table + 2, e0, smask), sa = gather8(c.table + 3, e0, smask);
-    const __m256 transmit = _mm256_and_ps(smask, _mm256_sub_ps(one, a));
-    r = _mm256_fmadd_ps(transmit, sr, r), g = _mm256_fmadd_ps(transmit, sg, g);
-    b = _mm256_fmadd_ps(transmit, sb, b), a = _mm256_fmadd_ps(transmit, sa, a);
+    const __m256 thick = _mm256_cmp_ps(a, half, _CMP_GE_OQ);
+    const __m256 transmit = _mm256_and_ps(smask, _mm256_blendv_ps(_mm256_sub_ps(one, a), tr, thick));
+    kahan8(r, cr, _mm256_mul_ps(transmit, sr)), kahan8(g, cg, _mm256_mul_ps(transmit, sg));
+    kahan8(b, cb, _mm256_mul_ps(transmit, sb));
+    const __m256 thinA = _mm256_fmadd_ps(transmit, sa, a);
+    const __m256 thickT = _mm256_fnmadd_ps(_mm256_and_ps(smask, tr), sa, tr);
+    tr = _mm256_blendv_ps(_mm256_sub_ps(one, thinA), thickT, thick);
+    a = _mm256_blendv_ps(thinA, _mm256_sub_ps(one, thickT), thick);
     j = _mm256_sub_epi32(j, sampling);  // sampling lanes hold -1: one step on
     count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(smask))));
   }
@@ -556,6 +664,11 @@ KILN_AVX512 __m512 stepsToFace16(__m512 u, __m512 d, __m512i blk) {
   const __m512 up = _mm512_div_ps(_mm512_sub_ps(hi, u), d), down = _mm512_div_ps(_mm512_sub_ps(u, lo), _mm512_sub_ps(zero, d));
   const __mmask16 gt = _mm512_cmp_ps_mask(d, zero, _CMP_GT_OQ), lt = _mm512_cmp_ps_mask(d, zero, _CMP_LT_OQ);
   return _mm512_mask_blend_ps(gt, _mm512_mask_blend_ps(lt, _mm512_set1_ps(1e9f), down), up);
+}
+KILN_AVX512 void kahan16(__m512& sum, __m512& comp, __m512 term) {
+  const __m512 y = _mm512_sub_ps(term, comp), t = _mm512_add_ps(sum, y);
+  comp = _mm512_sub_ps(_mm512_sub_ps(t, sum), y);
+  sum = t;
 }
 KILN_AVX512 __m512 lerp16(__m512 p, __m512 q, __m512 w) { return _mm512_fmadd_ps(w, _mm512_sub_ps(q, p), p); }
 KILN_AVX512 __m512 gather16(const float* base, __m512i index, __mmask16 mask) {
@@ -588,6 +701,9 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
   __m512i j = _mm512_setzero_si512();
   __m512 r = _mm512_setzero_ps(), g = r, b = r, a = r;
   const __m512 one = _mm512_set1_ps(1.0f), stop = _mm512_set1_ps(c.stopAt), zerof = _mm512_setzero_ps();
+  const __m512 half = _mm512_set1_ps(0.5f);
+  __m512 tr = one;  // transmittance, exact once a lane is past half opacity (see accumulate())
+  __m512 cr = _mm512_setzero_ps(), cg = cr, cb = cr;  // Kahan compensation of the colour sums
   const __m512i sy = _mm512_set1_epi32(c.strideY), sz = _mm512_set1_epi32(c.strideZ), o1 = _mm512_set1_epi32(1);
   const __m512i oyz = _mm512_add_epi32(sy, sz);
   const __m512 scale = _mm512_set1_ps(c.scale), offset = _mm512_set1_ps(c.offset);
@@ -651,9 +767,14 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
         _mm512_maskz_cvttps_epi32(sampling, _mm512_add_ps(pos, _mm512_set1_ps(0.5f))), 2);
     const __m512 sr = gather16(c.table, e0, sampling), sg = gather16(c.table + 1, e0, sampling);
     const __m512 sb = gather16(c.table + 2, e0, sampling), sa = gather16(c.table + 3, e0, sampling);
-    const __m512 transmit = _mm512_maskz_sub_ps(sampling, one, a);
-    r = _mm512_fmadd_ps(transmit, sr, r), g = _mm512_fmadd_ps(transmit, sg, g);
-    b = _mm512_fmadd_ps(transmit, sb, b), a = _mm512_fmadd_ps(transmit, sa, a);
+    const __mmask16 thick = _mm512_cmp_ps_mask(a, half, _CMP_GE_OQ);
+    const __m512 transmit = _mm512_maskz_mov_ps(sampling, _mm512_mask_blend_ps(thick, _mm512_sub_ps(one, a), tr));
+    kahan16(r, cr, _mm512_mul_ps(transmit, sr)), kahan16(g, cg, _mm512_mul_ps(transmit, sg));
+    kahan16(b, cb, _mm512_mul_ps(transmit, sb));
+    const __m512 thinA = _mm512_fmadd_ps(transmit, sa, a);
+    const __m512 thickT = _mm512_fnmadd_ps(_mm512_maskz_mov_ps(sampling, tr), sa, tr);
+    tr = _mm512_mask_blend_ps(thick, _mm512_sub_ps(one, thinA), thickT);
+    a = _mm512_mask_blend_ps(thick, thinA, _mm512_sub_ps(one, thickT));
     j = _mm512_mask_add_epi32(j, sampling, j, o1);
     count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(sampling)));
   }
@@ -669,19 +790,22 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
 
 class RaycastRenderer final : public Renderer {
  public:
-  std::string_view name() const override { return "raycast"; }
+  std::string_view name() const override { return KILN_RAYCAST_NAME; }
 
  protected:
   void renderInto(const RenderRequest& request, PartialPlane& partial) const override {
     const Brick& brick = request.brick;
-    const double exponent = request.view.step / request.view.opacityUnitLength;
+    // Without opacity correction each sample uses the table alpha as is.
+    const double exponent =
+        request.view.opacityCorrection ? request.view.step / request.view.opacityUnitLength : 1.0;
+    const Reconstruction mode = request.view.reconstruction;
     std::visit(
         [&](const auto& cells) {
           using T = std::decay_t<decltype(cells)>;
           if constexpr (std::is_same_v<T, ScaledByteCells>) {
             CorrectedTable table;
             for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent);
-            castRays(request, ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8)),
+            castRays(request, ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8), mode),
                      partial);
           } else if constexpr (std::is_same_v<T, Float32Cells>) {
             // 1024 exact evaluations (expm1/log1p each), refined 8x by interpolation:
@@ -690,12 +814,13 @@ class RaycastRenderer final : public Renderer {
             CorrectedTable table;
             for (int i = 0; i < kEntries; ++i)
               table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
-            castRays(request, ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8)),
+            castRays(request,
+                     ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8), mode),
                      partial);
           } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
-            castRays(request, ColorClassifier<3>(cells.values, brick, cells.opacity, exponent), partial);
+            castRays(request, ColorClassifier<3>(cells.values, brick, cells.opacity, exponent, mode), partial);
           } else {
-            castRays(request, ColorClassifier<4>(cells.values, brick, 0.0f, exponent), partial);
+            castRays(request, ColorClassifier<4>(cells.values, brick, 0.0f, exponent, mode), partial);
           }
         },
         brick.cells);
@@ -718,10 +843,12 @@ class RaycastRenderer final : public Renderer {
       int pieces = 0;
       std::int64_t kA[2], kB[2];
       float u0[2][3], du[3];
+      Vec3 origin, direction;  // for effects that need world positions and the view direction
     };
     const auto planRay = [&](int x, int y, Plan& plan) {
       plan.pieces = 0;
       const Ray ray = rays.throughPixel(x, y);
+      plan.origin = ray.origin, plan.direction = ray.direction;
       double tEnter, tExit;
       if (!intersect(ray, owned, tEnter, tExit)) return;
       // Which lattice samples t = k * step this brick owns: the exact
@@ -755,8 +882,61 @@ class RaycastRenderer final : public Renderer {
         for (int a = 0; a < 3; ++a) plan.u0[n][a] = static_cast<float>(start[a]);
       }
     };
-    const auto marchScalar = [&](const Plan& plan, std::uint64_t& taken) {
+    // Optional effects (shading, depth cue, maximum intensity, clip-plane
+    // highlight) live only in the WithEffects instantiation of the march: a
+    // view asking for none runs the plain loop (or the packets) and pays nothing.
+    const Effects& fx = view.effects;
+    constexpr bool scalarCells = requires(const Classifier& c, const float (&u)[3]) { c.value(u); };
+    const auto effectSample = [&](const float (&u)[3], const Plan& plan, std::int64_t k, PremultipliedRgba& sample) {
+      const double t = static_cast<double>(k) * view.step;
+      if constexpr (scalarCells) {
+        if (fx.shading && sample.a > 0) {
+          // Central differences of the reconstructed field, in world units.
+          Vec3 g;
+          for (int a = 0; a < 3; ++a) {
+            float lo[3] = {u[0], u[1], u[2]}, hi[3] = {u[0], u[1], u[2]};
+            lo[a] -= 0.5f, hi[a] += 0.5f;
+            g[a] = (classify.value(hi) - classify.value(lo)) * classify.sampler().cellScale(a);
+          }
+          const double norm = length(g);
+          if (norm > 0 && std::isfinite(norm)) {
+            // The normal points down the gradient (out of dense material). A
+            // headlight lights both sides (no dark back faces); a fixed light
+            // only the side facing it.
+            const Vec3 n = (-1.0 / norm) * g, toEye = -1.0 * plan.direction;
+            const Vec3 light = fx.headlight ? toEye : normalize(fx.lightDirection);
+            const Vec3 half = normalize(light + toEye);
+            const double facing = fx.headlight ? std::abs(dot(n, light)) : std::max(0.0, dot(n, light));
+            const double glint = fx.headlight ? std::abs(dot(n, half)) : std::max(0.0, dot(n, half));
+            const auto lit = static_cast<float>(fx.ambient + fx.diffuse * facing);
+            const auto shine = static_cast<float>(fx.specular * std::pow(glint, fx.shininess)) * sample.a;
+            sample = {std::min(sample.a, sample.r * lit + shine), std::min(sample.a, sample.g * lit + shine),
+                      std::min(sample.a, sample.b * lit + shine), sample.a};
+          }
+        }
+      }
+      if (fx.depthCue > 0) {
+        const auto fade = static_cast<float>(
+            1.0 - fx.depthCue * std::clamp((t - fx.cueNear) / (fx.cueFar - fx.cueNear), 0.0, 1.0));
+        sample.r *= fade, sample.g *= fade, sample.b *= fade;
+      }
+      if (fx.highlightWidth > 0 && sample.a > 0) {
+        const Vec3 p = plan.origin + t * plan.direction;
+        for (const HalfSpace& h : view.halfSpaces)
+          if (std::abs(dot(normalize(h.normal), p - h.point)) < fx.highlightWidth) {
+            // The cut surface in the highlight's colour, at the material's opacity.
+            const float scale = fx.highlight.a > 0 ? sample.a / fx.highlight.a : 0.0f;
+            sample = {fx.highlight.r * scale, fx.highlight.g * scale, fx.highlight.b * scale, sample.a};
+            break;
+          }
+      }
+    };
+    const auto marchScalar = [&]<bool WithEffects>(const Plan& plan, std::uint64_t& taken) {
       PremultipliedRgba acc;
+      float transmittance = 1;
+      Compensation compensation;
+      float brightest = -1;  // maximum-intensity projection
+      const bool mip = WithEffects && scalarCells && fx.maximumIntensity;
       const float(&du)[3] = plan.du;
       for (int piece = 0; piece < plan.pieces && acc.a < stopAt; ++piece) {
         const std::int64_t kA = plan.kA[piece], kB = plan.kB[piece];
@@ -767,7 +947,7 @@ class RaycastRenderer final : public Renderer {
         for (std::int64_t k = kA; k <= kB;) {
           const auto i = static_cast<float>(k - kA);
           u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
-          if (empty && k >= recheck) {
+          if (empty && !mip && k >= recheck) {
             const bool skip = empty->emptyAt(u, block);
             const std::int64_t inside = empty->stepsInside(u, du, block);
             if (skip) {
@@ -779,12 +959,30 @@ class RaycastRenderer final : public Renderer {
           ++k;
           ++taken;
           PremultipliedRgba sample;
+          if constexpr (WithEffects && scalarCells) {
+            if (mip) {
+              const float v = classify.value(u);
+              if (!std::isnan(v)) brightest = std::max(brightest, classify.normalized(v));
+              continue;
+            }
+          }
           if (!classify(u, sample)) continue;  // missing data is transparent
-          acc = over(acc, sample);
+          if constexpr (WithEffects) effectSample(u, plan, k - 1, sample);
+          accumulate(acc, transmittance, compensation, sample);
           if (acc.a >= stopAt) break;
         }
       }
+      if (mip) return brightest < 0 ? PremultipliedRgba{} : PremultipliedRgba{brightest, brightest, brightest, brightest};
       return acc;
+    };
+#if KILN_RAYCAST_EFFECTS
+    const bool withEffects = fx.any();
+#else
+    constexpr bool withEffects = false;  // the comparison build: no optional effect compiled in
+#endif
+    const auto march = [&](const Plan& plan, std::uint64_t& taken) {
+      if (withEffects) return marchScalar.template operator()<KILN_RAYCAST_EFFECTS != 0>(plan, taken);
+      return marchScalar.template operator()<false>(plan, taken);
     };
 
     // Scalar cells (float or 1-byte) with ghosts go eight rays at a time on AVX2 machines.
@@ -793,7 +991,8 @@ class RaycastRenderer final : public Renderer {
     PacketContext context{};
     if constexpr (std::is_same_v<Classifier, ScalarClassifier<float>> || bytes) {
       const auto& sampler = classify.sampler();
-      packets = request.packets && cpuHasAvx2() && request.brick.ghostWidth >= 1 && sampler.cells() < (std::int64_t{1} << 31) &&
+      packets = request.packets && !withEffects && classify.mode() == Reconstruction::Trilinear && cpuHasAvx2() &&
+                request.brick.ghostWidth >= 1 && sampler.cells() < (std::int64_t{1} << 31) &&
                 classify.table().size() < (1u << 28);
       if (packets) {
         context.values = sampler.values();
@@ -818,7 +1017,7 @@ class RaycastRenderer final : public Renderer {
       for (int x0 = rect.x0; x0 < rect.x1; x0 += packets ? width : 1) {
         if (!packets) {
           planRay(x0, y, plan[0]);
-          partial.at(x0, y) = marchScalar(plan[0], taken);
+          partial.at(x0, y) = march(plan[0], taken);
           continue;
         }
 #if defined(__x86_64__) || defined(__i386__)
@@ -841,7 +1040,7 @@ class RaycastRenderer final : public Renderer {
                                        reinterpret_cast<PremultipliedRgba(&)[8]>(out), taken);
         }
         for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
-          if (scalar & (1u << l)) out[l] = marchScalar(plan[l], taken);
+          if (scalar & (1u << l)) out[l] = march(plan[l], taken);
           if (plan[l].pieces > 0) partial.at(x0 + l, y) = out[l];
         }
 #endif
@@ -853,8 +1052,11 @@ class RaycastRenderer final : public Renderer {
 
 }  // namespace
 
-void registerRaycast() {
-  registerRenderer("raycast", [] { return std::make_unique<RaycastRenderer>(); });
+// The library's plugin is built with effects; bench_effects builds this file
+// again without them (KILN_RAYCAST_EFFECTS=0) as "raycast-plain" to show the
+// plain view pays nothing for them.
+void KILN_RAYCAST_REGISTER() {
+  registerRenderer(KILN_RAYCAST_NAME, [] { return std::make_unique<RaycastRenderer>(); });
 }
 
 }  // namespace kiln::render

@@ -63,6 +63,37 @@ enum class PixelPrecision : std::uint8_t { U8 = 0, U16 = 1, F16 = 2, F32 = 3 };
 
 const char* toString(PixelPrecision precision);
 
+// How the renderer reconstructs the field between cell centres. Cubic is the
+// uniform cubic B-spline (smooth, never overshoots; reads two cells around a
+// sample, so partition invariance needs ghostWidth >= 2).
+enum class Reconstruction : std::uint8_t { Trilinear = 0, Nearest = 1, CubicBSpline = 2 };
+const char* toString(Reconstruction reconstruction);
+
+// Optional effects a view may ask for; a view asking for none renders with
+// the plain emission-absorption kernel and pays nothing for the others.
+struct Effects {
+  // Gradient shading (Blinn-Phong on the reconstructed field's gradient, the
+  // normal pointing out of dense material): a headlight (light along the ray,
+  // both sides lit) or a fixed world-space direction (the side facing it).
+  bool shading = false;
+  bool headlight = true;
+  Vec3 lightDirection{0, 0, 1};  // towards the light, when not a headlight
+  float ambient = 0.35f, diffuse = 0.65f, specular = 0.25f, shininess = 24.0f;
+  // Depth cueing: colour fades by up to `depthCue` from cueNear to cueFar (ray distance).
+  float depthCue = 0;
+  double cueNear = 0, cueFar = 1;
+  // Maximum-intensity projection: the brightest value along each ray, grey,
+  // instead of emission-absorption; the finish job combines partials by max.
+  bool maximumIntensity = false;
+  // Clip-plane highlight: samples within this distance of a half-space's
+  // plane take the highlight colour (premultiplied) over their own.
+  double highlightWidth = 0;
+  PremultipliedRgba highlight{0.9f, 0.9f, 0.2f, 0.9f};
+
+  bool any() const { return shading || depthCue > 0 || maximumIntensity || highlightWidth > 0; }
+  friend bool operator==(const Effects&, const Effects&) = default;
+};
+
 struct Camera {
   Projection projection = Projection::Perspective;
   Vec3 eye{0, -3.5, 1.2};
@@ -104,6 +135,10 @@ struct View {
   PremultipliedRgba background{0, 0, 0, 1};
   // Storage precision of this view's partials in dumps.
   PixelPrecision precision = PixelPrecision::F16;
+  // Accuracy and effects (format 1.2).
+  Reconstruction reconstruction = Reconstruction::Trilinear;
+  bool opacityCorrection = true;  // false: table alphas are used per sample whatever the step (the common shortcut)
+  Effects effects;
   // Finished image names, without extension: `{view}`, `{dump}` (6 digits),
   // `{layer}` (2 digits), may hold subfolders. Empty: "{view}.{dump}", or
   // "{view}.layer{layer}.{dump}" for a layered view.

@@ -88,7 +88,7 @@ struct CompositeStats {
 };
 
 // Composites the feed, in visibility order, into a transparent image of the
-// region. Where the bricks admit no global order, each pixel's partials are
+// region (maximum-intensity views: the per-channel max, in any order). Where the bricks admit no global order, each pixel's partials are
 // sorted along its own ray (exact; holds all partials in memory).
 RgbaImage compositeView(const View& view, const PartialFeed& feed, const CompositeOptions& options = {},
                         CompositeStats* stats = nullptr);

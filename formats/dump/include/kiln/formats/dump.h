@@ -21,7 +21,7 @@
 namespace kiln::formats {
 
 inline constexpr std::uint16_t kDumpFormatMajor = 1;
-inline constexpr std::uint16_t kDumpFormatMinor = 1;
+inline constexpr std::uint16_t kDumpFormatMinor = 2;
 
 struct DumpHeader {
   std::uint64_t dumpNumber = 0;

@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: Apache-2.0
+// Effects on demand and the accuracy knobs: each does what it says against a
+// property (brighter where lit, faded with depth, the ray's maximum, the cut
+// in the highlight colour), keeps partition invariance, and travels in the
+// view record.
+#include "test_util.h"
+
+#include "kiln/finish/composite.h"
+#include "kiln/formats/dump.h"
+#include "kiln/jobs/analytic_fields.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::render {
+namespace {
+
+using kiln::testing::maxDifference;
+
+// A soft ball: 1 at the centre, 0 at r = 0.8 and beyond.
+float ball(Vec3 p) { return static_cast<float>(std::max(0.0, 1.0 - length(p) / 0.8)); }
+
+RgbaImage renderSplit(const View& view, const jobs::AxisCuts& cuts, const jobs::ScalarField& field = ball) {
+  const TransferFunction transfer({{0, 1, 0.6f, 0.2f}, {1, 1, 0.9f, 0.6f}}, {{0, 0}, {0.05f, 0}, {1, 0.5f}});
+  const auto renderer = createRenderer("raycast");
+  std::vector<PartialPlane> partials;
+  const auto extents = jobs::decompose(cuts);
+  for (std::size_t b = 0; b < extents.size(); ++b) {
+    const jobs::SampledBrick s =
+        jobs::sampleBrick(field, jobs::unitCubeGrid(24), extents[b], 2, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render({s.brick, view, 1}));
+  }
+  return finish::compositeView(view, finish::MemoryFeed(partials));
+}
+
+const jobs::AxisCuts kOne{{{0, 24}, {0, 24}, {0, 24}}}, kSplit{{{0, 10, 24}, {0, 13, 24}, {0, 7, 24}}};
+
+View front() {
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {0, -3, 0};
+  v.camera.lookAt = {0, 0, 0};
+  v.camera.orthoHeight = 2;
+  v.width = v.height = 32;
+  v.step = 0.5 * 2.0 / 24;
+  v.opacityUnitLength = 2.0 / 24;
+  return v;
+}
+
+float meanRed(const RgbaImage& image, int x0, int x1) {
+  double sum = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = x0; x < x1; ++x) sum += image.at(x, y).r;
+  return static_cast<float>(sum / ((x1 - x0) * image.height));
+}
+
+TEST(Effects, AFixedLightBrightensTheLitSideAndAmbientOnlyChangesNothing) {
+  View lit = front();
+  lit.effects.shading = true;
+  lit.effects.headlight = false;
+  lit.effects.lightDirection = {1, 0, 0};  // from +x: the right half of the image
+  const RgbaImage image = renderSplit(lit, kOne);
+  EXPECT_GT(meanRed(image, 16, 32), 1.5f * meanRed(image, 0, 16));
+  View flat = front();
+  flat.effects.shading = true;
+  flat.effects.ambient = 1, flat.effects.diffuse = 0, flat.effects.specular = 0;
+  EXPECT_LE(maxDifference(renderSplit(flat, kOne), renderSplit(front(), kOne)), 2e-4f) << "ambient 1 is unshaded";
+  EXPECT_LE(maxDifference(renderSplit(lit, kOne), renderSplit(lit, kSplit)), 2.0f / 255) << "partition invariance";
+}
+
+TEST(Effects, DepthCueFadesColourNotOpacity) {
+  View cue = front();
+  cue.effects.depthCue = 1;
+  cue.effects.cueNear = 2.2, cue.effects.cueFar = 3.8;
+  const RgbaImage plain = renderSplit(front(), kOne), faded = renderSplit(cue, kOne);
+  const PremultipliedRgba p = plain.at(16, 16), f = faded.at(16, 16);
+  EXPECT_NEAR(f.a, p.a, 1e-6f);
+  EXPECT_LT(f.r, 0.8f * p.r);
+  EXPECT_GT(f.r, 0.2f * p.r);
+  EXPECT_LE(maxDifference(faded, renderSplit(cue, kSplit)), 1.0f / 255);
+}
+
+TEST(Effects, MaximumIntensityIsTheRaysBrightestValueAcrossAnySplit) {
+  View mip = front();
+  mip.effects.maximumIntensity = true;
+  const RgbaImage one = renderSplit(mip, kOne), split = renderSplit(mip, kSplit);
+  // The centre ray passes the ball's centre (value 1, sampled on cells: ~0.96).
+  EXPECT_GT(one.at(16, 16).r, 0.9f);
+  EXPECT_EQ(one.at(16, 16).r, one.at(16, 16).a);  // grey, premultiplied
+  EXPECT_EQ(one.at(0, 0).a, 0.0f);                // misses the ball
+  EXPECT_LE(maxDifference(one, split), 1e-6f) << "max needs no order: every split is exact";
+}
+
+TEST(Effects, TheClipPlaneHighlightColoursTheCut) {
+  View cut = front();
+  cut.halfSpaces = {{{0, 1, 0}, {0, 0, 0}}};  // the half towards the eye removed
+  cut.effects.highlightWidth = 0.05;
+  cut.effects.highlight = {0, 0, 0.8f, 0.8f};  // blue
+  const RgbaImage image = renderSplit(cut, kOne);
+  View plainCut = cut;
+  plainCut.effects.highlightWidth = 0;
+  const PremultipliedRgba lit = image.at(16, 16), plain = renderSplit(plainCut, kOne).at(16, 16);
+  // The material's own colour is orange (b < r); on the cut it turns blue.
+  EXPECT_LT(plain.b, 0.7f * plain.r);
+  EXPECT_GT(lit.b - lit.r, plain.b - plain.r + 0.2f) << "the cut face shows blue";
+  EXPECT_LE(maxDifference(image, renderSplit(cut, kSplit)), 1.0f / 255);
+}
+
+TEST(Effects, ReconstructionsAgreeOnSmoothFieldsAndOpacityCorrectionOffIsWrongOffUnitSteps) {
+  View v = front();
+  const RgbaImage trilinear = renderSplit(v, kOne);
+  v.reconstruction = Reconstruction::CubicBSpline;
+  EXPECT_LE(maxDifference(renderSplit(v, kOne), trilinear), 0.03f);
+  EXPECT_LE(maxDifference(renderSplit(v, kOne), renderSplit(v, kSplit)), 1.0f / 255) << "two ghost layers";
+  v.reconstruction = Reconstruction::Nearest;  // blocky: a cell's value jumps at its faces
+  EXPECT_LE(maxDifference(renderSplit(v, kOne), trilinear), 0.2f);
+  EXPECT_LE(maxDifference(renderSplit(v, kOne), renderSplit(v, kSplit)), 1.0f / 255);
+  View off = front();
+  off.opacityCorrection = false;  // half-cell steps with per-cell alphas: too opaque
+  const float centreAlpha = trilinear.at(16, 16).a, edge = trilinear.at(16, 6).a;
+  EXPECT_GT(renderSplit(off, kOne).at(16, 6).a, edge + 0.5f * edge * (1 - edge));
+  EXPECT_GE(renderSplit(off, kOne).at(16, 16).a, centreAlpha);
+}
+
+TEST(Effects, TheyTravelInTheViewRecord) {
+  View v = front();
+  v.reconstruction = Reconstruction::CubicBSpline;
+  v.opacityCorrection = false;
+  v.effects.shading = true, v.effects.headlight = false, v.effects.lightDirection = {1, 2, 3};
+  v.effects.depthCue = 0.4f, v.effects.cueNear = 1, v.effects.cueFar = 5;
+  v.effects.maximumIntensity = true, v.effects.highlightWidth = 0.1, v.effects.highlight = {0.1f, 0.2f, 0.3f, 0.4f};
+  formats::DumpContents c;
+  c.views = {v};
+  const formats::DumpContents back = formats::decodeDump(formats::encodeDump(c), "effects");
+  EXPECT_EQ(back.views.front(), v);
+}
+
+}  // namespace
+}  // namespace kiln::render

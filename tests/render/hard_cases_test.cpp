@@ -1,0 +1,295 @@
+// SPDX-License-Identifier: Apache-2.0
+// Hard cases that must stay numerically stable (label "hard"; `ctest -L hard`
+// runs them alone). Each asserts a property against an analytic or
+// high-precision answer, partition invariance, or finiteness.
+#include "test_util.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "kiln/core/camera_rays.h"
+#include "kiln/finish/composite.h"
+#include "kiln/finish/finish_span.h"
+#include "kiln/jobs/analytic_fields.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::render {
+namespace {
+
+using kiln::testing::maxDifference;
+
+// A uniform slab of `cells` cells along z, x and y one cell: every ray of a
+// top-down orthographic view crosses `thickness` of constant material.
+struct Slab {
+  std::vector<float> values;
+  TransferFunction transfer;
+  Brick brick;
+  Slab(int cells, float alpha, float value = 0.5f)
+      : values(static_cast<std::size_t>(3 * 3 * (cells + 2)), value),
+        transfer({{0, 1, 1, 1}, {1, 1, 1, 1}}, {{0, alpha}, {1, alpha}}) {
+    brick.size = {1, 1, cells};
+    brick.ghostWidth = 1;
+    brick.grid.cellSize = {1, 1, 1.0 / cells};
+    brick.cells = Float32Cells{values.data(), 0, 1, &transfer};
+  }
+};
+
+View topDown(double step, double unit) {
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {0.5, 0.5, 3};
+  v.camera.lookAt = {0.5, 0.5, 0};
+  v.camera.up = {0, 1, 0};
+  v.camera.orthoHeight = 0.5;
+  v.width = v.height = 3;
+  v.step = step;
+  v.opacityUnitLength = unit;
+  v.earlyTermination = 1;
+  return v;
+}
+
+// The lattice takes floor-ish(thickness / step) samples; the exact opacity of
+// n samples of corrected alpha: 1 - (1 - a)^(n step / unit).
+double latticeOpacity(const View& v, double alpha, std::int64_t samples) {
+  return -std::expm1(static_cast<double>(samples) * v.step / v.opacityUnitLength * std::log1p(-alpha));
+}
+
+TEST(HardCases, OpacityNearOneWithTinyStepsMatchesTheAnalyticTransmittance) {
+  const Slab slab(64, 0.999999f);
+  const View v = topDown(1.0 / 65536, 1.0);  // 65536 samples through the unit slab
+  RenderStats stats;
+  const PartialPlane p = createRenderer("raycast")->render({slab.brick, v, 1, 0, &stats});
+  const double expected = latticeOpacity(v, slab.transfer.evaluate(0.5f).a, 65536);
+  EXPECT_NEAR(p.at(1, 1).a, expected, 2e-6);
+  EXPECT_NEAR(p.at(1, 1).r, expected, 2e-6);  // white, premultiplied
+}
+
+TEST(HardCases, OpacityNearZeroWithHugeStepsKeepsItsPrecision) {
+  // Each sample spans 1000 opacity units of alpha 1e-7: 1 - (1 - 1e-7)^1000,
+  // 1e-4, kept to float precision (nothing rounds to 0); and 10^4 units of
+  // alpha 0.3 in one step saturate at exactly 1, never above.
+  const Slab slab(4, 1e-7f);
+  const View v = topDown(0.75, 0.00075);  // rays from z = 3 cross z in [0, 1): samples t = 2.25 and 3.0
+  const PartialPlane p = createRenderer("raycast")->render({slab.brick, v, 1});
+  const double a = slab.transfer.evaluate(0.5f).a;
+  EXPECT_NEAR(p.at(1, 1).a, latticeOpacity(v, a, 2), 2e-10);
+  EXPECT_GT(p.at(1, 1).a, 0.0f);
+  const Slab dense(4, 0.3f);
+  const View huge = topDown(0.75, 0.75 / 1e4);  // 10^4 units in one step: opaque, not above 1
+  const PartialPlane q = createRenderer("raycast")->render({dense.brick, huge, 1});
+  EXPECT_FLOAT_EQ(q.at(1, 1).a, 1.0f);
+  EXPECT_LE(q.at(1, 1).r, q.at(1, 1).a);
+}
+
+TEST(HardCases, ThousandsOfStackedPartialsCompositeToTheAnalyticOpacity) {
+  View v;
+  v.width = v.height = 4;
+  std::vector<PartialPlane> partials(4096);
+  for (std::size_t i = 0; i < partials.size(); ++i) {
+    partials[i].brickId = static_cast<std::uint32_t>(i);
+    partials[i].brickBox = {{-0.5, -0.5, -10.0 + 0.004 * i}, {0.5, 0.5, -10.0 + 0.004 * (i + 1)}};
+    partials[i].rect = {0, 0, 4, 4};
+    partials[i].pixels.assign(16, {0.0005f, 0.0002f, 0.0001f, 0.001f});
+  }
+  v.camera.eye = {0, 0, -20};
+  v.camera.lookAt = {0, 0, 0};
+  for (int fanIn : {0, 2, 16}) {
+    finish::CompositeOptions o;
+    o.fanIn = fanIn;
+    const RgbaImage image = finish::compositeView(v, finish::MemoryFeed(partials), o);
+    const double alpha = 1 - std::pow(0.999, 4096.0);
+    EXPECT_NEAR(image.at(2, 2).a, alpha, 2e-5) << "fan-in " << fanIn;
+    EXPECT_NEAR(image.at(2, 2).r, 0.5 * alpha, 1e-5) << "fan-in " << fanIn;
+    for (const PremultipliedRgba& p : image.pixels) ASSERT_TRUE(isFinite(p));
+  }
+}
+
+// The star sampled into the bricks of `cuts`, rendered and finished.
+RgbaImage renderSplit(const View& view, const jobs::AxisCuts& cuts, int cells, const jobs::ScalarField& field) {
+  const TransferFunction transfer = jobs::StarField::transferFunction();
+  const auto renderer = createRenderer("raycast");
+  std::vector<PartialPlane> partials;
+  const auto extents = jobs::decompose(cuts);
+  for (std::size_t b = 0; b < extents.size(); ++b) {
+    const jobs::SampledBrick s =
+        jobs::sampleBrick(field, jobs::unitCubeGrid(cells), extents[b], 1, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render({s.brick, view, 1}));
+  }
+  return finish::compositeView(view, finish::MemoryFeed(partials));
+}
+
+View starView(Projection p, Vec3 eye, int w, int h) {
+  View v;
+  v.camera.projection = p;
+  v.camera.eye = eye;
+  v.camera.lookAt = {0.3, 0.2, 0.1};
+  v.camera.verticalFovDegrees = 60;
+  v.camera.orthoHeight = 2;
+  v.width = w;
+  v.height = h;
+  v.step = 0.5 * 2.0 / 16;
+  v.opacityUnitLength = 2.0 / 16;
+  return v;
+}
+
+TEST(HardCases, RaysAlongBrickFacesGridLinesAndEyesOnCornersMatchOneBrick) {
+  const jobs::StarField star{0.3};
+  const jobs::AxisCuts one{{{0, 16}, {0, 16}, {0, 16}}}, split{{{0, 8, 16}, {0, 8, 16}, {0, 8, 16}}};
+  // Orthographic along z with an odd width: the middle column of rays runs
+  // exactly in the brick face x = 0, the middle row in y = 0, and every ray
+  // along a grid line of cell edges x, y = k / 8.
+  View along = starView(Projection::Orthographic, {0, 0, 3}, 17, 17);
+  along.camera.lookAt = {0, 0, 0};
+  along.camera.up = {0, 1, 0};
+  along.camera.orthoHeight = 2.0 * 17 / 16;
+  EXPECT_LE(maxDifference(renderSplit(along, one, 16, star), renderSplit(along, split, 16, star)), 1.0f / 255);
+  // Perspective eyes on the corner of eight bricks, on a face, and inside one.
+  for (Vec3 eye : {Vec3{0, 0, 0}, Vec3{0, 0.31, -0.27}, Vec3{0.13, 0.31, -0.27}})
+    EXPECT_LE(maxDifference(renderSplit(starView(Projection::Perspective, eye, 24, 24), one, 16, star),
+                            renderSplit(starView(Projection::Perspective, eye, 24, 24), split, 16, star)),
+              1.0f / 255)
+        << toString(eye);
+}
+
+TEST(HardCases, OneCellBricksMatchOneBrick) {
+  const jobs::StarField star{0.5};
+  std::vector<std::int64_t> every;
+  for (int i = 0; i <= 6; ++i) every.push_back(i);
+  const View v = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 20, 20);
+  const jobs::AxisCuts one{{{0, 6}, {0, 6}, {0, 6}}}, cells{{every, every, every}};  // 216 bricks of 1 cell
+  EXPECT_LE(maxDifference(renderSplit(v, one, 6, star), renderSplit(v, cells, 6, star)), 1.0f / 255);
+}
+
+TEST(HardCases, LonLatViewsAreContinuousAcrossTheDateLineAndSingleAtThePoles) {
+  const jobs::StarField star{0.2};
+  const jobs::AxisCuts split{{{0, 7, 16}, {0, 9, 16}, {0, 16}}};
+  const RgbaImage sphere = renderSplit(starView(Projection::Sphere, {0.05, 0.02, -0.03}, 128, 64), split, 16, star);
+  // The date line: columns 0 and W-1 look half a pixel either side of +-180.
+  float seam = 0, neighbours = 0;
+  for (int y = 4; y < 60; ++y) {
+    const auto d = [&](int a, int b) {
+      const PremultipliedRgba p = sphere.at(a, y), q = sphere.at(b, y);
+      return std::abs(p.r - q.r) + std::abs(p.a - q.a);
+    };
+    seam = std::max(seam, d(0, 127));
+    neighbours = std::max(neighbours, d(1, 0));
+  }
+  EXPECT_LE(seam, 1.5f * neighbours + 1e-3f) << "no seam at the date line";
+  // The poles: the top row's 128 directions all lie within 1.4 degrees of north.
+  float spread = 0;
+  for (int x = 1; x < 128; ++x) spread = std::max(spread, std::abs(sphere.at(x, 0).a - sphere.at(0, 0).a));
+  EXPECT_LT(spread, 0.05f);
+  for (const PremultipliedRgba& p : sphere.pixels) ASSERT_TRUE(isFinite(p));
+}
+
+TEST(HardCases, NanInfAndDenormalCellsNeverReachTheImage) {
+  const auto hostile = [](Vec3 p) {
+    const float v = jobs::StarField{0.1}(p);
+    const int pick = static_cast<int>(std::floor((p.x + 1) * 8)) * 7 + static_cast<int>(std::floor((p.y + 1) * 8)) * 3;
+    switch (pick % 5) {
+      case 0: return std::numeric_limits<float>::quiet_NaN();
+      case 1: return std::numeric_limits<float>::infinity();
+      case 2: return -std::numeric_limits<float>::infinity();
+      case 3: return std::numeric_limits<float>::denorm_min() * 3;
+      default: return v;
+    }
+  };
+  const View v = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 24, 24);
+  const RgbaImage one = renderSplit(v, {{{0, 16}, {0, 16}, {0, 16}}}, 16, hostile);
+  const RgbaImage split = renderSplit(v, {{{0, 5, 16}, {0, 11, 16}, {0, 8, 16}}}, 16, hostile);
+  for (const PremultipliedRgba& p : one.pixels) {
+    ASSERT_TRUE(isFinite(p));
+    ASSERT_LE(p.r, p.a + 1e-6f);
+  }
+  EXPECT_LE(maxDifference(one, split), 1.0f / 255);
+}
+
+TEST(HardCases, ZeroAlphaColorTablesGiveNothingAndSkipEverything) {
+  std::vector<std::uint8_t> values(10 * 10 * 10);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = static_cast<std::uint8_t>(i * 37);
+  ColorTable table{};
+  for (std::size_t i = 0; i < table.size(); ++i) table[i] = {1, 0.5f, 0.2f, 0};
+  Brick b;
+  b.size = {8, 8, 8};
+  b.ghostWidth = 1;
+  b.grid.origin = {-1, -1, -1};
+  b.grid.cellSize = {0.25, 0.25, 0.25};
+  b.cells = ScaledByteCells{values.data(), &table};
+  RenderStats stats;
+  const PartialPlane p = createRenderer("raycast")->render({b, starView(Projection::Perspective, {1.2, -2.6, 1.4}, 32, 32), 1, 0, &stats});
+  for (const PremultipliedRgba& px : p.pixels) ASSERT_EQ(px, PremultipliedRgba{});
+  EXPECT_EQ(stats.samplesTaken, 0u) << "every block is empty: no sample is taken";
+}
+
+TEST(HardCases, OneByOneAndSixteenThousandWideImages) {
+  const jobs::StarField star{0.4};
+  const jobs::AxisCuts one{{{0, 16}, {0, 16}, {0, 16}}};
+  // A 1x1 image is the centre ray: the centre pixel of a 9x9 image.
+  View tiny = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 1, 1), nine = tiny;
+  nine.width = nine.height = 9;
+  EXPECT_EQ(renderSplit(tiny, one, 16, star).at(0, 0), renderSplit(nine, one, 16, star).at(4, 4));
+  // 16384 x 8192: a small brick far away lands where the projection says,
+  // and compositing just its region needs no 2 GiB target.
+  View huge = starView(Projection::Perspective, {0, -40, 0}, 16384, 8192);
+  huge.camera.lookAt = {0, 0, 0};
+  huge.camera.verticalFovDegrees = 10;
+  const TransferFunction transfer = jobs::StarField::transferFunction();
+  const jobs::SampledBrick s = jobs::sampleBrick(star, jobs::unitCubeGrid(16), {{0, 0, 0}, {16, 16, 16}}, 1, 0, transfer);
+  const PartialPlane p = createRenderer("raycast")->render({s.brick, huge});
+  const PixelRect expected = CameraRays(huge).screenRect(s.brick.worldBox());
+  EXPECT_EQ(p.rect, expected);
+  // The unit cube at distance 40 with a 10-degree field: about 1/3.5 of the
+  // image height across, centred.
+  EXPECT_NEAR(0.5 * (p.rect.x0 + p.rect.x1), 8192, 2);
+  EXPECT_NEAR(0.5 * (p.rect.y0 + p.rect.y1), 4096, 2);
+  finish::CompositeOptions region;
+  region.region = p.rect;
+  const RgbaImage crop = finish::compositeView(huge, finish::MemoryFeed({p}), region);
+  EXPECT_EQ(crop.width, p.rect.width());
+  float alpha = 0;
+  for (const PremultipliedRgba& px : crop.pixels) {
+    ASSERT_TRUE(isFinite(px));
+    alpha = std::max(alpha, px.a);
+  }
+  EXPECT_GT(alpha, 0.3f);
+  EXPECT_EQ(crop.at(crop.width / 2, crop.height / 2), p.at(p.rect.x0 + crop.width / 2, p.rect.y0 + crop.height / 2));
+}
+
+TEST(HardCases, BricksOfMoreThanTwoBillionCellsIndexCorrectly) {
+  // 2048 x 1024 x 1102 one-byte cells (2.3e9 with ghosts): a bright cell
+  // block placed beyond index 2^31 must show at the pixel it projects to.
+  const std::array<int, 3> size{2046, 1022, 1100};
+  const std::int64_t nx = size[0] + 2, ny = size[1] + 2, nz = size[2] + 2;
+  ASSERT_GT(nx * ny * nz, std::int64_t{1} << 31);
+  std::vector<std::uint8_t> values(static_cast<std::size_t>(nx * ny * nz), 0);
+  const std::int64_t z0 = 1040;  // (x, y, z) cells 1000.., 500.., 1040..: offsets above 2.18e9
+  for (std::int64_t z = z0; z < z0 + 16; ++z)
+    for (std::int64_t y = 500; y < 516; ++y) std::memset(&values[static_cast<std::size_t>(1000 + nx * (y + ny * z))], 255, 16);
+  ASSERT_GT(1000 + nx * (500 + ny * z0), std::int64_t{1} << 31);
+  ColorTable table{};
+  for (std::size_t i = 0; i < table.size(); ++i) table[i] = {1, 1, 1, i > 128 ? 1.0f : 0.0f};
+  Brick b;
+  b.size = size;
+  b.ghostWidth = 1;
+  b.grid.cellSize = {1, 1, 1};
+  b.cells = ScaledByteCells{values.data(), &table};
+  // Looking down z from above the block's centre column.
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {1007.5, 507.5, 1300};
+  v.camera.lookAt = {1007.5, 507.5, 0};
+  v.camera.up = {0, 1, 0};
+  v.camera.orthoHeight = 64;
+  v.width = v.height = 16;  // 4 world units per pixel: the block covers the middle 4x4 pixels
+  v.step = 0.5;
+  v.opacityUnitLength = 1;
+  const PartialPlane p = createRenderer("raycast")->render({b, v});
+  EXPECT_GT(p.at(8, 8).a, 0.99f);
+  EXPECT_GT(p.at(7, 7).a, 0.99f);
+  EXPECT_EQ(p.at(2, 2).a, 0.0f);
+  EXPECT_EQ(p.at(13, 8).a, 0.0f);
+}
+
+}  // namespace
+}  // namespace kiln::render
