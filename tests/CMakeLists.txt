@@ -50,6 +50,12 @@ target_link_libraries(hard_case_test PRIVATE kiln::render kiln::finish kiln::job
 target_include_directories(hard_case_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(hard_case_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "hard")
 
+# `kiln bench accuracy` end to end on a tiny grid (the reference scene lives in ../shared).
+add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
+         COMMAND sh -c "[ -f \"$1\" ] || { echo 'skip: no reference scene'; exit 77; }; d=$(mktemp -d) && \"$0\" bench accuracy --scene \"$1\" --cells 8 --size 12 --repeats 1 --out \"$d\" >/dev/null 2>&1 && n=$(wc -l < \"$d/accuracy.csv\") && rm -rf \"$d\" && [ \"$n\" -eq 53 ]"
+                 $<TARGET_FILE:kiln> ${PROJECT_SOURCE_DIR}/../shared/bench/scene.json)
+set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit" SKIP_RETURN_CODE 77)
+
 # The solver side stays light: render + dump only.
 add_executable(solver_loop solver_side/solver_loop.cpp)
 target_link_libraries(solver_loop PRIVATE kiln::render kiln::dump kiln_warnings)

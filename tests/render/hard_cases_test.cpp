@@ -256,6 +256,33 @@ TEST(HardCases, OneByOneAndSixteenThousandWideImages) {
   EXPECT_EQ(crop.at(crop.width / 2, crop.height / 2), p.at(p.rect.x0 + crop.width / 2, p.rect.y0 + crop.height / 2));
 }
 
+TEST(HardCases, ErrorFallsMonotonicallyAsTheStepShrinks) {
+  // Against the same render at 1/32 cell, for each filter: halving the step
+  // always lowers the error (nearest at first order, trilinear and cubic at
+  // about second on the star, which fades to zero at the volume's faces).
+  const jobs::StarField star{0.6};
+  const TransferFunction transfer = jobs::StarField::transferFunction();
+  const jobs::SampledBrick s = jobs::sampleBrick(star, jobs::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 2, 0, transfer);
+  for (Reconstruction r : {Reconstruction::Nearest, Reconstruction::Trilinear, Reconstruction::CubicBSpline}) {
+    View v = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 24, 24);
+    v.reconstruction = r;
+    v.opacityUnitLength = 2.0 / 24;
+    v.earlyTermination = 1;
+    v.step = v.opacityUnitLength / 32;
+    const PartialPlane reference = createRenderer("raycast")->render({s.brick, v});
+    double previous = 1e30;
+    for (double cells : {1.0, 0.5, 0.25, 0.125}) {
+      v.step = v.opacityUnitLength * cells;
+      const PartialPlane p = createRenderer("raycast")->render({s.brick, v});
+      double sum = 0;
+      for (std::size_t i = 0; i < p.pixels.size(); ++i) sum += std::pow(p.pixels[i].a - reference.pixels[i].a, 2);
+      const double rmse = std::sqrt(sum / static_cast<double>(p.pixels.size()));
+      EXPECT_LT(rmse, 0.8 * previous) << toString(r) << " at " << cells << " cell";
+      previous = rmse;
+    }
+  }
+}
+
 TEST(HardCases, BricksOfMoreThanTwoBillionCellsIndexCorrectly) {
   // 2048 x 1024 x 1102 one-byte cells (2.3e9 with ghosts): a bright cell
   // block placed beyond index 2^31 must show at the pixel it projects to.
