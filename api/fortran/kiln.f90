@@ -181,21 +181,24 @@ contains
   subroutine kiln_view_set_name(view, name)
     type(kiln_view), intent(inout) :: view
     character(*), intent(in) :: name
-    integer :: i
-    view%name = c_null_char
-    do i = 1, min(len_trim(name), size(view%name) - 1)
-      view%name(i) = name(i:i)
-    end do
+    call copy_to_c(name, view%name)
   end subroutine
 
   ! Image names without extension: {view}, {dump}, {layer} and subfolders (at most 127 characters).
   subroutine kiln_view_set_output_pattern(view, pattern)
     type(kiln_view), intent(inout) :: view
     character(*), intent(in) :: pattern
+    call copy_to_c(pattern, view%output_pattern)
+  end subroutine
+
+  ! A Fortran string into a NUL-terminated C char array, cut to fit.
+  subroutine copy_to_c(text, buffer)
+    character(*), intent(in) :: text
+    character(kind=c_char), intent(out) :: buffer(:)
     integer :: i
-    view%output_pattern = c_null_char
-    do i = 1, min(len_trim(pattern), size(view%output_pattern) - 1)
-      view%output_pattern(i) = pattern(i:i)
+    buffer = c_null_char
+    do i = 1, min(len_trim(text), size(buffer) - 1)
+      buffer(i) = text(i:i)
     end do
   end subroutine
 
