@@ -35,7 +35,9 @@ RangeCompositor::Stored RangeCompositor::store(const std::vector<PremultipliedRg
            values};
   std::uint16_t* out = s.values.get();
   const float* in = &pixels.front().r;
-  for (std::size_t i = 0; i < values; ++i) out[i] = quantize(in[i]);
+  const auto n = static_cast<std::ptrdiff_t>(values);
+#pragma omp parallel for schedule(static) if (n > (1 << 20))
+  for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = quantize(in[i]);
   return s;
 }
 
@@ -60,13 +62,18 @@ RangeCompositor::RangeCompositor(const std::vector<RgbaImage>& frontToBack) {
       const int mid = start + half;
       if (mid >= n_) continue;  // no range crosses this middle
       accumulator.assign(static_cast<std::size_t>(width_) * height_, PremultipliedRgba{});
+      const auto pixels = static_cast<std::ptrdiff_t>(accumulator.size());
       for (int i = mid - 1; i >= start; --i) {
-        for (std::size_t p = 0; p < accumulator.size(); ++p) accumulator[p] = over(frontToBack[i].pixels[p], accumulator[p]);
+        const PremultipliedRgba* layer = frontToBack[i].pixels.data();
+#pragma omp parallel for schedule(static) if (pixels > (1 << 18))
+        for (std::ptrdiff_t p = 0; p < pixels; ++p) accumulator[p] = over(layer[p], accumulator[p]);
         table_[static_cast<std::size_t>(h) * n_ + i] = store(accumulator);
       }
       accumulator.assign(accumulator.size(), PremultipliedRgba{});
       for (int i = mid; i < std::min(start + block, n_); ++i) {
-        for (std::size_t p = 0; p < accumulator.size(); ++p) accumulator[p] = over(accumulator[p], frontToBack[i].pixels[p]);
+        const PremultipliedRgba* layer = frontToBack[i].pixels.data();
+#pragma omp parallel for schedule(static) if (pixels > (1 << 18))
+        for (std::ptrdiff_t p = 0; p < pixels; ++p) accumulator[p] = over(accumulator[p], layer[p]);
         table_[static_cast<std::size_t>(h) * n_ + i] = store(accumulator);
       }
     }
