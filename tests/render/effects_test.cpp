@@ -78,6 +78,29 @@ TEST(Effects, DepthCueFadesColourNotOpacity) {
   EXPECT_LE(maxDifference(faded, renderSplit(cue, kSplit)), 1.0f / 255);
 }
 
+TEST(Effects, DepthCueInThePacketsEqualsTheScalarLoop) {
+  const TransferFunction transfer = jobs::StarField::transferFunction();
+  const jobs::SampledBrick s =
+      jobs::sampleBrick(jobs::StarField{0.3}, jobs::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 1, 0, transfer);
+  View v = front();
+  v.camera.projection = Projection::Perspective;
+  v.camera.eye = {1.2, -2.6, 1.4};
+  v.width = v.height = 40;
+  v.effects.depthCue = 0.8f, v.effects.cueNear = 2.0, v.effects.cueFar = 4.5;
+  const auto renderer = createRenderer("raycast");
+  RenderRequest packets{s.brick, v, 1};
+  RenderRequest scalar = packets;
+  scalar.packets = false;
+  const PartialPlane a = renderer->render(packets), b = renderer->render(scalar);
+  float worst = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i)
+    worst = std::max({worst, std::abs(a.pixels[i].r - b.pixels[i].r), std::abs(a.pixels[i].a - b.pixels[i].a)});
+  EXPECT_LE(worst, 2e-4f);
+  View plain = v;
+  plain.effects.depthCue = 0;
+  EXPECT_LT(a.at(20, 20).r, 0.9f * renderer->render({s.brick, plain, 1}).at(20, 20).r) << "the cue fades";
+}
+
 TEST(Effects, MaximumIntensityIsTheRaysBrightestValueAcrossAnySplit) {
   View mip = front();
   mip.effects.maximumIntensity = true;

@@ -461,6 +461,7 @@ struct PacketLane {
   bool active = false;
   std::int64_t steps = 0;  // samples in the lane's run
   float u0[3]{}, du[3]{};
+  float t0 = 0;  // ray parameter of the run's first sample (depth cueing)
 };
 
 struct PacketContext {
@@ -473,6 +474,9 @@ struct PacketContext {
   const std::uint8_t* empty;  // may be null
   int blocks[3];
   float stopAt;
+  // Depth cueing, the one effect the packets do (cue 0: off): colour times
+  // 1 - cue * clamp((t - cueNear) * cueScale, 0, 1), t = t0 + j * step.
+  float cue = 0, cueNear = 0, cueScale = 0, step = 0;
 };
 
 bool cpuHasAvx512() {
@@ -538,13 +542,14 @@ KILN_AVX2 void cellPair(const PacketContext& c, __m256i index, __m256 mask, __m2
 }
 
 // Returns a bit per lane that must be redone by the scalar loop.
-template <bool Bytes>
+template <bool Bytes, bool DepthCue>
 __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c, const PacketLane (&lanes)[8],
                                                          PremultipliedRgba (&out)[8], std::uint64_t& taken) {
-  alignas(32) float u0[3][8], du[3][8];
+  alignas(32) float u0[3][8], du[3][8], runStart[8];
   alignas(32) int steps[8], live[8];
   for (int l = 0; l < 8; ++l) {
     for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
+    runStart[l] = lanes[l].t0;
     steps[l] = lanes[l].active ? static_cast<int>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
     live[l] = lanes[l].active ? -1 : 0;
   }
@@ -556,6 +561,10 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
   const __m256 one = _mm256_set1_ps(1.0f), stop = _mm256_set1_ps(c.stopAt), half = _mm256_set1_ps(0.5f);
   __m256 tr = one;  // transmittance, exact once a lane is past half opacity (see accumulate())
   __m256 cr = _mm256_setzero_ps(), cg = cr, cb = cr;  // Kahan compensation of the colour sums
+  // Depth cueing's constants; the plain instantiation (DepthCue false) never uses them.
+  [[maybe_unused]] const __m256 tStart = _mm256_load_ps(runStart), tStep = _mm256_set1_ps(c.step),
+                                cue = _mm256_set1_ps(c.cue), cueNear = _mm256_set1_ps(c.cueNear),
+                                cueScale = _mm256_set1_ps(c.cueScale);
   const __m256i sy = _mm256_set1_epi32(c.strideY), sz = _mm256_set1_epi32(c.strideZ);
   const __m256 scale = _mm256_set1_ps(c.scale), offset = _mm256_set1_ps(c.offset);
   const __m256 tableLast = _mm256_set1_ps(static_cast<float>(c.tableLast));
@@ -630,10 +639,16 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     const __m256 sr = gather8(c.table, e0, smask), sg = gather8(c.table + 1, e0, smask);
     const __m256 sb = gather8(c.table + 2, e0, smask), sa = gather8(c.table + 3, e0, smask);
     const __m256 thick = _mm256_cmp_ps(a, half, _CMP_GE_OQ);
-    const __m256 transmit = _mm256_and_ps(smask, _mm256_blendv_ps(_mm256_sub_ps(one, a), tr, thick));
+    __m256 transmit = _mm256_and_ps(smask, _mm256_blendv_ps(_mm256_sub_ps(one, a), tr, thick));
+    const __m256 opacityWeight = transmit;
+    if constexpr (DepthCue) {  // depth cueing fades colour, not opacity
+      const __m256 t = _mm256_fmadd_ps(_mm256_cvtepi32_ps(j), tStep, tStart);
+      const __m256 f = _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(t, cueNear), cueScale), zerof), one);
+      transmit = _mm256_mul_ps(transmit, _mm256_fnmadd_ps(cue, f, one));
+    }
     kahan8(r, cr, _mm256_mul_ps(transmit, sr)), kahan8(g, cg, _mm256_mul_ps(transmit, sg));
     kahan8(b, cb, _mm256_mul_ps(transmit, sb));
-    const __m256 thinA = _mm256_fmadd_ps(transmit, sa, a);
+    const __m256 thinA = _mm256_fmadd_ps(opacityWeight, sa, a);
     const __m256 thickT = _mm256_fnmadd_ps(_mm256_and_ps(smask, tr), sa, tr);
     tr = _mm256_blendv_ps(_mm256_sub_ps(one, thinA), thickT, thick);
     a = _mm256_blendv_ps(thinA, _mm256_sub_ps(one, thickT), thick);
@@ -684,14 +699,15 @@ KILN_AVX512 void cellPair16(const PacketContext& c, __m512i index, __mmask16 mas
   second = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(word, 8), byte));
 }
 
-template <bool Bytes>
+template <bool Bytes, bool DepthCue>
 __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c, const PacketLane (&lanes)[16],
                                                           PremultipliedRgba (&out)[16], std::uint64_t& taken) {
-  alignas(64) float u0[3][16], du[3][16];
+  alignas(64) float u0[3][16], du[3][16], runStart[16];
   alignas(64) int steps[16];
   __mmask16 running = 0;
   for (int l = 0; l < 16; ++l) {
     for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
+    runStart[l] = lanes[l].t0;
     steps[l] = lanes[l].active ? static_cast<int>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
     if (lanes[l].active) running = static_cast<__mmask16>(running | (1u << l));
   }
@@ -704,6 +720,10 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
   const __m512 half = _mm512_set1_ps(0.5f);
   __m512 tr = one;  // transmittance, exact once a lane is past half opacity (see accumulate())
   __m512 cr = _mm512_setzero_ps(), cg = cr, cb = cr;  // Kahan compensation of the colour sums
+  // Depth cueing's constants; the plain instantiation (DepthCue false) never uses them.
+  [[maybe_unused]] const __m512 tStart = _mm512_load_ps(runStart), tStep = _mm512_set1_ps(c.step),
+                                cue = _mm512_set1_ps(c.cue), cueNear = _mm512_set1_ps(c.cueNear),
+                                cueScale = _mm512_set1_ps(c.cueScale);
   const __m512i sy = _mm512_set1_epi32(c.strideY), sz = _mm512_set1_epi32(c.strideZ), o1 = _mm512_set1_epi32(1);
   const __m512i oyz = _mm512_add_epi32(sy, sz);
   const __m512 scale = _mm512_set1_ps(c.scale), offset = _mm512_set1_ps(c.offset);
@@ -768,10 +788,16 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
     const __m512 sr = gather16(c.table, e0, sampling), sg = gather16(c.table + 1, e0, sampling);
     const __m512 sb = gather16(c.table + 2, e0, sampling), sa = gather16(c.table + 3, e0, sampling);
     const __mmask16 thick = _mm512_cmp_ps_mask(a, half, _CMP_GE_OQ);
-    const __m512 transmit = _mm512_maskz_mov_ps(sampling, _mm512_mask_blend_ps(thick, _mm512_sub_ps(one, a), tr));
+    const __m512 opacityWeight = _mm512_maskz_mov_ps(sampling, _mm512_mask_blend_ps(thick, _mm512_sub_ps(one, a), tr));
+    __m512 transmit = opacityWeight;
+    if constexpr (DepthCue) {  // depth cueing fades colour, not opacity
+      const __m512 t = _mm512_fmadd_ps(_mm512_cvtepi32_ps(j), tStep, tStart);
+      const __m512 f = _mm512_min_ps(_mm512_max_ps(_mm512_mul_ps(_mm512_sub_ps(t, cueNear), cueScale), zerof), one);
+      transmit = _mm512_mul_ps(transmit, _mm512_fnmadd_ps(cue, f, one));
+    }
     kahan16(r, cr, _mm512_mul_ps(transmit, sr)), kahan16(g, cg, _mm512_mul_ps(transmit, sg));
     kahan16(b, cb, _mm512_mul_ps(transmit, sb));
-    const __m512 thinA = _mm512_fmadd_ps(transmit, sa, a);
+    const __m512 thinA = _mm512_fmadd_ps(opacityWeight, sa, a);
     const __m512 thickT = _mm512_fnmadd_ps(_mm512_maskz_mov_ps(sampling, tr), sa, tr);
     tr = _mm512_mask_blend_ps(thick, _mm512_sub_ps(one, thinA), thickT);
     a = _mm512_mask_blend_ps(thick, thinA, _mm512_sub_ps(one, thickT));
@@ -977,7 +1003,10 @@ class RaycastRenderer final : public Renderer {
     };
 #if KILN_RAYCAST_EFFECTS
     const bool withEffects = fx.any();
+    // Depth cueing alone also runs in the packets; the other effects need the scalar loop.
+    const bool scalarEffects = fx.shading || fx.maximumIntensity || fx.highlightWidth > 0;
 #else
+    constexpr bool scalarEffects = false;
     constexpr bool withEffects = false;  // the comparison build: no optional effect compiled in
 #endif
     const auto march = [&](const Plan& plan, std::uint64_t& taken) {
@@ -991,7 +1020,7 @@ class RaycastRenderer final : public Renderer {
     PacketContext context{};
     if constexpr (std::is_same_v<Classifier, ScalarClassifier<float>> || bytes) {
       const auto& sampler = classify.sampler();
-      packets = request.packets && !withEffects && classify.mode() == Reconstruction::Trilinear && cpuHasAvx2() &&
+      packets = request.packets && !scalarEffects && classify.mode() == Reconstruction::Trilinear && cpuHasAvx2() &&
                 request.brick.ghostWidth >= 1 && sampler.cells() < (std::int64_t{1} << 31) &&
                 classify.table().size() < (1u << 28);
       if (packets) {
@@ -1006,6 +1035,12 @@ class RaycastRenderer final : public Renderer {
         context.empty = empty ? empty->flags() : nullptr;
         for (int a = 0; a < 3; ++a) context.blocks[a] = empty ? static_cast<int>(empty->counts()[a]) : 1;
         context.stopAt = stopAt;
+        if (withEffects && fx.depthCue > 0) {
+          context.cue = fx.depthCue;
+          context.cueNear = static_cast<float>(fx.cueNear);
+          context.cueScale = static_cast<float>(1.0 / (fx.cueFar - fx.cueNear));
+          context.step = static_cast<float>(view.step);
+        }
       }
     }
 
@@ -1027,17 +1062,22 @@ class RaycastRenderer final : public Renderer {
           planRay(x0 + l, y, plan[l]);
           if (plan[l].pieces == 1) {
             lanes[l] = {true, plan[l].kB[0] - plan[l].kA[0] + 1, {plan[l].u0[0][0], plan[l].u0[0][1], plan[l].u0[0][2]},
-                        {plan[l].du[0], plan[l].du[1], plan[l].du[2]}};
+                        {plan[l].du[0], plan[l].du[1], plan[l].du[2]},
+                        static_cast<float>(static_cast<double>(plan[l].kA[0]) * view.step)};
           } else if (plan[l].pieces == 2) {
             scalar |= 1u << l;
           }
         }
         PremultipliedRgba out[16];
+        // Depth cueing is its own instantiation: the plain view's kernel has none of it.
+        auto& lanes8 = reinterpret_cast<const PacketLane(&)[8]>(lanes);
+        auto& out8 = reinterpret_cast<PremultipliedRgba(&)[8]>(out);
         if (width == 16) {
-          scalar |= marchPacket16<bytes>(context, lanes, out, taken);
+          scalar |= KILN_RAYCAST_EFFECTS && context.cue > 0 ? marchPacket16<bytes, true>(context, lanes, out, taken)
+                                                            : marchPacket16<bytes, false>(context, lanes, out, taken);
         } else {
-          scalar |= marchPacket<bytes>(context, reinterpret_cast<const PacketLane(&)[8]>(lanes),
-                                       reinterpret_cast<PremultipliedRgba(&)[8]>(out), taken);
+          scalar |= KILN_RAYCAST_EFFECTS && context.cue > 0 ? marchPacket<bytes, true>(context, lanes8, out8, taken)
+                                                            : marchPacket<bytes, false>(context, lanes8, out8, taken);
         }
         for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
           if (scalar & (1u << l)) out[l] = march(plan[l], taken);
