@@ -78,7 +78,7 @@ TEST(Effects, DepthCueFadesColourNotOpacity) {
   EXPECT_LE(maxDifference(faded, renderSplit(cue, kSplit)), 1.0f / 255);
 }
 
-TEST(Effects, DepthCueInThePacketsEqualsTheScalarLoop) {
+TEST(Effects, DepthCueAndMaximumIntensityInThePacketsEqualTheScalarLoop) {
   const TransferFunction transfer = jobs::StarField::transferFunction();
   const jobs::SampledBrick s =
       jobs::sampleBrick(jobs::StarField{0.3}, jobs::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 1, 0, transfer);
@@ -99,6 +99,15 @@ TEST(Effects, DepthCueInThePacketsEqualsTheScalarLoop) {
   View plain = v;
   plain.effects.depthCue = 0;
   EXPECT_LT(a.at(20, 20).r, 0.9f * renderer->render({s.brick, plain, 1}).at(20, 20).r) << "the cue fades";
+  View mip = plain;
+  mip.effects.maximumIntensity = true;
+  RenderRequest mipPackets{s.brick, mip, 1}, mipScalar = mipPackets;
+  mipScalar.packets = false;
+  const PartialPlane m = renderer->render(mipPackets), n = renderer->render(mipScalar);
+  float mipWorst = 0;
+  for (std::size_t i = 0; i < m.pixels.size(); ++i) mipWorst = std::max(mipWorst, std::abs(m.pixels[i].r - n.pixels[i].r));
+  EXPECT_LE(mipWorst, 1e-5f);
+  EXPECT_GT(m.at(20, 20).r, 0.5f);
 }
 
 TEST(Effects, MaximumIntensityIsTheRaysBrightestValueAcrossAnySplit) {

@@ -457,6 +457,9 @@ bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int6
 // that meets a NaN or infinite cell, or a ray cut in two by a shell, is left
 // to the scalar loop, which gives it the same result.
 
+// What a packet kernel instantiation does beyond emission-absorption.
+constexpr int kPacketPlain = 0, kPacketDepthCue = 1, kPacketMaximumIntensity = 2;
+
 struct PacketLane {
   bool active = false;
   std::int64_t steps = 0;  // samples in the lane's run
@@ -542,7 +545,7 @@ KILN_AVX2 void cellPair(const PacketContext& c, __m256i index, __m256 mask, __m2
 }
 
 // Returns a bit per lane that must be redone by the scalar loop.
-template <bool Bytes, bool DepthCue>
+template <bool Bytes, int Effect>
 __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c, const PacketLane (&lanes)[8],
                                                          PremultipliedRgba (&out)[8], std::uint64_t& taken) {
   alignas(32) float u0[3][8], du[3][8], runStart[8];
@@ -561,7 +564,8 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
   const __m256 one = _mm256_set1_ps(1.0f), stop = _mm256_set1_ps(c.stopAt), half = _mm256_set1_ps(0.5f);
   __m256 tr = one;  // transmittance, exact once a lane is past half opacity (see accumulate())
   __m256 cr = _mm256_setzero_ps(), cg = cr, cb = cr;  // Kahan compensation of the colour sums
-  // Depth cueing's constants; the plain instantiation (DepthCue false) never uses them.
+  [[maybe_unused]] __m256 brightest = _mm256_set1_ps(-1.0f);  // maximum-intensity projection
+  // Depth cueing's constants; the other instantiations never use them.
   [[maybe_unused]] const __m256 tStart = _mm256_load_ps(runStart), tStep = _mm256_set1_ps(c.step),
                                 cue = _mm256_set1_ps(c.cue), cueNear = _mm256_set1_ps(c.cueNear),
                                 cueScale = _mm256_set1_ps(c.cueScale);
@@ -633,6 +637,13 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     sampling = _mm256_and_si256(sampling, _mm256_castps_si256(finite));
     // Classify: interpolate the premultiplied, step-corrected table.
     const __m256 pos = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(value, scale, offset), zerof), tableLast);
+    if constexpr (Effect == kPacketMaximumIntensity) {  // the brightest value, in [0, 1]
+      const __m256 smaskMip = _mm256_castsi256_ps(sampling);
+      brightest = _mm256_blendv_ps(brightest, _mm256_max_ps(brightest, _mm256_div_ps(pos, tableLast)), smaskMip);
+      j = _mm256_sub_epi32(j, sampling);
+      count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(smaskMip))));
+      continue;
+    }
     const __m256i t0 = _mm256_and_si256(sampling, _mm256_cvttps_epi32(_mm256_add_ps(pos, _mm256_set1_ps(0.5f))));
     const __m256 smask = _mm256_castsi256_ps(sampling);
     const __m256i e0 = _mm256_slli_epi32(t0, 2);
@@ -641,7 +652,7 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     const __m256 thick = _mm256_cmp_ps(a, half, _CMP_GE_OQ);
     __m256 transmit = _mm256_and_ps(smask, _mm256_blendv_ps(_mm256_sub_ps(one, a), tr, thick));
     const __m256 opacityWeight = transmit;
-    if constexpr (DepthCue) {  // depth cueing fades colour, not opacity
+    if constexpr (Effect == kPacketDepthCue) {  // depth cueing fades colour, not opacity
       const __m256 t = _mm256_fmadd_ps(_mm256_cvtepi32_ps(j), tStep, tStart);
       const __m256 f = _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(t, cueNear), cueScale), zerof), one);
       transmit = _mm256_mul_ps(transmit, _mm256_fnmadd_ps(cue, f, one));
@@ -656,6 +667,15 @@ __attribute__((target("avx2,fma"))) unsigned marchPacket(const PacketContext& c,
     count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(smask))));
   }
   alignas(32) float rr[8], gg[8], bb[8], aa[8];
+  if constexpr (Effect == kPacketMaximumIntensity) {  // grey, premultiplied; nothing sampled: transparent
+    _mm256_store_ps(aa, brightest);
+    for (int l = 0; l < 8; ++l) {
+      const float m = std::max(aa[l], 0.0f);
+      out[l] = {m, m, m, m};
+    }
+    taken += count;
+    return static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(redo)));
+  }
   _mm256_store_ps(rr, r), _mm256_store_ps(gg, g), _mm256_store_ps(bb, b), _mm256_store_ps(aa, a);
   for (int l = 0; l < 8; ++l) out[l] = {rr[l], gg[l], bb[l], aa[l]};
   taken += count;
@@ -699,7 +719,7 @@ KILN_AVX512 void cellPair16(const PacketContext& c, __m512i index, __mmask16 mas
   second = _mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32(word, 8), byte));
 }
 
-template <bool Bytes, bool DepthCue>
+template <bool Bytes, int Effect>
 __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c, const PacketLane (&lanes)[16],
                                                           PremultipliedRgba (&out)[16], std::uint64_t& taken) {
   alignas(64) float u0[3][16], du[3][16], runStart[16];
@@ -720,7 +740,8 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
   const __m512 half = _mm512_set1_ps(0.5f);
   __m512 tr = one;  // transmittance, exact once a lane is past half opacity (see accumulate())
   __m512 cr = _mm512_setzero_ps(), cg = cr, cb = cr;  // Kahan compensation of the colour sums
-  // Depth cueing's constants; the plain instantiation (DepthCue false) never uses them.
+  [[maybe_unused]] __m512 brightest = _mm512_set1_ps(-1.0f);  // maximum-intensity projection
+  // Depth cueing's constants; the other instantiations never use them.
   [[maybe_unused]] const __m512 tStart = _mm512_load_ps(runStart), tStep = _mm512_set1_ps(c.step),
                                 cue = _mm512_set1_ps(c.cue), cueNear = _mm512_set1_ps(c.cueNear),
                                 cueScale = _mm512_set1_ps(c.cueScale);
@@ -783,6 +804,12 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
     redo = static_cast<__mmask16>(redo | (sampling & ~finite));
     sampling = static_cast<__mmask16>(sampling & finite);
     const __m512 pos = _mm512_min_ps(_mm512_max_ps(_mm512_fmadd_ps(value, scale, offset), zerof), tableLast);
+    if constexpr (Effect == kPacketMaximumIntensity) {  // the brightest value, in [0, 1]
+      brightest = _mm512_mask_max_ps(brightest, sampling, brightest, _mm512_div_ps(pos, tableLast));
+      j = _mm512_mask_add_epi32(j, sampling, j, o1);
+      count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(sampling)));
+      continue;
+    }
     const __m512i e0 = _mm512_slli_epi32(
         _mm512_maskz_cvttps_epi32(sampling, _mm512_add_ps(pos, _mm512_set1_ps(0.5f))), 2);
     const __m512 sr = gather16(c.table, e0, sampling), sg = gather16(c.table + 1, e0, sampling);
@@ -790,7 +817,7 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
     const __mmask16 thick = _mm512_cmp_ps_mask(a, half, _CMP_GE_OQ);
     const __m512 opacityWeight = _mm512_maskz_mov_ps(sampling, _mm512_mask_blend_ps(thick, _mm512_sub_ps(one, a), tr));
     __m512 transmit = opacityWeight;
-    if constexpr (DepthCue) {  // depth cueing fades colour, not opacity
+    if constexpr (Effect == kPacketDepthCue) {  // depth cueing fades colour, not opacity
       const __m512 t = _mm512_fmadd_ps(_mm512_cvtepi32_ps(j), tStep, tStart);
       const __m512 f = _mm512_min_ps(_mm512_max_ps(_mm512_mul_ps(_mm512_sub_ps(t, cueNear), cueScale), zerof), one);
       transmit = _mm512_mul_ps(transmit, _mm512_fnmadd_ps(cue, f, one));
@@ -805,6 +832,15 @@ __attribute__((target("avx512f"))) unsigned marchPacket16(const PacketContext& c
     count += static_cast<std::uint64_t>(__builtin_popcount(static_cast<unsigned>(sampling)));
   }
   alignas(64) float rr[16], gg[16], bb[16], aa[16];
+  if constexpr (Effect == kPacketMaximumIntensity) {  // grey, premultiplied; nothing sampled: transparent
+    _mm512_store_ps(aa, brightest);
+    for (int l = 0; l < 16; ++l) {
+      const float m = std::max(aa[l], 0.0f);
+      out[l] = {m, m, m, m};
+    }
+    taken += count;
+    return redo;
+  }
   _mm512_store_ps(rr, r), _mm512_store_ps(gg, g), _mm512_store_ps(bb, b), _mm512_store_ps(aa, a);
   for (int l = 0; l < 16; ++l) out[l] = {rr[l], gg[l], bb[l], aa[l]};
   taken += count;
@@ -1003,10 +1039,15 @@ class RaycastRenderer final : public Renderer {
     };
 #if KILN_RAYCAST_EFFECTS
     const bool withEffects = fx.any();
-    // Depth cueing alone also runs in the packets; the other effects need the scalar loop.
-    const bool scalarEffects = fx.shading || fx.maximumIntensity || fx.highlightWidth > 0;
+    // Depth cueing or maximum intensity alone also run in the packets; the
+    // other effects (and their combinations) need the scalar loop.
+    const bool scalarEffects = fx.shading || fx.highlightWidth > 0 || (fx.maximumIntensity && fx.depthCue > 0);
+    const int packetEffect = fx.maximumIntensity ? kPacketMaximumIntensity
+                             : fx.depthCue > 0   ? kPacketDepthCue
+                                                 : kPacketPlain;
 #else
     constexpr bool scalarEffects = false;
+    constexpr int packetEffect = kPacketPlain;
     constexpr bool withEffects = false;  // the comparison build: no optional effect compiled in
 #endif
     const auto march = [&](const Plan& plan, std::uint64_t& taken) {
@@ -1032,7 +1073,8 @@ class RaycastRenderer final : public Renderer {
         context.tableLast = static_cast<int>(classify.table().size() - 1);
         context.scale = classify.scale();
         context.offset = classify.offset();
-        context.empty = empty ? empty->flags() : nullptr;
+        // Maximum intensity ignores the classification, so blocks it calls empty are not.
+        context.empty = empty && !(withEffects && fx.maximumIntensity) ? empty->flags() : nullptr;
         for (int a = 0; a < 3; ++a) context.blocks[a] = empty ? static_cast<int>(empty->counts()[a]) : 1;
         context.stopAt = stopAt;
         if (withEffects && fx.depthCue > 0) {
@@ -1069,15 +1111,18 @@ class RaycastRenderer final : public Renderer {
           }
         }
         PremultipliedRgba out[16];
-        // Depth cueing is its own instantiation: the plain view's kernel has none of it.
+        // Depth cueing and maximum intensity are instantiations of their own:
+        // the plain view's kernel has none of either.
         auto& lanes8 = reinterpret_cast<const PacketLane(&)[8]>(lanes);
         auto& out8 = reinterpret_cast<PremultipliedRgba(&)[8]>(out);
         if (width == 16) {
-          scalar |= KILN_RAYCAST_EFFECTS && context.cue > 0 ? marchPacket16<bytes, true>(context, lanes, out, taken)
-                                                            : marchPacket16<bytes, false>(context, lanes, out, taken);
+          scalar |= packetEffect == kPacketMaximumIntensity ? marchPacket16<bytes, kPacketMaximumIntensity>(context, lanes, out, taken)
+                    : packetEffect == kPacketDepthCue       ? marchPacket16<bytes, kPacketDepthCue>(context, lanes, out, taken)
+                                                            : marchPacket16<bytes, kPacketPlain>(context, lanes, out, taken);
         } else {
-          scalar |= KILN_RAYCAST_EFFECTS && context.cue > 0 ? marchPacket<bytes, true>(context, lanes8, out8, taken)
-                                                            : marchPacket<bytes, false>(context, lanes8, out8, taken);
+          scalar |= packetEffect == kPacketMaximumIntensity ? marchPacket<bytes, kPacketMaximumIntensity>(context, lanes8, out8, taken)
+                    : packetEffect == kPacketDepthCue       ? marchPacket<bytes, kPacketDepthCue>(context, lanes8, out8, taken)
+                                                            : marchPacket<bytes, kPacketPlain>(context, lanes8, out8, taken);
         }
         for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
           if (scalar & (1u << l)) out[l] = march(plan[l], taken);
