@@ -949,6 +949,10 @@ class RaycastRenderer final : public Renderer {
     // view asking for none runs the plain loop (or the packets) and pays nothing.
     const Effects& fx = view.effects;
     constexpr bool scalarCells = requires(const Classifier& c, const float (&u)[3]) { c.value(u); };
+    // Normalized once per render, not per sample.
+    const Vec3 fixedLight = fx.headlight || length(fx.lightDirection) == 0 ? Vec3{0, 0, 1} : normalize(fx.lightDirection);
+    std::vector<Vec3> planeNormals;
+    for (const HalfSpace& h : view.halfSpaces) planeNormals.push_back(normalize(h.normal));
     const auto effectSample = [&](const float (&u)[3], const Plan& plan, std::int64_t k, PremultipliedRgba& sample) {
       const double t = static_cast<double>(k) * view.step;
       if constexpr (scalarCells) {
@@ -966,7 +970,7 @@ class RaycastRenderer final : public Renderer {
             // headlight lights both sides (no dark back faces); a fixed light
             // only the side facing it.
             const Vec3 n = (-1.0 / norm) * g, toEye = -1.0 * plan.direction;
-            const Vec3 light = fx.headlight ? toEye : normalize(fx.lightDirection);
+            const Vec3 light = fx.headlight ? toEye : fixedLight;
             const Vec3 half = normalize(light + toEye);
             const double facing = fx.headlight ? std::abs(dot(n, light)) : std::max(0.0, dot(n, light));
             const double glint = fx.headlight ? std::abs(dot(n, half)) : std::max(0.0, dot(n, half));
@@ -984,8 +988,8 @@ class RaycastRenderer final : public Renderer {
       }
       if (fx.highlightWidth > 0 && sample.a > 0) {
         const Vec3 p = plan.origin + t * plan.direction;
-        for (const HalfSpace& h : view.halfSpaces)
-          if (std::abs(dot(normalize(h.normal), p - h.point)) < fx.highlightWidth) {
+        for (std::size_t i = 0; i < planeNormals.size(); ++i)
+          if (std::abs(dot(planeNormals[i], p - view.halfSpaces[i].point)) < fx.highlightWidth) {
             // The cut surface in the highlight's colour, at the material's opacity.
             const float scale = fx.highlight.a > 0 ? sample.a / fx.highlight.a : 0.0f;
             sample = {fx.highlight.r * scale, fx.highlight.g * scale, fx.highlight.b * scale, sample.a};
@@ -1039,9 +1043,10 @@ class RaycastRenderer final : public Renderer {
     };
 #if KILN_RAYCAST_EFFECTS
     const bool withEffects = fx.any();
-    // Depth cueing or maximum intensity alone also run in the packets; the
-    // other effects (and their combinations) need the scalar loop.
-    const bool scalarEffects = fx.shading || fx.highlightWidth > 0 || (fx.maximumIntensity && fx.depthCue > 0);
+    // Maximum intensity replaces compositing (the other effects do not apply
+    // to it); it and depth cueing run in the packets, shading and the
+    // highlight need the scalar loop.
+    const bool scalarEffects = !fx.maximumIntensity && (fx.shading || fx.highlightWidth > 0);
     const int packetEffect = fx.maximumIntensity ? kPacketMaximumIntensity
                              : fx.depthCue > 0   ? kPacketDepthCue
                                                  : kPacketPlain;

@@ -83,7 +83,8 @@ struct Effects {
   float depthCue = 0;
   double cueNear = 0, cueFar = 1;
   // Maximum-intensity projection: the brightest value along each ray, grey,
-  // instead of emission-absorption; the finish job combines partials by max.
+  // instead of emission-absorption (the other effects then do not apply);
+  // the finish job combines partials by max.
   bool maximumIntensity = false;
   // Clip-plane highlight: samples within this distance of a half-space's
   // plane take the highlight colour (premultiplied) over their own.
