@@ -203,14 +203,6 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
   return image;
 }
 
-RgbaImage compositeFrontToBack(const View& view, const std::vector<const PartialPlane*>& frontToBack) {
-  PartialPlane target = blankSubImage({0, 0, view.width, view.height});
-  for (const PartialPlane* partial : frontToBack) accumulateInto(target, *partial);
-  RgbaImage image(view.width, view.height);
-  image.pixels = std::move(target.pixels);
-  return image;
-}
-
 long long finishOverBackground(const View& view, RgbaImage& image) {
   long long replaced = 0;
   for (PremultipliedRgba& p : image.pixels) {

@@ -143,11 +143,6 @@ RgbaImage finishView(const View& view, const std::vector<PartialPlane>& partials
   return image;
 }
 
-std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension,
-                          std::optional<std::uint32_t> layer) {
-  return outputStem(view, dumpNumber, layer) + "." + extension;
-}
-
 void FinishSummary::add(const FinishSummary& o) {
   items += o.items, itemsFinished += o.itemsFinished, itemsSkipped += o.itemsSkipped, itemsFailed += o.itemsFailed;
   stepsFinished += o.stepsFinished, imagesWritten += o.imagesWritten, imagesKept += o.imagesKept;
@@ -210,15 +205,12 @@ double estimatedCost(std::uint64_t storedBytes, std::uint64_t targetPixels) {
   return static_cast<double>(storedBytes) / 300e6 + static_cast<double>(targetPixels) / 30e6;
 }
 
-std::vector<fs::path> outputsOf(const FinishOptions& o, const WorkItem& item, std::string_view dump);
-
 }  // namespace
 
 std::vector<WorkItem> planSpan(const FinishOptions& options) {
   std::vector<std::uint64_t> steps = formats::listDumpSteps(options.dumpRoot);
   std::erase_if(steps, [&](std::uint64_t d) {
-    return !options.dumps.contains(d) || (options.firstDump && d < *options.firstDump) ||
-           (options.lastDump && d > *options.lastDump);
+    return !options.dumps.contains(d);
   });
   std::vector<WorkItem> items;
   for (std::uint64_t dump : steps) {
@@ -320,12 +312,17 @@ std::vector<Piece> piecesOf(const FinishOptions& o, const View& view) {
   return pieces;
 }
 
+// Where one piece of a finished image goes.
+fs::path piecePath(const FinishOptions& o, const std::string& stem, const Piece& piece, const std::string& ext) {
+  return o.outputFolder / (stem + piece.suffix + "." + ext);
+}
+
 std::vector<fs::path> outputsOfImage(const FinishOptions& o, const View& view, std::string_view dump,
                                      std::optional<std::uint32_t> layer) {
   std::vector<fs::path> paths;
   const std::string stem = outputStem(view, dump, layer);
   for (const Piece& piece : piecesOf(o, view))
-    for (const std::string& ext : o.extensions) paths.push_back(o.outputFolder / (stem + piece.suffix + "." + ext));
+    for (const std::string& ext : o.extensions) paths.push_back(piecePath(o, stem, piece, ext));
   return paths;
 }
 
@@ -445,7 +442,7 @@ class ItemFinisher {
       for (const std::string& dump : dumps)
         for (const std::string& ext : o_.extensions)
           writers.push_back(std::make_unique<formats::ImageRowWriter>(
-              o_.outputFolder / (outputStem(view, dump, tag) + "." + ext), view.width, view.height,
+              piecePath(o_, outputStem(view, dump, tag), Piece{}, ext), view.width, view.height,
               keepAlpha || view.background.a < 1, writeOptions));
       const DumpFeed feed(sourcesOf(view, layer, readers), view.precision);
       s_.partials += feed.size();
@@ -469,8 +466,7 @@ class ItemFinisher {
     for (const Piece& piece : piecesOf(o_, view)) {
       const RgbaImage cropped = piece.rect ? crop(image, *piece.rect) : RgbaImage{};
       for (const std::string& ext : o_.extensions) {
-        const fs::path path = o_.outputFolder / (stem + piece.suffix + "." + ext);
-        formats::writeImage(path, piece.rect ? cropped : image, writeOptions);
+        formats::writeImage(piecePath(o_, stem, piece, ext), piece.rect ? cropped : image, writeOptions);
         if (dump != "latest") ++s_.imagesWritten;
       }
     }

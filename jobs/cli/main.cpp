@@ -114,18 +114,6 @@ int runCompare(const std::string& a, const std::string& b, double tolerance) {
 }
 
 // "FIRST:LAST", either side may be empty.
-void parseSpan(const std::string& span, std::optional<std::uint64_t>& first, std::optional<std::uint64_t>& last) {
-  if (span.empty()) return;
-  const std::size_t colon = span.find(':');
-  if (colon == std::string::npos) throw kiln::InvalidArgument(fmt::format("--span '{}': expected FIRST:LAST", span));
-  try {
-    if (colon > 0) first = std::stoull(span.substr(0, colon));
-    if (colon + 1 < span.size()) last = std::stoull(span.substr(colon + 1));
-  } catch (const std::exception&) {
-    throw kiln::InvalidArgument(fmt::format("--span '{}': expected dump numbers FIRST:LAST", span));
-  }
-}
-
 std::vector<std::string> splitList(const std::string& text, char separator = ',') {
   std::vector<std::string> items;
   std::size_t start = 0;
@@ -241,7 +229,6 @@ int runFinish(kiln::finish::FinishOptions& finish, const FinishFlags& flags
   finish.extensions = splitList(flags.formats);
   if (!flags.dumps.empty() && !flags.span.empty()) throw kiln::InvalidArgument("give --dumps or --span, not both");
   finish.dumps = kiln::finish::parseDumpSpan(flags.dumps.empty() ? flags.span : flags.dumps);
-  if (flags.span.empty() && flags.dumps.empty()) finish.dumps = {};
   finish.views = splitList(flags.views);
   finish.assembleSpheres = !flags.noSphere;
   finish.layersKeepAlpha = !flags.layersOpaque;
@@ -579,7 +566,9 @@ int main(int argc, char** argv) {
       o.imageFolder = movieFolder;
       o.views = splitList(movie.views);
       o.columns = movie.columns;
-      parseSpan(movieSpan, o.firstDump, o.lastDump);
+      const kiln::finish::DumpSpan span = kiln::finish::parseDumpSpan(movieSpan);
+      if (span.step != 1) throw kiln::InvalidArgument(fmt::format("--span '{}': a movie takes every dump; expected A:B", movieSpan));
+      o.firstDump = span.first, o.lastDump = span.last;
       o.missing = kiln::jobs::parseMissingFrames(movie.missing);
       o.output = movie.output;
       o.poster = movie.poster;

@@ -136,8 +136,7 @@ DemoSummary runDemo(const DemoOptions& options, const std::function<void(const s
   finish.outputFolder = summary.imageFolder;
   finish.extensions = options.extensions;
   finish.overwrite = options.overwrite;
-  finish.firstDump = 0;
-  finish.lastDump = static_cast<std::uint64_t>(options.dumps - 1);
+  finish.dumps = {0, static_cast<std::uint64_t>(options.dumps - 1), 1};
   finish.log = [&](const std::string& line) { progress("finish " + line); };
   finish.progress = [&](std::size_t done, std::size_t total, const finish::FinishSummary& sofar) {
     if (done == total || done % 8 == 0)

@@ -64,8 +64,8 @@ TEST(FinishSpan, WritesEveryViewOfEveryStepMatchingTheInMemoryComposite) {
   const AssembledStep step = assembleStep(4, files);
   const View& view = step.views.at(0);
   const RgbaImage expected = finishView(view, step.partials.at(0));
-  const RgbaImage png = formats::readImage(f.images / imageFileName(view, 4, "png"));
-  const RgbaImage exr = formats::readImage(f.images / imageFileName(view, 4, "exr"));
+  const RgbaImage png = formats::readImage(f.images / (outputStem(view, 4) + ".png"));
+  const RgbaImage exr = formats::readImage(f.images / (outputStem(view, 4) + ".exr"));
   EXPECT_LE(kiln::testing::maxChannelDifference(png, expected), 0.5f / 255 + 1e-6f);
   EXPECT_LE(kiln::testing::maxChannelDifference(exr, expected), 1e-3f);
   // The star is there: the centre is bright and opaque, the corner is background.
@@ -81,8 +81,7 @@ TEST(FinishSpan, RerunKeepsCompleteImagesUnlessOverwriting) {
   EXPECT_EQ(again.imagesKept, 6);
   FinishOptions o = f.options();
   o.overwrite = true;
-  o.firstDump = 4;
-  o.lastDump = 4;
+  o.dumps = parseDumpSpan("4");
   EXPECT_EQ(finishSpan(o).imagesWritten, 2);
 }
 
@@ -138,7 +137,7 @@ TEST(FinishSpan, LayeredViewsAreFinishedPerLayer) {
     formats::writeDumpFile(path, c);
   }
   FinishOptions o = f.options();
-  o.firstDump = o.lastDump = 4;
+  o.dumps = parseDumpSpan("4");
   ASSERT_TRUE(finishSpan(o).ok());
   EXPECT_EQ(filesIn(f.images), (std::vector<std::string>{"star-top.layer00.000004.png", "star-top.layer01.000004.png",
                                                          "star.layer00.000004.png", "star.layer01.000004.png"}));

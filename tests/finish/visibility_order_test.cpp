@@ -96,30 +96,6 @@ TEST(VisibilityOrder, TwoBoxesFlipWithTheEye) {
   EXPECT_EQ(occlusionBetween(v, boxes[1], boxes[0]), +1);
 }
 
-TEST(Composite, AnyGroupingOfPartialsGivesTheSameImage) {
-  // Three overlapping partials with dyadic values: compositing (a over b)
-  // then c, or a over (b over c), is bit-identical.
-  View v;
-  v.width = 8;
-  v.height = 8;
-  const auto partial = [](PixelRect rect, PremultipliedRgba value) {
-    PartialPlane p;
-    p.rect = rect;
-    p.pixels.assign(static_cast<std::size_t>(rect.area()), value);
-    return p;
-  };
-  const PartialPlane a = partial({0, 0, 6, 6}, {0.25f, 0, 0, 0.5f}), b = partial({2, 2, 8, 8}, {0, 0.5f, 0, 0.5f}),
-                     c = partial({1, 3, 7, 5}, {0, 0, 0.75f, 0.75f});
-  const RgbaImage sequential = compositeFrontToBack(v, {&a, &b, &c});
-  // a over (b over c): composite b, c first into a partial, then put a in front.
-  RgbaImage bc = compositeFrontToBack(v, {&b, &c});
-  PartialPlane bcPartial = partial({0, 0, 8, 8}, {});
-  bcPartial.pixels = bc.pixels;
-  const RgbaImage grouped = compositeFrontToBack(v, {&a, &bcPartial});
-  EXPECT_EQ(sequential.pixels, grouped.pixels);
-  EXPECT_EQ(sequential.at(3, 3), (PremultipliedRgba{0.25f, 0.25f, 0.1875f, 0.9375f}));
-}
-
 }  // namespace
 }  // namespace kiln::finish
 

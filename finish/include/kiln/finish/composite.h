@@ -93,10 +93,6 @@ struct CompositeStats {
 RgbaImage compositeView(const View& view, const PartialFeed& feed, const CompositeOptions& options = {},
                         CompositeStats* stats = nullptr);
 
-// Accumulates already ordered partials, front to back, into a transparent
-// full-frame image. Partials must lie inside the image.
-RgbaImage compositeFrontToBack(const View& view, const std::vector<const PartialPlane*>& frontToBack);
-
 // Composites `image` over the view's background in place and replaces any
 // non-finite pixel by the background. Returns how many pixels were replaced.
 long long finishOverBackground(const View& view, RgbaImage& image);

@@ -60,10 +60,6 @@ AssembledStep assembleStep(std::uint64_t dumpNumber, std::vector<DumpFile> files
 // "over", background.
 RgbaImage finishView(const View& view, const std::vector<PartialPlane>& partials, long long* nonFinite = nullptr);
 
-// Back-compatible name: outputStem(view, dump, layer) + "." + extension.
-std::string imageFileName(const View& view, std::uint64_t dumpNumber, const std::string& extension,
-                          std::optional<std::uint32_t> layer = std::nullopt);
-
 // One finished view of a step, handed to FinishOptions::onStep.
 struct FinishedImage {
   const View* view;
@@ -75,7 +71,6 @@ struct FinishOptions {
   std::filesystem::path dumpRoot;
   std::filesystem::path outputFolder;  // empty: write no image files (e.g. only a movie)
   DumpSpan dumps;
-  std::optional<std::uint64_t> firstDump, lastDump;  // narrow `dumps` further (older callers)
   std::vector<std::string> views;      // view names or ids; empty: every view
   std::vector<std::string> extensions{"png"};
   int pngBits = 8;                     // 8 or 16
