@@ -566,9 +566,9 @@ int main(int argc, char** argv) {
       o.imageFolder = movieFolder;
       o.views = splitList(movie.views);
       o.columns = movie.columns;
-      const kiln::finish::DumpSpan span = kiln::finish::parseDumpSpan(movieSpan);
-      if (span.step != 1) throw kiln::InvalidArgument(fmt::format("--span '{}': a movie takes every dump; expected A:B", movieSpan));
-      o.firstDump = span.first, o.lastDump = span.last;
+      const kiln::finish::DumpSpan movieDumps = kiln::finish::parseDumpSpan(movieSpan);
+      if (movieDumps.step != 1) throw kiln::InvalidArgument(fmt::format("--span '{}': a movie takes every dump; expected A:B", movieSpan));
+      o.firstDump = movieDumps.first, o.lastDump = movieDumps.last;
       o.missing = kiln::jobs::parseMissingFrames(movie.missing);
       o.output = movie.output;
       o.poster = movie.poster;
