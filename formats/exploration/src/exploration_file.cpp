@@ -109,6 +109,16 @@ View viewFromRecord(const std::vector<std::byte>& record, const std::string& sou
   return reader.views().front();
 }
 
+// A fixed-size 1-D dataset written whole.
+void writeWhole(hid_t file, const fs::path& path, const char* name, hid_t fileType, hid_t memoryType, std::size_t count,
+                const void* data) {
+  const hsize_t n = count;
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Handle set(H5Dcreate2(file, name, fileType, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Hdf5Errors(path).check(set.ok() && H5Dwrite(set, memoryType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0,
+                         fmt::format("write /{}", name));
+}
+
 void createFile(const fs::path& path, const ExplorationInfo& info) {
   const Hdf5Errors errors(path);
   Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
@@ -123,21 +133,11 @@ void createFile(const fs::path& path, const ExplorationInfo& info) {
   writeIntAttribute(file, "height", info.height());
   writeIntAttribute(file, "layer_count", info.layers());
 
-  const std::vector<double>& radii = info.view.shellRadii;
-  const hsize_t radiusCount = radii.size();
-  Handle radiusSpace(H5Screate_simple(1, &radiusCount, nullptr), H5Sclose);
-  Handle radiusSet(H5Dcreate2(file, "shell_radii", H5T_IEEE_F64LE, radiusSpace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                   H5Dclose);
-  errors.check(radiusSet.ok() && H5Dwrite(radiusSet, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, radii.data()) >= 0,
-               "write /shell_radii");
-
+  writeWhole(file, path, "shell_radii", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, info.view.shellRadii.size(),
+             info.view.shellRadii.data());
   const std::vector<std::byte> record = viewRecordBytes(info.view);
-  const hsize_t recordSize = record.size();
-  Handle recordSpace(H5Screate_simple(1, &recordSize, nullptr), H5Sclose);
-  Handle recordSet(H5Dcreate2(file, "view_record", H5T_STD_U8LE, recordSpace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                   H5Dclose);
-  errors.check(recordSet.ok() && H5Dwrite(recordSet, H5T_NATIVE_UCHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, record.data()) >= 0,
-               "write /view_record");
+  writeWhole(file, path, "view_record", H5T_STD_U8LE, H5T_NATIVE_UCHAR, record.size(), record.data());
+  Handle recordSet(H5Dopen2(file, "view_record", H5P_DEFAULT), H5Dclose);
   writeStringAttribute(recordSet, "about", "the kiln dump-format view record (formats/dump/DUMP_FORMAT.md)");
 
   const hsize_t none = 0, unlimited = H5S_UNLIMITED, dumpChunk = 64;
