@@ -11,6 +11,7 @@
 //     16 shells, RGBA lon/lat band + polar caps assembled into spheres.
 // Run: build/bench/bench_finish [--quick]
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -24,6 +25,7 @@
 #include "kiln/core/camera_rays.h"
 #include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
+#include "kiln/finish/visibility_order.h"
 #include "kiln/formats/dump.h"
 #include "kiln/jobs/demo.h"
 
@@ -226,12 +228,48 @@ void bigConfiguration(const char* self, bool quick) {
              static_cast<double>(r.rssKiB - r.baseKiB) / 1024, static_cast<double>(r.baseKiB) / 1024, spheres);
 }
 
+// Ordering n^3 grid bricks for an eye inside: the free-cut partition, against
+// the pairwise separating-plane graph it falls back to (O(n^2) pairs).
+void orderingCost() {
+  const auto grid = [](int n) {
+    std::vector<Box3> boxes;
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          boxes.push_back({{-1 + 2.0 * i / n, -1 + 2.0 * j / n, -1 + 2.0 * k / n},
+                           {-1 + 2.0 * (i + 1) / n, -1 + 2.0 * (j + 1) / n, -1 + 2.0 * (k + 1) / n}});
+    return boxes;
+  };
+  View view;
+  view.camera.eye = {0.013, -0.21, 0.37};
+  view.width = view.height = 8;
+  fmt::print("\nvisibility order, eye inside the grid, one core:\n");
+  for (int n : {16, 48}) {
+    const std::vector<Box3> boxes = grid(n);
+    const std::vector<PixelRect> rects(boxes.size(), PixelRect{0, 0, 8, 8});  // every pair overlaps on screen
+    const auto t0 = Clock::now();
+    const std::vector<std::size_t> order = finish::visibilityOrder(view, boxes, rects);
+    fmt::print("  {:>7} bricks: free cuts {:.3f} s\n", order.size(), seconds(t0));
+  }
+  // The pairwise graph alone, on the 16^3 grid, by pairs tested.
+  const std::vector<Box3> boxes = grid(16);
+  const auto t0 = Clock::now();
+  std::size_t ordered = 0;
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+    for (std::size_t j = i + 1; j < boxes.size(); ++j) ordered += finish::occlusionBetween(view, boxes[i], boxes[j]) != 0;
+  const double pairs = seconds(t0);
+  fmt::print("     4096 bricks: the pairwise graph's {} pair tests ({} ordered) alone take {:.3f} s (grows as n^2: "
+             "~{:.0f} s at 110,592)\n", boxes.size() * (boxes.size() - 1) / 2, ordered, pairs,
+             pairs * std::pow(110592.0 / 4096.0, 2));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc == 4 && std::strcmp(argv[1], "--child") == 0) return runChild(argv[2], std::atoi(argv[3]));
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   compositingThroughput(quick);
+  orderingCost();
   peakMemory(argv[0], quick);
   bigConfiguration(argv[0], quick);
   return 0;
