@@ -15,17 +15,27 @@ add_subdirectory(core)
 add_subdirectory(formats)
 # Renderer and its plugins; finish never links it.
 add_subdirectory(render)
+# The solver rank's session: render calls into a dump sink.
+add_subdirectory(insitu)
 # The C and Fortran interfaces a solver links.
 add_subdirectory(api)
 if(KILN_WITH_OIIO)
-  # Visibility order and compositing; knows nothing of the solver.
+  # Visibility order, compositing and the finish job; knows nothing of the solver.
   add_subdirectory(finish)
   # Shell exploration files and the web explorer, on top of finish.
   if(KILN_WITH_EXPLORER)
     add_subdirectory(explore)
   endif()
-  # Demo, finish driver and the `kiln` command-line tool.
+  # Stand-ins for solver data: decompositions, analytic fields, the reference scene.
+  add_subdirectory(scenes)
+  # How work runs on clusters: MPI, shares, Slurm, plans, follow.
   add_subdirectory(jobs)
+  # Whole runs: the demo, solver output, the reference scene, movies.
+  add_subdirectory(pipelines)
+  # The accuracy sweep.
+  add_subdirectory(evaluation)
+  # The `kiln` tool: one program per sub-command.
+  add_subdirectory(cli)
 endif()
 
 if(KILN_BUILD_EXAMPLES AND KILN_WITH_MPI)

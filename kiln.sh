@@ -18,6 +18,7 @@ PACKAGES=(
   clang libclang-rt-14-dev libomp-14-dev
   slurm-wlm munge  # the Slurm job-array test starts a one-node cluster on localhost
   libcpp-httplib-dev  # kiln explore serve
+  libhwy-dev openimageio-tools  # the packet kernels; OpenImageIOConfig.cmake names the tools
   chromium chromium-driver python3  # the explorer's headless-browser test
 )
 

@@ -2,7 +2,7 @@
 # Fortran solver links; never HDF5, netCDF, OpenImageIO or FFmpeg.
 kiln_add_library(kiln_capi kiln::capi src/kiln_c.cpp)
 target_include_directories(kiln_capi PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(kiln_capi PRIVATE kiln::render kiln::dump fmt::fmt)
+target_link_libraries(kiln_capi PRIVATE kiln::insitu kiln::render kiln::dump fmt::fmt)
 target_compile_definitions(kiln_capi PRIVATE KILN_VERSION="${PROJECT_VERSION}")
 if(KILN_WITH_MPI)
   target_link_libraries(kiln_capi PRIVATE kiln::team)

@@ -19,7 +19,7 @@
 
 #include "kiln/formats/dump.h"
 #include "kiln/formats/dump_writer.h"
-#include "kiln/jobs/reference_scene.h"
+#include "kiln/scenes/reference_scene.h"
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -47,19 +47,19 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_dump: %s not found; run from the repository root or pass --scene PATH\n", scenePath.c_str());
     return 2;
   }
-  const jobs::ReferenceScene scene = jobs::loadReferenceScene(scenePath, opacityScale);
+  const scenes::ReferenceScene scene = scenes::loadReferenceScene(scenePath, opacityScale);
   const int n = scene.cellsPerSide;
-  const auto extents = jobs::decompose({jobs::evenCuts(n, split), jobs::evenCuts(n, split), jobs::evenCuts(n, split)});
-  std::vector<jobs::SampledBrick> bricks;
+  const auto extents = scenes::decompose({scenes::evenCuts(n, split), scenes::evenCuts(n, split), scenes::evenCuts(n, split)});
+  std::vector<scenes::SampledBrick> bricks;
   for (std::size_t b = 0; b < extents.size(); ++b)
-    bricks.push_back(jobs::sampleBrick(jobs::referenceField(volume), scene.grid, extents[b], 1,
+    bricks.push_back(scenes::sampleBrick(scenes::referenceField(volume), scene.grid, extents[b], 1,
                                        static_cast<std::uint32_t>(b), scene.transfer));
   const auto renderer = render::createRenderer("raycast");
   View view = scene.view;
 
   // Render once to get the partials the encoders work on.
   std::vector<PartialPlane> partials;
-  for (const auto& b : bricks) partials.push_back(renderer->render({b.brick, view}));
+  for (const auto& b : bricks) partials.push_back(renderer->render(b.brick, view));
   std::uint64_t raw8 = 0, rawF32 = 0;
   for (const PartialPlane& p : partials) {
     raw8 += static_cast<std::uint64_t>(p.rect.area()) * 4;
@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
   for (int r = 0; r < 2 * repeat; ++r) {
     auto t0 = Clock::now();
     for (const auto& b : bricks) {
-      PartialPlane p = renderer->render({b.brick, view});
+      PartialPlane p = renderer->render(b.brick, view);
       if (p.pixels.data() == nullptr && !p.empty()) std::abort();
     }
     renderOnly = std::min(renderOnly, since(t0));
@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
       formats::DumpContents c;
       c.header.dumpNumber = static_cast<std::uint64_t>(r);
       c.views = {view};
-      c.partials.push_back(renderer->render({bricks[b].brick, view}));
+      c.partials.push_back(renderer->render(bricks[b].brick, view));
       writers[b]->submit(std::move(c));
     }
     renderAndSubmit = std::min(renderAndSubmit, since(t0));

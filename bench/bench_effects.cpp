@@ -14,7 +14,7 @@
 
 #include <fmt/format.h>
 
-#include "kiln/jobs/analytic_fields.h"
+#include "kiln/scenes/analytic_fields.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::render {
@@ -29,9 +29,9 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--size") == 0) size = std::atoi(argv[i + 1]);
   }
   render::registerRaycastPlain();
-  const render::TransferFunction transfer = jobs::StarField::transferFunction();
-  const jobs::SampledBrick brick =
-      jobs::sampleBrick(jobs::StarField{0.7}, jobs::unitCubeGrid(cells), {{0, 0, 0}, {cells, cells, cells}}, 1, 0, transfer);
+  const render::TransferFunction transfer = scenes::StarField::transferFunction();
+  const scenes::SampledBrick brick =
+      scenes::sampleBrick(scenes::StarField{0.7}, scenes::unitCubeGrid(cells), {{0, 0, 0}, {cells, cells, cells}}, 1, 0, transfer);
   View plain;
   plain.width = plain.height = size;
   plain.step = 0.5 * 2.0 / cells;
@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
     double t = 1e30;
     for (int i = 0; i < repeats; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
-      const PartialPlane p = r.render({brick.brick, v});
+      const PartialPlane p = r.render(brick.brick, v);
       t = std::min(t, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     return t;

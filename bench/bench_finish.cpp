@@ -27,7 +27,7 @@
 #include "kiln/finish/finish_span.h"
 #include "kiln/finish/visibility_order.h"
 #include "kiln/formats/dump.h"
-#include "kiln/jobs/demo.h"
+#include "kiln/scenes/star_run.h"
 
 namespace {
 
@@ -206,8 +206,8 @@ void bigConfiguration(const char* self, bool quick) {
   }
   const fs::path root = fs::temp_directory_path() / fmt::format("kiln-bench-big-{}", ::getpid());
   const auto t0 = Clock::now();
-  const jobs::AxisCuts cuts{jobs::evenCuts(64, 4), jobs::evenCuts(64, 4), jobs::evenCuts(64, 4)};
-  jobs::renderDemoStep(root, 0, 64, cuts, views, 0);
+  const scenes::AxisCuts cuts{scenes::evenCuts(64, 4), scenes::evenCuts(64, 4), scenes::evenCuts(64, 4)};
+  scenes::renderStarStep(root, 0, 64, cuts, views, 0);
   const double render = seconds(t0);
   std::uintmax_t bytes = 0;
   for (const fs::path& f : formats::listDumpFiles(root, 0)) bytes += fs::file_size(f);

@@ -10,7 +10,7 @@
 #include <cstdio>
 
 #include "kiln/finish/finish_span.h"
-#include "kiln/jobs/analytic_fields.h"
+#include "kiln/scenes/analytic_fields.h"
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -20,20 +20,20 @@ using namespace kiln;
 constexpr int kGrid = 96;
 
 struct Prepared {
-  std::vector<jobs::SampledBrick> bricks;
+  std::vector<scenes::SampledBrick> bricks;
 };
 
 const render::TransferFunction& transfer() {
-  static const render::TransferFunction t = jobs::StarField::transferFunction();
+  static const render::TransferFunction t = scenes::StarField::transferFunction();
   return t;
 }
 
 Prepared prepare(int split) {
   Prepared p;
-  const auto grid = jobs::unitCubeGrid(kGrid);
-  const auto extents = jobs::decompose({jobs::evenCuts(kGrid, split), jobs::evenCuts(kGrid, split), jobs::evenCuts(kGrid, split)});
+  const auto grid = scenes::unitCubeGrid(kGrid);
+  const auto extents = scenes::decompose({scenes::evenCuts(kGrid, split), scenes::evenCuts(kGrid, split), scenes::evenCuts(kGrid, split)});
   for (std::size_t b = 0; b < extents.size(); ++b)
-    p.bricks.push_back(jobs::sampleBrick(jobs::StarField{0.5}, grid, extents[b], 1, static_cast<std::uint32_t>(b), transfer()));
+    p.bricks.push_back(scenes::sampleBrick(scenes::StarField{0.5}, grid, extents[b], 1, static_cast<std::uint32_t>(b), transfer()));
   return p;
 }
 
@@ -51,7 +51,7 @@ View benchView() {
 void renderAndFinish(const Prepared& p, const View& view) {
   const auto renderer = render::createRenderer("raycast");
   std::vector<PartialPlane> partials;
-  for (const jobs::SampledBrick& b : p.bricks) partials.push_back(renderer->render({b.brick, view}));
+  for (const scenes::SampledBrick& b : p.bricks) partials.push_back(renderer->render(b.brick, view));
   RgbaImage image = finish::finishView(view, partials);
   benchmark::DoNotOptimize(image.pixels.data());
 }

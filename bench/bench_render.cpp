@@ -18,7 +18,7 @@
 
 #include <omp.h>
 
-#include "kiln/jobs/reference_scene.h"
+#include "kiln/scenes/reference_scene.h"
 #include "kiln/render/renderer.h"
 
 namespace {
@@ -42,9 +42,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   for (double opacity : {1.0, 0.05}) {
-    const jobs::ReferenceScene scene = jobs::loadReferenceScene(scenePath, opacity);
+    const scenes::ReferenceScene scene = scenes::loadReferenceScene(scenePath, opacity);
     const int n = scene.cellsPerSide;
-    const jobs::SampledBrick brick = jobs::sampleBrick(jobs::referenceField(volume), scene.grid,
+    const scenes::SampledBrick brick = scenes::sampleBrick(scenes::referenceField(volume), scene.grid,
                                                        {{0, 0, 0}, {n, n, n}}, 1, 0, scene.transfer);
     if (!raw.empty() && opacity == 1.0) {
       // The volume as gen_volumes.py writes it: float32, x fastest, no ghosts.
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
           out.write(reinterpret_cast<const char*>(brick.cells.data() + 1 + g * (static_cast<std::size_t>(j) + 1 + g * (k + 1))),
                     static_cast<std::streamsize>(n * sizeof(float)));
     }
-    const double nominal = jobs::nominalSamples(scene.view, {{-1, -1, -1}, {1, 1, 1}});
+    const double nominal = scenes::nominalSamples(scene.view, {{-1, -1, -1}, {1, 1, 1}});
     const auto renderer = render::createRenderer("raycast");
     // The same volume as 1-byte cells scaled to a 256-entry table (Srend's cells).
     std::vector<std::uint8_t> bytes(brick.cells.size());
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
         double best = 1e30;
         for (int r = 0; r < repeat; ++r) {
           const auto t0 = std::chrono::steady_clock::now();
-          const PartialPlane p = renderer->render({b, scene.view, threads});
+          const PartialPlane p = renderer->render(b, scene.view, 0, {threads});
           best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
           if (p.pixels.empty()) return 1;
         }

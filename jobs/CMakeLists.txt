@@ -1,50 +1,10 @@
-# kiln::jobs: the demo pipeline and job-level helpers; on top of render and finish.
-kiln_add_library(kiln_jobs kiln::jobs src/decomposition.cpp src/analytic_fields.cpp src/demo.cpp src/features.cpp src/reference_scene.cpp
-  src/mpi_session.cpp src/progress.cpp src/finish_job.cpp src/job_plan.cpp src/accuracy.cpp)
-target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::render kiln::finish
-  PRIVATE kiln::dump kiln::image_io fmt::fmt OpenMP::OpenMP_CXX zstd::libzstd_shared PkgConfig::XXHASH
-  nlohmann_json::nlohmann_json)
-# Optional libraries: only `kiln features` uses them so far; later components
-# (solver-output readers, MPI drivers, movies) get targets of their own.
-foreach(_dep MPI HDF5 NETCDF FFMPEG)
-  if(KILN_WITH_${_dep})
-    target_compile_definitions(kiln_jobs PRIVATE KILN_HAVE_${_dep}=1)
-  endif()
-endforeach()
+# kiln::jobs: how finish work runs on clusters: the MPI session, shares of a
+# span (MPI ranks x Slurm array tasks), Slurm scripts, `kiln jobs plan`,
+# following a running simulation, progress bars.
+kiln_add_library(kiln_jobs kiln::jobs src/mpi_session.cpp src/shares.cpp src/slurm.cpp src/job_plan.cpp src/follow.cpp
+  src/progress.cpp)
+target_link_libraries(kiln_jobs PUBLIC kiln::core kiln::finish PRIVATE kiln::dump kiln::image_io fmt::fmt)
 if(KILN_WITH_MPI)
   target_link_libraries(kiln_jobs PRIVATE MPI::MPI_C)
-  target_compile_definitions(kiln_jobs PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
-endif()
-if(KILN_WITH_HDF5)
-  target_link_libraries(kiln_jobs PRIVATE HDF5::HDF5)
-endif()
-if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
-  target_sources(kiln_jobs PRIVATE src/solver_render.cpp)
-  target_link_libraries(kiln_jobs PUBLIC kiln::solver_io PRIVATE tomlplusplus::tomlplusplus)
-endif()
-if(KILN_WITH_NETCDF)
-  target_link_libraries(kiln_jobs PRIVATE netCDF::netcdf)
-endif()
-if(KILN_WITH_FFMPEG)
-  target_sources(kiln_jobs PRIVATE src/movie_job.cpp)
-  target_link_libraries(kiln_jobs PUBLIC kiln::movie PRIVATE PkgConfig::FFMPEG)
-endif()
-
-# The `kiln` command-line tool: one binary, sub-commands.
-add_executable(kiln cli/main.cpp)
-target_link_libraries(kiln PRIVATE kiln::jobs kiln::finish kiln::dump kiln::image_io kiln::render kiln_warnings fmt::fmt CLI11::CLI11)
-target_compile_definitions(kiln PRIVATE KILN_VERSION="${PROJECT_VERSION}")
-if(KILN_WITH_FFMPEG)
-  target_compile_definitions(kiln PRIVATE KILN_HAVE_FFMPEG=1)
-endif()
-if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
-  target_compile_definitions(kiln PRIVATE KILN_HAVE_SOLVER_IO=1)
-endif()
-if(KILN_WITH_EXPLORER)
-  target_link_libraries(kiln PRIVATE kiln::explore kiln::exploration)
-  target_compile_definitions(kiln PRIVATE KILN_HAVE_EXPLORER=1)
-endif()
-if(KILN_WITH_MPI)
-  target_link_libraries(kiln PRIVATE MPI::MPI_C)
-  target_compile_definitions(kiln PRIVATE KILN_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_compile_definitions(kiln_jobs PRIVATE KILN_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()

@@ -12,8 +12,9 @@
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
+#include "kiln/formats/dump_folder.h"
 #include "kiln/formats/dump_writer.h"
-#include "kiln/render/renderer.h"
+#include "kiln/insitu/session.h"
 #if KILN_HAVE_MPI
 #include "kiln/formats/team_writer.h"
 #endif
@@ -29,39 +30,6 @@ class Unsupported : public kiln::Error {
  public:
   using kiln::Error::Error;
 };
-
-// Where finished steps go: one file per process, or an MPI team's writer.
-class StepSink {
- public:
-  virtual ~StepSink() = default;
-  virtual formats::WriteStatus submit(formats::DumpContents&& step) = 0;
-  virtual formats::WriteStatus flush() = 0;
-  virtual formats::WriteStatus close() = 0;
-};
-
-class FileSink final : public StepSink {
- public:
-  explicit FileSink(formats::DumpWriterOptions o) : writer_(std::move(o)) {}
-  formats::WriteStatus submit(formats::DumpContents&& step) override { return writer_.submit(std::move(step)); }
-  formats::WriteStatus flush() override { return writer_.flush(); }
-  formats::WriteStatus close() override { return writer_.close(); }
-
- private:
-  formats::DumpWriter writer_;
-};
-
-#if KILN_HAVE_MPI
-class TeamSink final : public StepSink {
- public:
-  TeamSink(MPI_Comm comm, int teamSize, formats::DumpWriterOptions o) : writer_(comm, teamSize, std::move(o)) {}
-  formats::WriteStatus submit(formats::DumpContents&& step) override { return writer_.submit(step); }
-  formats::WriteStatus flush() override { return writer_.flush(); }
-  formats::WriteStatus close() override { return writer_.close(); }
-
- private:
-  formats::TeamDumpWriter writer_;
-};
-#endif
 
 std::string fixedString(const char* text, std::size_t capacity) { return std::string(text, strnlen(text, capacity)); }
 
@@ -153,36 +121,18 @@ kiln_status guarded(const char* function, F&& body) {
 
 }  // namespace
 
+// The C handle is the C++ session, nothing more.
 struct kiln_session {
-  std::unique_ptr<StepSink> sink;
-  int threads = 0;
-  bool inDump = false;
-  formats::DumpContents step;
-  std::map<std::string, std::unique_ptr<render::Renderer>, std::less<>> renderers;
-
-  // Every call of a step that names a view id must carry the same view.
-  const View& useView(const kiln_view& v) {
-    View view = toView(v);
-    for (const View& seen : step.views) {
-      if (seen.id != view.id) continue;
-      if (!(seen == view))
-        throw InvalidArgument(fmt::format("view {} '{}' differs from the view {} '{}' of an earlier call in dump {}",
-                                          view.id, view.name, seen.id, seen.name, step.header.dumpNumber));
-      return seen;
-    }
-    step.views.push_back(std::move(view));
-    return step.views.back();
-  }
+  explicit kiln_session(std::unique_ptr<formats::DumpSink> sink, int threads)
+      : session(std::move(sink), insitu::SessionOptions{threads, {}}) {}
+  insitu::Session session;
 
   void render(const kiln_view* v, const kiln_brick* b, render::BrickCells cells) {
-    if (!inDump) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
+    if (!session.inDump()) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
     if (!v || !b) throw InvalidArgument("view and brick must not be NULL");
-    const View& view = useView(*v);
     render::Brick brick = toBrick(*b);
     brick.cells = cells;
-    auto it = renderers.find(view.renderer);
-    if (it == renderers.end()) it = renderers.emplace(view.renderer, render::createRenderer(view.renderer)).first;
-    for (PartialPlane& p : render::renderLayers(*it->second, brick, view, threads)) step.partials.push_back(std::move(p));
+    session.render(toView(*v), brick);
   }
 };
 
@@ -242,10 +192,7 @@ kiln_status kiln_open(kiln_session** session, const char* dump_root, uint32_t wr
     o.root = dump_root;
     o.writerIndex = writer_index;
     o.writerCount = writer_count;
-    auto s = std::make_unique<kiln_session>();
-    s->sink = std::make_unique<FileSink>(std::move(o));
-    s->threads = threads;
-    *session = s.release();
+    *session = new kiln_session(std::make_unique<formats::DumpWriter>(std::move(o)), threads);
   });
 }
 
@@ -258,10 +205,9 @@ kiln_status kiln_open_team(kiln_session** session, const char* dump_root, int64_
     if (threads < 0) throw InvalidArgument(fmt::format("threads {}; expected >= 0", threads));
     formats::DumpWriterOptions o;
     o.root = dump_root;
-    auto s = std::make_unique<kiln_session>();
-    s->sink = std::make_unique<TeamSink>(MPI_Comm_f2c(static_cast<MPI_Fint>(comm)), team_size, std::move(o));
-    s->threads = threads;
-    *session = s.release();
+    *session = new kiln_session(
+        std::make_unique<formats::TeamDumpWriter>(MPI_Comm_f2c(static_cast<MPI_Fint>(comm)), team_size, std::move(o)),
+        threads);
 #else
     (void)comm, (void)team_size, (void)threads;
     throw Unsupported("this kiln was built without MPI (KILN_WITH_MPI=OFF); use kiln_open");
@@ -272,11 +218,9 @@ kiln_status kiln_open_team(kiln_session** session, const char* dump_root, int64_
 kiln_status kiln_begin_dump(kiln_session* s, uint64_t dump_number) {
   return guarded("kiln_begin_dump", [&] {
     if (!s) throw InvalidArgument("session is NULL");
-    if (s->inDump)
-      throw InvalidArgument(fmt::format("dump {} is still open; call kiln_end_dump first", s->step.header.dumpNumber));
-    s->step = {};
-    s->step.header.dumpNumber = dump_number;
-    s->inDump = true;
+    if (s->session.inDump())
+      throw InvalidArgument(fmt::format("dump {} is still open; call kiln_end_dump first", *s->session.dumpNumber()));
+    s->session.beginDump(dump_number);
   });
 }
 
@@ -327,10 +271,9 @@ kiln_status kiln_render_rgba8(kiln_session* s, const kiln_view* view, const kiln
 kiln_status kiln_end_dump(kiln_session* s) {
   return guarded("kiln_end_dump", [&] {
     if (!s) throw InvalidArgument("session is NULL");
-    if (!s->inDump) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
-    s->inDump = false;
-    const formats::WriteStatus status = s->sink->submit(std::move(s->step));
-    s->step = {};
+    const bool open = s->session.inDump();
+    const formats::WriteStatus status = s->session.endDump();  // takes part in team collectives even when not open
+    if (!open) throw InvalidArgument(fmt::format("no dump step is open; call kiln_begin_dump first ({})", status.error));
     if (!status.ok()) failWrite(status);
   });
 }
@@ -338,7 +281,7 @@ kiln_status kiln_end_dump(kiln_session* s) {
 kiln_status kiln_flush(kiln_session* s) {
   return guarded("kiln_flush", [&] {
     if (!s) throw InvalidArgument("session is NULL");
-    const formats::WriteStatus status = s->sink->flush();
+    const formats::WriteStatus status = s->session.flush();
     if (!status.ok()) failWrite(status);
   });
 }
@@ -347,7 +290,7 @@ kiln_status kiln_close(kiln_session* s) {
   return guarded("kiln_close", [&] {
     if (!s) return;
     std::unique_ptr<kiln_session> owned(s);
-    const formats::WriteStatus status = owned->sink->close();
+    const formats::WriteStatus status = owned->session.close();
     if (!status.ok()) failWrite(status);
   });
 }

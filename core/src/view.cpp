@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
+#include "kiln/core/output_names.h"
 
 namespace kiln {
 namespace {
@@ -16,55 +17,7 @@ bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::is
   throw InvalidArgument(fmt::format("view {} '{}': {}", view.id, view.name, what));
 }
 
-// Placeholders of View::outputPattern, in one place for checking and expanding.
-constexpr std::string_view kPlaceholders[] = {"{view}", "{dump}", "{layer}"};
-
-void checkOutputPattern(const View& view) {
-  const std::string& p = view.outputPattern;
-  if (p.empty()) return;
-  if (p.front() == '/' || p.back() == '/' || p.find("//") != std::string::npos)
-    fail(view, fmt::format("output pattern '{}': expected a relative path such as '{{view}}/{{dump}}'", p));
-  for (std::size_t at = 0; (at = p.find('{', at)) != std::string::npos; ++at) {
-    bool known = false;
-    for (std::string_view ph : kPlaceholders) known = known || p.compare(at, ph.size(), ph) == 0;
-    if (!known) fail(view, fmt::format("output pattern '{}': unknown placeholder at {}; expected {{view}}, {{dump}} "
-                                       "or {{layer}}", p, p.substr(at)));
-  }
-  if (p.find('}') != std::string::npos && p.find('{') == std::string::npos)
-    fail(view, fmt::format("output pattern '{}': stray '}}'", p));
-  std::size_t start = 0;
-  while (start <= p.size()) {
-    const std::size_t end = std::min(p.find('/', start), p.size());
-    const std::string_view part(p.data() + start, end - start);
-    if (part == "." || part == "..") fail(view, fmt::format("output pattern '{}': '.' and '..' are not allowed", p));
-    start = end + 1;
-  }
-  if (p.find("{dump}") == std::string::npos)
-    fail(view, fmt::format("output pattern '{}': expected {{dump}}, so steps do not overwrite each other", p));
-  if (layerCount(view) > 1 && p.find("{layer}") == std::string::npos)
-    fail(view, fmt::format("output pattern '{}': the view has {} shell layers; expected {{layer}}", p, layerCount(view)));
-}
-
 }  // namespace
-
-std::string outputStem(const View& view, std::string_view dump, std::optional<std::uint32_t> layer) {
-  std::string p = view.outputPattern;
-  if (p.empty()) p = layer ? "{view}.layer{layer}.{dump}" : "{view}.{dump}";
-  if (layer && p.find("{layer}") == std::string::npos) p += ".layer{layer}";  // layers must not collide
-  const std::string layerText = layer ? fmt::format("{:02}", *layer) : std::string("00");
-  std::string out;
-  for (std::size_t i = 0; i < p.size();) {
-    if (p.compare(i, 6, "{view}") == 0) out += view.name, i += 6;
-    else if (p.compare(i, 6, "{dump}") == 0) out += dump, i += 6;
-    else if (p.compare(i, 7, "{layer}") == 0) out += layerText, i += 7;
-    else out += p[i++];
-  }
-  return out;
-}
-
-std::string outputStem(const View& view, std::uint64_t dump, std::optional<std::uint32_t> layer) {
-  return outputStem(view, fmt::format("{:06}", dump), layer);
-}
 
 void validate(const View& view) {
   constexpr int kMaxSide = 1 << 16;
@@ -113,7 +66,8 @@ void validate(const View& view) {
       fail(view, fmt::format("shell radius {} is {}; expected ascending radii >= 0", i, view.shellRadii[i]));
   if (static_cast<unsigned>(view.precision) > 3)
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
-  checkOutputPattern(view);
+  if (const std::string problem = outputPatternProblem(view.outputPattern, layerCount(view)); !problem.empty())
+    fail(view, problem);
   if (static_cast<unsigned>(view.reconstruction) > 2)
     fail(view, fmt::format("reconstruction {}; expected trilinear, nearest or cubic-bspline",
                            static_cast<unsigned>(view.reconstruction)));

@@ -13,8 +13,14 @@ namespace kiln::jobs {
 MpiSession::MpiSession() {
 #if KILN_HAVE_MPI
   // Launchers set these; without one, stay a single process.
-  if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
+  int initialized = 0;
+  MPI_Initialized(&initialized);
+  if (!initialized && (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK"))) {
     MPI_Init(nullptr, nullptr);
+    initialized = 1;
+    owns_ = true;
+  }
+  if (initialized) {
     active_ = true;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
@@ -24,7 +30,7 @@ MpiSession::MpiSession() {
 
 MpiSession::~MpiSession() {
 #if KILN_HAVE_MPI
-  if (active_) MPI_Finalize();
+  if (owns_) MPI_Finalize();
 #endif
 }
 
@@ -62,6 +68,27 @@ std::vector<std::string> MpiSession::gatherLinesToRoot(const std::vector<std::st
   return out;
 #else
   return lines;
+#endif
+}
+
+std::vector<float> MpiSession::allGather(const std::vector<float>& values) const {
+#if KILN_HAVE_MPI
+  if (!active_ || size_ == 1) return values;
+  int mine = static_cast<int>(values.size());
+  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
+  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  std::exclusive_scan(counts.begin(), counts.end(), offsets.begin(), 0);
+  std::vector<float> all(static_cast<std::size_t>(offsets.back() + counts.back()));
+  MPI_Allgatherv(values.data(), mine, MPI_FLOAT, all.data(), counts.data(), offsets.data(), MPI_FLOAT, MPI_COMM_WORLD);
+  return all;
+#else
+  return values;
+#endif
+}
+
+void MpiSession::barrier() const {
+#if KILN_HAVE_MPI
+  if (active_) MPI_Barrier(MPI_COMM_WORLD);
 #endif
 }
 

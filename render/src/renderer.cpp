@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/render/renderer.h"
 
+#include <algorithm>
 #include <map>
 #include <mutex>
 
@@ -9,8 +10,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "kiln/core/error.h"
 #include "kiln/core/camera_rays.h"
+#include "kiln/core/error.h"
 
 namespace kiln::render {
 
@@ -63,33 +64,45 @@ std::vector<std::string> rendererNames() {
   return names;
 }
 
-PartialPlane Renderer::render(const RenderRequest& request) const {
-  validate(request.view);
-  validate(request.brick);
-  if (request.threads < 0)
-    throw InvalidArgument(fmt::format("render of brick {}: threads {}; expected >= 0", request.brick.id, request.threads));
+std::unique_ptr<PreparedBrick> Renderer::prepare(const Brick& brick, const View& view, int threads) const {
+  validate(view);
+  validate(brick);
+  if (threads < 0) throw InvalidArgument(fmt::format("render of brick {}: threads {}; expected >= 0", brick.id, threads));
+  return prepareBrick(brick, view, threads);
+}
 
-  if (request.layer >= layerCount(request.view))
-    throw InvalidArgument(fmt::format("render of brick {}: layer {}; view {} '{}' has {} layers", request.brick.id,
-                                      request.layer, request.view.id, request.view.name, layerCount(request.view)));
+PartialPlane Renderer::render(const PreparedBrick& prepared, std::uint32_t layer, const RenderOptions& options) const {
+  const Brick& brick = prepared.brick();
+  const View& view = prepared.view();
+  if (options.threads < 0)
+    throw InvalidArgument(fmt::format("render of brick {}: threads {}; expected >= 0", brick.id, options.threads));
+  if (layer >= layerCount(view))
+    throw InvalidArgument(fmt::format("render of brick {}: layer {}; view {} '{}' has {} layers", brick.id, layer,
+                                      view.id, view.name, layerCount(view)));
   PartialPlane partial;
-  partial.viewId = request.view.id;
-  partial.layer = request.layer;
-  partial.brickId = request.brick.id;
-  partial.brickBox = request.brick.worldBox();
-  const Box3 sampled = intersect(partial.brickBox, request.view.clipBox);
-  partial.rect = CameraRays(request.view).screenRect(sampled);
+  partial.viewId = view.id;
+  partial.layer = layer;
+  partial.brickId = brick.id;
+  partial.brickBox = brick.worldBox();
+  partial.rect = CameraRays(view).screenRect(intersect(partial.brickBox, view.clipBox));
   partial.pixels.assign(static_cast<std::size_t>(partial.rect.area()), PremultipliedRgba{});
-  if (!partial.empty()) renderInto(request, partial);
+  if (!partial.empty()) renderInto(prepared, layer, options, partial);
 
-  // A plugin bug must not poison every later composite: clamp what it made.
+  // A plugin's bad pixel must not poison every later composite, and must
+  // not pass unseen: it becomes transparent and is counted.
   const auto count = static_cast<std::ptrdiff_t>(partial.pixels.size());
-  const int threads = request.threads > 0 ? request.threads : omp_get_max_threads();
-#pragma omp parallel for num_threads(threads) schedule(static) if (count > 65536)
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  std::uint64_t bad = 0;
+#pragma omp parallel for num_threads(threads) schedule(static) if (count > 65536) reduction(+ : bad)
   for (std::ptrdiff_t i = 0; i < count; ++i) {
     PremultipliedRgba& p = partial.pixels[static_cast<std::size_t>(i)];
-    if (!isFinite(p)) {
+    // Rounding may leave a channel a few ulps above alpha: clamp that silently.
+    constexpr float kSlack = 1e-5f;
+    const bool valid = isFinite(p) && p.a >= 0 && p.a <= 1 + kSlack && p.r >= -kSlack && p.g >= -kSlack &&
+                       p.b >= -kSlack && p.r <= p.a + kSlack && p.g <= p.a + kSlack && p.b <= p.a + kSlack;
+    if (!valid) {
       p = {};
+      ++bad;
       continue;
     }
     p.a = std::clamp(p.a, 0.0f, 1.0f);
@@ -97,13 +110,20 @@ PartialPlane Renderer::render(const RenderRequest& request) const {
     p.g = std::clamp(p.g, 0.0f, p.a);
     p.b = std::clamp(p.b, 0.0f, p.a);
   }
+  if (options.stats) options.stats->nonFinitePixels += bad;
   return partial;
 }
 
-std::vector<PartialPlane> renderLayers(const Renderer& renderer, const Brick& brick, const View& view, int threads) {
+std::vector<PartialPlane> Renderer::renderLayers(const Brick& brick, const View& view, const RenderOptions& options) const {
+  const std::unique_ptr<PreparedBrick> prepared = prepare(brick, view, options.threads);
   std::vector<PartialPlane> partials;
-  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) partials.push_back(renderer.render({brick, view, threads, layer}));
+  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) partials.push_back(render(*prepared, layer, options));
   return partials;
+}
+
+PartialPlane Renderer::render(const Brick& brick, const View& view, std::uint32_t layer,
+                              const RenderOptions& options) const {
+  return render(*prepare(brick, view, options.threads), layer, options);
 }
 
 }  // namespace kiln::render

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // View validation: each bad field gets a message naming the view and field.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include "kiln/core/error.h"
 #include "kiln/core/view.h"

@@ -3,7 +3,7 @@
 // table equals the direct composite of its shells; file round trips at every
 // precision; appending keeps earlier dumps intact (and an interrupted append
 // changes nothing); a truncated file is named in a clear error.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <fstream>
 #include <random>
@@ -18,7 +18,7 @@
 #if KILN_HAVE_FFMPEG
 #include "kiln/formats/movie.h"
 #endif
-#include "kiln/jobs/demo.h"
+#include "kiln/scenes/star_run.h"
 
 namespace kiln::explore {
 namespace {
@@ -145,8 +145,8 @@ TEST(ExplorationFile, ATruncatedOrForeignFileIsAClearError) {
 
 TEST(ExplorationBuild, ShellsOfDemoDumpsRoundTripAndRangesMatchTheFinishedLayers) {
   TempFolder tmp;
-  const std::vector<View> views = jobs::demoViewGallery(16, 32);
-  for (std::uint64_t d : {0, 1}) jobs::renderDemoStep(tmp.path() / "dumps", d, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  const std::vector<View> views = scenes::starViewGallery(16, 32);
+  for (std::uint64_t d : {0, 1}) scenes::renderStarStep(tmp.path() / "dumps", d, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
   BuildOptions b;
   b.dumpRoot = tmp.path() / "dumps";
   b.view = "star-shells";
@@ -173,7 +173,7 @@ TEST(ExplorationBuild, ShellsOfDemoDumpsRoundTripAndRangesMatchTheFinishedLayers
   for (const PremultipliedRgba& p : direct.pixels) alpha = std::max(alpha, p.a);
   EXPECT_GT(alpha, 0.05f) << "the shells hold something";
   // Appending the next dump.
-  jobs::renderDemoStep(b.dumpRoot, 2, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  scenes::renderStarStep(b.dumpRoot, 2, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
   b.append = true;
   b.dumps = finish::parseDumpSpan("2");
   EXPECT_EQ(buildExploration(b).dumps, 1u);

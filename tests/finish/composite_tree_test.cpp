@@ -3,12 +3,13 @@
 // dyadic pixels and within the stated reassociation bound on arbitrary ones.
 // Also: streaming from dumps equals compositing in memory; region compositing
 // equals a crop of the whole.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <random>
 
 #include "kiln/core/camera_rays.h"
 #include "kiln/core/error.h"
+#include "kiln/core/output_names.h"
 #include "kiln/finish/composite.h"
 #include "kiln/finish/tiles.h"
 #include "kiln/formats/dump.h"

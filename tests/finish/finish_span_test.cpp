@@ -3,17 +3,18 @@
 // in-memory composite; reruns keep complete images; a corrupted, truncated or
 // missing dump fails its step with a message naming the file, and nothing of
 // that step (not even a temporary file) is left in the output folder.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <fstream>
 
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
+#include "kiln/core/output_names.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
-#include "kiln/jobs/demo.h"
+#include "kiln/scenes/star_run.h"
 
 namespace kiln::finish {
 namespace {
@@ -23,12 +24,12 @@ using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 constexpr int kGrid = 16;
-const jobs::AxisCuts kCuts{{{0, 7, 16}, {0, 16}, {0, 5, 16}}};  // 4 uneven bricks
+const scenes::AxisCuts kCuts{{{0, 7, 16}, {0, 16}, {0, 5, 16}}};  // 4 uneven bricks
 
 struct Fixture {
   Fixture() {
-    views = jobs::demoViews(kGrid, 32, 24);
-    for (std::uint64_t d : {3, 4, 5}) jobs::renderDemoStep(dumps, d, kGrid, kCuts, views, 1);
+    views = scenes::starViews(kGrid, 32, 24);
+    for (std::uint64_t d : {3, 4, 5}) scenes::renderStarStep(dumps, d, kGrid, kCuts, views, 1);
   }
   FinishOptions options(std::vector<std::string> extensions = {"png"}) const {
     FinishOptions o;
@@ -66,8 +67,8 @@ TEST(FinishSpan, WritesEveryViewOfEveryStepMatchingTheInMemoryComposite) {
   const RgbaImage expected = finishView(view, step.partials.at(0));
   const RgbaImage png = formats::readImage(f.images / (outputStem(view, 4) + ".png"));
   const RgbaImage exr = formats::readImage(f.images / (outputStem(view, 4) + ".exr"));
-  EXPECT_LE(kiln::testing::maxChannelDifference(png, expected), 0.5f / 255 + 1e-6f);
-  EXPECT_LE(kiln::testing::maxChannelDifference(exr, expected), 1e-3f);
+  EXPECT_LE(kiln::testing::maxDifference(png, expected), 0.5f / 255 + 1e-6f);
+  EXPECT_LE(kiln::testing::maxDifference(exr, expected), 1e-3f);
   // The star is there: the centre is bright and opaque, the corner is background.
   EXPECT_GT(expected.at(16, 12).r, 0.5f);
   EXPECT_EQ(expected.at(0, 0), view.background);

@@ -2,7 +2,7 @@
 // Visibility order checked against brute force: walking rays from the eye
 // through a decomposition must meet the bricks in an order consistent with
 // visibilityOrder(), for eyes outside, on a face, on a corner and inside.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <functional>
 #include <numeric>
@@ -11,16 +11,16 @@
 #include "kiln/core/error.h"
 #include "kiln/finish/composite.h"
 #include "kiln/finish/visibility_order.h"
-#include "kiln/jobs/decomposition.h"
+#include "kiln/scenes/decomposition.h"
 #include "kiln/core/camera_rays.h"
 
 namespace kiln::finish {
 namespace {
 
 std::vector<Box3> unevenGridBoxes() {
-  const jobs::AxisCuts cuts{{{0, 3, 4, 10}, {0, 6, 10}, {0, 1, 5, 7, 10}}};
+  const scenes::AxisCuts cuts{{{0, 3, 4, 10}, {0, 6, 10}, {0, 1, 5, 7, 10}}};
   std::vector<Box3> boxes;
-  for (const jobs::BrickExtent& e : jobs::decompose(cuts)) {
+  for (const scenes::BrickExtent& e : scenes::decompose(cuts)) {
     Box3 b;
     for (int a = 0; a < 3; ++a) {
       b.lo[a] = -1 + 0.2 * static_cast<double>(e.origin[a]);

@@ -4,11 +4,11 @@
 // a converged render (1/32 cell, double precision, the transfer function
 // evaluated exactly) by no more than a plain double-precision trilinear
 // caster at the same step 1/2 does.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <cmath>
 
-#include "kiln/jobs/reference_scene.h"
+#include "kiln/scenes/reference_scene.h"
 #include "kiln/core/camera_rays.h"
 #include "kiln/render/renderer.h"
 
@@ -18,7 +18,7 @@ namespace {
 // A plain caster, written independently of kiln's: double precision,
 // trilinear on cell centres (edges clamped), the transfer function evaluated
 // at every sample, opacity corrected with pow.
-RgbaImage plainCaster(const jobs::ReferenceScene& scene, const std::vector<float>& cells, int n, double stepCells) {
+RgbaImage plainCaster(const scenes::ReferenceScene& scene, const std::vector<float>& cells, int n, double stepCells) {
   const View& view = scene.view;
   const CameraRays rays(view);
   const double h = 2.0 / n, step = stepCells * h;
@@ -67,23 +67,21 @@ double rmse(const RgbaImage& a, const RgbaImage& b) {
 }
 
 TEST(Accuracy, KilnAtHalfACellIsAsCloseToConvergedAsAPlainCaster) {
-  const std::string scenePath = std::string(KILN_SHARED_DIR) + "/bench/scene.json";
-  if (!std::filesystem::exists(scenePath)) GTEST_SKIP() << scenePath << " is not here";
-  jobs::ReferenceScene scene = jobs::loadReferenceScene(scenePath, 1.0);
+  scenes::ReferenceScene scene = scenes::loadReferenceScene(scenes::builtinSceneName(), 1.0);
   constexpr int n = 64;
-  scene.grid = jobs::unitCubeGrid(n);
+  scene.grid = scenes::unitCubeGrid(n);
   scene.view.width = scene.view.height = 96;
   scene.view.step = 0.5 * 2.0 / n;
   scene.view.opacityUnitLength = 2.0 / n;
   for (const char* volume : {"star", "ml"}) {
-    const std::vector<float> cells = jobs::sampleCells(jobs::referenceField(volume), scene.grid, {{0, 0, 0}, {n, n, n}}, 0);
+    const std::vector<float> cells = scenes::sampleCells(scenes::referenceField(volume), scene.grid, {{0, 0, 0}, {n, n, n}}, 0);
     const RgbaImage converged = plainCaster(scene, cells, n, 1.0 / 32);
     const RgbaImage plain = plainCaster(scene, cells, n, 0.5);
     // No ghost cells: kiln then clamps at the edge cells, as the plain caster does.
-    const jobs::SampledBrick brick = jobs::sampleBrick(jobs::referenceField(volume), scene.grid, {{0, 0, 0}, {n, n, n}},
+    const scenes::SampledBrick brick = scenes::sampleBrick(scenes::referenceField(volume), scene.grid, {{0, 0, 0}, {n, n, n}},
                                                        0, 0, scene.transfer);
     RgbaImage kiln(scene.view.width, scene.view.height);
-    const PartialPlane p = createRenderer("raycast")->render({brick.brick, scene.view});
+    const PartialPlane p = createRenderer("raycast")->render(brick.brick, scene.view);
     for (int y = p.rect.y0; y < p.rect.y1; ++y)
       for (int x = p.rect.x0; x < p.rect.x1; ++x) kiln.at(x, y) = p.at(x, y);
     const double kilnError = rmse(kiln, converged), plainError = rmse(plain, converged);

@@ -3,11 +3,12 @@
 // property (brighter where lit, faded with depth, the ray's maximum, the cut
 // in the highlight colour), keeps partition invariance, and travels in the
 // view record.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include "kiln/finish/composite.h"
 #include "kiln/formats/dump.h"
-#include "kiln/jobs/analytic_fields.h"
+#include "kiln/scenes/analytic_fields.h"
+#include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::render {
@@ -18,20 +19,20 @@ using kiln::testing::maxDifference;
 // A soft ball: 1 at the centre, 0 at r = 0.8 and beyond.
 float ball(Vec3 p) { return static_cast<float>(std::max(0.0, 1.0 - length(p) / 0.8)); }
 
-RgbaImage renderSplit(const View& view, const jobs::AxisCuts& cuts, const jobs::ScalarField& field = ball) {
+RgbaImage renderSplit(const View& view, const scenes::AxisCuts& cuts, const scenes::ScalarField& field = ball) {
   const TransferFunction transfer({{0, 1, 0.6f, 0.2f}, {1, 1, 0.9f, 0.6f}}, {{0, 0}, {0.05f, 0}, {1, 0.5f}});
   const auto renderer = createRenderer("raycast");
   std::vector<PartialPlane> partials;
-  const auto extents = jobs::decompose(cuts);
+  const auto extents = scenes::decompose(cuts);
   for (std::size_t b = 0; b < extents.size(); ++b) {
-    const jobs::SampledBrick s =
-        jobs::sampleBrick(field, jobs::unitCubeGrid(24), extents[b], 2, static_cast<std::uint32_t>(b), transfer);
-    partials.push_back(renderer->render({s.brick, view, 1}));
+    const scenes::SampledBrick s =
+        scenes::sampleBrick(field, scenes::unitCubeGrid(24), extents[b], 2, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render(s.brick, view, 0, {1}));
   }
   return finish::compositeView(view, finish::MemoryFeed(partials));
 }
 
-const jobs::AxisCuts kOne{{{0, 24}, {0, 24}, {0, 24}}}, kSplit{{{0, 10, 24}, {0, 13, 24}, {0, 7, 24}}};
+const scenes::AxisCuts kOne{{{0, 24}, {0, 24}, {0, 24}}}, kSplit{{{0, 10, 24}, {0, 13, 24}, {0, 7, 24}}};
 
 View front() {
   View v;
@@ -79,31 +80,26 @@ TEST(Effects, DepthCueFadesColourNotOpacity) {
 }
 
 TEST(Effects, DepthCueAndMaximumIntensityInThePacketsEqualTheScalarLoop) {
-  const TransferFunction transfer = jobs::StarField::transferFunction();
-  const jobs::SampledBrick s =
-      jobs::sampleBrick(jobs::StarField{0.3}, jobs::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 1, 0, transfer);
+  const TransferFunction transfer = scenes::StarField::transferFunction();
+  const scenes::SampledBrick s =
+      scenes::sampleBrick(scenes::StarField{0.3}, scenes::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 1, 0, transfer);
   View v = front();
   v.camera.projection = Projection::Perspective;
   v.camera.eye = {1.2, -2.6, 1.4};
   v.width = v.height = 40;
   v.effects.depthCue = 0.8f, v.effects.cueNear = 2.0, v.effects.cueFar = 4.5;
-  const auto renderer = createRenderer("raycast");
-  RenderRequest packets{s.brick, v, 1};
-  RenderRequest scalar = packets;
-  scalar.packets = false;
-  const PartialPlane a = renderer->render(packets), b = renderer->render(scalar);
+  const auto renderer = createRaycastRenderer(), scalarLoop = createRaycastRenderer({.packets = false});
+  const PartialPlane a = renderer->render(s.brick, v, 0, {1}), b = scalarLoop->render(s.brick, v, 0, {1});
   float worst = 0;
   for (std::size_t i = 0; i < a.pixels.size(); ++i)
     worst = std::max({worst, std::abs(a.pixels[i].r - b.pixels[i].r), std::abs(a.pixels[i].a - b.pixels[i].a)});
   EXPECT_LE(worst, 2e-4f);
   View plain = v;
   plain.effects.depthCue = 0;
-  EXPECT_LT(a.at(20, 20).r, 0.9f * renderer->render({s.brick, plain, 1}).at(20, 20).r) << "the cue fades";
+  EXPECT_LT(a.at(20, 20).r, 0.9f * renderer->render(s.brick, plain, 0, {1}).at(20, 20).r) << "the cue fades";
   View mip = plain;
   mip.effects.maximumIntensity = true;
-  RenderRequest mipPackets{s.brick, mip, 1}, mipScalar = mipPackets;
-  mipScalar.packets = false;
-  const PartialPlane m = renderer->render(mipPackets), n = renderer->render(mipScalar);
+  const PartialPlane m = renderer->render(s.brick, mip, 0, {1}), n = scalarLoop->render(s.brick, mip, 0, {1});
   float mipWorst = 0;
   for (std::size_t i = 0; i < m.pixels.size(); ++i) mipWorst = std::max(mipWorst, std::abs(m.pixels[i].r - n.pixels[i].r));
   EXPECT_LE(mipWorst, 1e-5f);

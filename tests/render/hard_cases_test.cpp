@@ -2,7 +2,7 @@
 // Hard cases that must stay numerically stable (label "hard"; `ctest -L hard`
 // runs them alone). Each asserts a property against an analytic or
 // high-precision answer, partition invariance, or finiteness.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <cmath>
 #include <cstring>
@@ -11,7 +11,7 @@
 #include "kiln/core/camera_rays.h"
 #include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
-#include "kiln/jobs/analytic_fields.h"
+#include "kiln/scenes/analytic_fields.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::render {
@@ -59,7 +59,7 @@ TEST(HardCases, OpacityNearOneWithTinyStepsMatchesTheAnalyticTransmittance) {
   const Slab slab(64, 0.999999f);
   const View v = topDown(1.0 / 65536, 1.0);  // 65536 samples through the unit slab
   RenderStats stats;
-  const PartialPlane p = createRenderer("raycast")->render({slab.brick, v, 1, 0, &stats});
+  const PartialPlane p = createRenderer("raycast")->render(slab.brick, v, 0, {1, &stats});
   const double expected = latticeOpacity(v, slab.transfer.evaluate(0.5f).a, 65536);
   EXPECT_NEAR(p.at(1, 1).a, expected, 2e-6);
   EXPECT_NEAR(p.at(1, 1).r, expected, 2e-6);  // white, premultiplied
@@ -71,13 +71,13 @@ TEST(HardCases, OpacityNearZeroWithHugeStepsKeepsItsPrecision) {
   // alpha 0.3 in one step saturate at exactly 1, never above.
   const Slab slab(4, 1e-7f);
   const View v = topDown(0.75, 0.00075);  // rays from z = 3 cross z in [0, 1): samples t = 2.25 and 3.0
-  const PartialPlane p = createRenderer("raycast")->render({slab.brick, v, 1});
+  const PartialPlane p = createRenderer("raycast")->render(slab.brick, v, 0, {1});
   const double a = slab.transfer.evaluate(0.5f).a;
   EXPECT_NEAR(p.at(1, 1).a, latticeOpacity(v, a, 2), 2e-10);
   EXPECT_GT(p.at(1, 1).a, 0.0f);
   const Slab dense(4, 0.3f);
   const View huge = topDown(0.75, 0.75 / 1e4);  // 10^4 units in one step: opaque, not above 1
-  const PartialPlane q = createRenderer("raycast")->render({dense.brick, huge, 1});
+  const PartialPlane q = createRenderer("raycast")->render(dense.brick, huge, 0, {1});
   EXPECT_FLOAT_EQ(q.at(1, 1).a, 1.0f);
   EXPECT_LE(q.at(1, 1).r, q.at(1, 1).a);
 }
@@ -106,15 +106,15 @@ TEST(HardCases, ThousandsOfStackedPartialsCompositeToTheAnalyticOpacity) {
 }
 
 // The star sampled into the bricks of `cuts`, rendered and finished.
-RgbaImage renderSplit(const View& view, const jobs::AxisCuts& cuts, int cells, const jobs::ScalarField& field) {
-  const TransferFunction transfer = jobs::StarField::transferFunction();
+RgbaImage renderSplit(const View& view, const scenes::AxisCuts& cuts, int cells, const scenes::ScalarField& field) {
+  const TransferFunction transfer = scenes::StarField::transferFunction();
   const auto renderer = createRenderer("raycast");
   std::vector<PartialPlane> partials;
-  const auto extents = jobs::decompose(cuts);
+  const auto extents = scenes::decompose(cuts);
   for (std::size_t b = 0; b < extents.size(); ++b) {
-    const jobs::SampledBrick s =
-        jobs::sampleBrick(field, jobs::unitCubeGrid(cells), extents[b], 1, static_cast<std::uint32_t>(b), transfer);
-    partials.push_back(renderer->render({s.brick, view, 1}));
+    const scenes::SampledBrick s =
+        scenes::sampleBrick(field, scenes::unitCubeGrid(cells), extents[b], 1, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render(s.brick, view, 0, {1}));
   }
   return finish::compositeView(view, finish::MemoryFeed(partials));
 }
@@ -134,8 +134,8 @@ View starView(Projection p, Vec3 eye, int w, int h) {
 }
 
 TEST(HardCases, RaysAlongBrickFacesGridLinesAndEyesOnCornersMatchOneBrick) {
-  const jobs::StarField star{0.3};
-  const jobs::AxisCuts one{{{0, 16}, {0, 16}, {0, 16}}}, split{{{0, 8, 16}, {0, 8, 16}, {0, 8, 16}}};
+  const scenes::StarField star{0.3};
+  const scenes::AxisCuts one{{{0, 16}, {0, 16}, {0, 16}}}, split{{{0, 8, 16}, {0, 8, 16}, {0, 8, 16}}};
   // Orthographic along z with an odd width: the middle column of rays runs
   // exactly in the brick face x = 0, the middle row in y = 0, and every ray
   // along a grid line of cell edges x, y = k / 8.
@@ -153,17 +153,17 @@ TEST(HardCases, RaysAlongBrickFacesGridLinesAndEyesOnCornersMatchOneBrick) {
 }
 
 TEST(HardCases, OneCellBricksMatchOneBrick) {
-  const jobs::StarField star{0.5};
+  const scenes::StarField star{0.5};
   std::vector<std::int64_t> every;
   for (int i = 0; i <= 6; ++i) every.push_back(i);
   const View v = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 20, 20);
-  const jobs::AxisCuts one{{{0, 6}, {0, 6}, {0, 6}}}, cells{{every, every, every}};  // 216 bricks of 1 cell
+  const scenes::AxisCuts one{{{0, 6}, {0, 6}, {0, 6}}}, cells{{every, every, every}};  // 216 bricks of 1 cell
   EXPECT_LE(maxDifference(renderSplit(v, one, 6, star), renderSplit(v, cells, 6, star)), 1.0f / 255);
 }
 
 TEST(HardCases, LonLatViewsAreContinuousAcrossTheDateLineAndSingleAtThePoles) {
-  const jobs::StarField star{0.2};
-  const jobs::AxisCuts split{{{0, 7, 16}, {0, 9, 16}, {0, 16}}};
+  const scenes::StarField star{0.2};
+  const scenes::AxisCuts split{{{0, 7, 16}, {0, 9, 16}, {0, 16}}};
   const RgbaImage sphere = renderSplit(starView(Projection::Sphere, {0.05, 0.02, -0.03}, 128, 64), split, 16, star);
   // The date line: columns 0 and W-1 look half a pixel either side of +-180.
   float seam = 0, neighbours = 0;
@@ -185,7 +185,7 @@ TEST(HardCases, LonLatViewsAreContinuousAcrossTheDateLineAndSingleAtThePoles) {
 
 TEST(HardCases, NanInfAndDenormalCellsNeverReachTheImage) {
   const auto hostile = [](Vec3 p) {
-    const float v = jobs::StarField{0.1}(p);
+    const float v = scenes::StarField{0.1}(p);
     const int pick = static_cast<int>(std::floor((p.x + 1) * 8)) * 7 + static_cast<int>(std::floor((p.y + 1) * 8)) * 3;
     switch (pick % 5) {
       case 0: return std::numeric_limits<float>::quiet_NaN();
@@ -217,14 +217,14 @@ TEST(HardCases, ZeroAlphaColorTablesGiveNothingAndSkipEverything) {
   b.grid.cellSize = {0.25, 0.25, 0.25};
   b.cells = ScaledByteCells{values.data(), &table};
   RenderStats stats;
-  const PartialPlane p = createRenderer("raycast")->render({b, starView(Projection::Perspective, {1.2, -2.6, 1.4}, 32, 32), 1, 0, &stats});
+  const PartialPlane p = createRenderer("raycast")->render(b, starView(Projection::Perspective, {1.2, -2.6, 1.4}, 32, 32), 0, {1, &stats});
   for (const PremultipliedRgba& px : p.pixels) ASSERT_EQ(px, PremultipliedRgba{});
   EXPECT_EQ(stats.samplesTaken, 0u) << "every block is empty: no sample is taken";
 }
 
 TEST(HardCases, OneByOneAndSixteenThousandWideImages) {
-  const jobs::StarField star{0.4};
-  const jobs::AxisCuts one{{{0, 16}, {0, 16}, {0, 16}}};
+  const scenes::StarField star{0.4};
+  const scenes::AxisCuts one{{{0, 16}, {0, 16}, {0, 16}}};
   // A 1x1 image is the centre ray: the centre pixel of a 9x9 image.
   View tiny = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 1, 1), nine = tiny;
   nine.width = nine.height = 9;
@@ -234,9 +234,9 @@ TEST(HardCases, OneByOneAndSixteenThousandWideImages) {
   View huge = starView(Projection::Perspective, {0, -40, 0}, 16384, 8192);
   huge.camera.lookAt = {0, 0, 0};
   huge.camera.verticalFovDegrees = 10;
-  const TransferFunction transfer = jobs::StarField::transferFunction();
-  const jobs::SampledBrick s = jobs::sampleBrick(star, jobs::unitCubeGrid(16), {{0, 0, 0}, {16, 16, 16}}, 1, 0, transfer);
-  const PartialPlane p = createRenderer("raycast")->render({s.brick, huge});
+  const TransferFunction transfer = scenes::StarField::transferFunction();
+  const scenes::SampledBrick s = scenes::sampleBrick(star, scenes::unitCubeGrid(16), {{0, 0, 0}, {16, 16, 16}}, 1, 0, transfer);
+  const PartialPlane p = createRenderer("raycast")->render(s.brick, huge);
   const PixelRect expected = CameraRays(huge).screenRect(s.brick.worldBox());
   EXPECT_EQ(p.rect, expected);
   // The unit cube at distance 40 with a 10-degree field: about 1/3.5 of the
@@ -260,20 +260,20 @@ TEST(HardCases, ErrorFallsMonotonicallyAsTheStepShrinks) {
   // Against the same render at 1/32 cell, for each filter: halving the step
   // always lowers the error (nearest at first order, trilinear and cubic at
   // about second on the star, which fades to zero at the volume's faces).
-  const jobs::StarField star{0.6};
-  const TransferFunction transfer = jobs::StarField::transferFunction();
-  const jobs::SampledBrick s = jobs::sampleBrick(star, jobs::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 2, 0, transfer);
+  const scenes::StarField star{0.6};
+  const TransferFunction transfer = scenes::StarField::transferFunction();
+  const scenes::SampledBrick s = scenes::sampleBrick(star, scenes::unitCubeGrid(24), {{0, 0, 0}, {24, 24, 24}}, 2, 0, transfer);
   for (Reconstruction r : {Reconstruction::Nearest, Reconstruction::Trilinear, Reconstruction::CubicBSpline}) {
     View v = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 24, 24);
     v.reconstruction = r;
     v.opacityUnitLength = 2.0 / 24;
     v.earlyTermination = 1;
     v.step = v.opacityUnitLength / 32;
-    const PartialPlane reference = createRenderer("raycast")->render({s.brick, v});
+    const PartialPlane reference = createRenderer("raycast")->render(s.brick, v);
     double previous = 1e30;
     for (double cells : {1.0, 0.5, 0.25, 0.125}) {
       v.step = v.opacityUnitLength * cells;
-      const PartialPlane p = createRenderer("raycast")->render({s.brick, v});
+      const PartialPlane p = createRenderer("raycast")->render(s.brick, v);
       double sum = 0;
       for (std::size_t i = 0; i < p.pixels.size(); ++i) sum += std::pow(p.pixels[i].a - reference.pixels[i].a, 2);
       const double rmse = std::sqrt(sum / static_cast<double>(p.pixels.size()));
@@ -311,7 +311,7 @@ TEST(HardCases, BricksOfMoreThanTwoBillionCellsIndexCorrectly) {
   v.width = v.height = 16;  // 4 world units per pixel: the block covers the middle 4x4 pixels
   v.step = 0.5;
   v.opacityUnitLength = 1;
-  const PartialPlane p = createRenderer("raycast")->render({b, v});
+  const PartialPlane p = createRenderer("raycast")->render(b, v);
   EXPECT_GT(p.at(8, 8).a, 0.99f);
   EXPECT_GT(p.at(7, 7).a, 0.99f);
   EXPECT_EQ(p.at(2, 2).a, 0.0f);

@@ -2,7 +2,7 @@
 // The raycast renderer against closed-form answers: a constant slab seen
 // head-on has opacity 1 - (1 - a)^(L / unit) whatever the step, tiny and
 // huge steps included; NaN cells are transparent; threads do not change pixels.
-#include "test_util.h"
+#include "kiln_test.h"
 
 #include <cmath>
 #include <limits>
@@ -48,7 +48,7 @@ PartialPlane renderConstant(float alpha, double step, int threads = 0) {
   const TransferFunction transfer({{0, 1.0f, 0.5f, 0.25f}}, {{0, alpha}});
   std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
   const View view = headOnView(step);
-  return createRenderer("raycast")->render({slab.brick, view, threads});
+  return createRenderer("raycast")->render(slab.brick, view, 0, {threads});
 }
 
 TEST(Raycast, ConstantSlabMatchesClosedForm) {
@@ -92,7 +92,7 @@ TEST(Raycast, ScaledByteCellsUseTheColorTable) {
   brick.size = {4, 4, 4};
   brick.ghostWidth = 1;
   brick.grid = {{0, 0, 0}, {0.25, 0.25, 0.25}};
-  const PartialPlane p = createRenderer("raycast")->render({brick, headOnView(0.125)});
+  const PartialPlane p = createRenderer("raycast")->render(brick, headOnView(0.125));
   EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);
   EXPECT_NEAR(p.pixels[0].g, 0.9375f, 1e-6);
   EXPECT_EQ(p.pixels[0].r, 0.0f);
@@ -112,7 +112,7 @@ TEST(Raycast, RgbaCellsCarryTheirOwnOpacity) {
   std::vector<std::uint8_t> cells;
   for (int i = 0; i < 6 * 6 * 6; ++i) cells.insert(cells.end(), {255, 51, 0, 128});
   const Brick brick = byteBrick(Rgba8Cells{cells.data()});
-  const PartialPlane p = createRenderer("raycast")->render({brick, headOnView(0.125)});
+  const PartialPlane p = createRenderer("raycast")->render(brick, headOnView(0.125));
   const float expected = 1.0f - std::pow(1.0f - 128.0f / 255.0f, 4.0f);
   EXPECT_NEAR(p.pixels[0].a, expected, 1e-5);
   EXPECT_NEAR(p.pixels[0].r, expected, 1e-5);
@@ -124,13 +124,13 @@ TEST(Raycast, RgbCellsUseOneOpacity) {
   std::vector<std::uint8_t> cells;
   for (int i = 0; i < 6 * 6 * 6; ++i) cells.insert(cells.end(), {0, 255, 255});
   const Brick brick = byteBrick(Rgb8Cells{cells.data(), 0.5f});
-  const PartialPlane p = createRenderer("raycast")->render({brick, headOnView(0.125)});
+  const PartialPlane p = createRenderer("raycast")->render(brick, headOnView(0.125));
   EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);
   EXPECT_NEAR(p.pixels[0].b, 0.9375f, 1e-6);
   EXPECT_EQ(p.pixels[0].r, 0.0f);
   // Opacity 1 makes an opaque solid whatever the step.
   const Brick solid = byteBrick(Rgb8Cells{cells.data(), 1.0f});
-  EXPECT_EQ(createRenderer("raycast")->render({solid, headOnView(1.0 / 1024)}).pixels[0].a, 1.0f);
+  EXPECT_EQ(createRenderer("raycast")->render(solid, headOnView(1.0 / 1024)).pixels[0].a, 1.0f);
 }
 
 TEST(Raycast, ImageryAsAOneCellSlab) {
@@ -153,7 +153,7 @@ TEST(Raycast, ImageryAsAOneCellSlab) {
   v.height = 2;  // a pixel per cell: rays through the cell centres
   v.step = 0.25;
   v.opacityUnitLength = 1;
-  const PartialPlane p = createRenderer("raycast")->render({slab, v});
+  const PartialPlane p = createRenderer("raycast")->render(slab, v);
   for (int j = 0; j < 2; ++j)
     for (int i = 0; i < 4; ++i) {
       const std::uint8_t* c = map + 3 * (i + 4 * j);
@@ -168,7 +168,7 @@ TEST(Raycast, NanCellsAreTransparent) {
   ConstantBrick slab(std::numeric_limits<float>::quiet_NaN());
   const TransferFunction transfer = TransferFunction::ramp(1.0f);
   std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
-  const PartialPlane p = createRenderer("raycast")->render({slab.brick, headOnView(0.125)});
+  const PartialPlane p = createRenderer("raycast")->render(slab.brick, headOnView(0.125));
   for (const PremultipliedRgba& px : p.pixels) EXPECT_EQ(px, PremultipliedRgba{});
 }
 
@@ -181,7 +181,7 @@ TEST(Raycast, MissingCellsAreTransparentOverExactlyTheirExtent) {
       if (k < 3) slab.cells[static_cast<std::size_t>(k * 36 + i)] = std::numeric_limits<float>::quiet_NaN();
   const TransferFunction transfer({{0, 1.0f, 1.0f, 1.0f}}, {{0, 0.5f}});
   std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
-  const PartialPlane p = createRenderer("raycast")->render({slab.brick, headOnView(0.125)});
+  const PartialPlane p = createRenderer("raycast")->render(slab.brick, headOnView(0.125));
   for (const PremultipliedRgba& px : p.pixels) EXPECT_NEAR(px.a, 0.75f, 1e-6);  // 1 - 0.5^(0.5 / 0.25)
 }
 
@@ -212,9 +212,9 @@ TEST(Raycast, EmptySpaceSkippingIsExact) {
   const TransferFunction skipping({{0, 1, 1, 1}}, {{0, 0.0f}, {0.5f, 0.0f}, {1, 0.3f}});
   const TransferFunction dense({{0, 1, 1, 1}}, {{0, 1e-30f}, {0.5f, 1e-30f}, {1, 0.3f}});
   brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &skipping};
-  const PartialPlane skipped = createRenderer("raycast")->render({brick, view});
+  const PartialPlane skipped = createRenderer("raycast")->render(brick, view);
   brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &dense};
-  const PartialPlane full = createRenderer("raycast")->render({brick, view});
+  const PartialPlane full = createRenderer("raycast")->render(brick, view);
   ASSERT_EQ(skipped.pixels.size(), full.pixels.size());
   float worst = 0, brightest = 0;
   for (std::size_t i = 0; i < full.pixels.size(); ++i) {
@@ -232,17 +232,17 @@ TEST(Raycast, HalfSpacesAndSpheresClipExactly) {
   ConstantBrick slab(0.5f);
   const TransferFunction transfer({{0, 1.0f, 1.0f, 1.0f}}, {{0, 0.5f}});
   std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
-  PartialPlane p = createRenderer("raycast")->render({slab.brick, view});
+  PartialPlane p = createRenderer("raycast")->render(slab.brick, view);
   EXPECT_NEAR(p.pixels[5].a, 0.75f, 1e-6);
   // A huge sphere whose surface is (nearly) the plane z = 0.25 near the rays:
   // the 5 samples at z = 0.375 .. 0.875 (z = 0.25 lies just outside).
   view.halfSpaces.clear();
   view.sphereClip = {{0.5, 0.5, 1e6 + 0.25}, 0, 1e6};
-  p = createRenderer("raycast")->render({slab.brick, view});
+  p = createRenderer("raycast")->render(slab.brick, view);
   EXPECT_NEAR(p.pixels[5].a, 1.0f - std::pow(0.5f, 2.5f), 1e-5);
   // Its inside removed instead (a near sphere): the other 3 samples.
   view.sphereClip = {{0.5, 0.5, 1e6 + 0.25}, 1e6, Box3::kInf};
-  p = createRenderer("raycast")->render({slab.brick, view});
+  p = createRenderer("raycast")->render(slab.brick, view);
   EXPECT_NEAR(p.pixels[5].a, 1.0f - std::pow(0.5f, 1.5f), 1e-5);
 }
 
@@ -253,69 +253,20 @@ TEST(Raycast, LayersSplitTheSamples) {
   ConstantBrick slab(0.5f);
   const TransferFunction transfer({{0, 1.0f, 1.0f, 1.0f}}, {{0, 0.5f}});
   std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
-  const auto partials = renderLayers(*createRenderer("raycast"), slab.brick, view);
+  const auto partials = createRenderer("raycast")->renderLayers(slab.brick, view);
   ASSERT_EQ(partials.size(), 2u);
   EXPECT_EQ(partials[1].layer, 1u);
   EXPECT_NEAR(partials[0].pixels[5].a, 0.75f, 1e-5);
   EXPECT_NEAR(partials[1].pixels[5].a, 0.75f, 1e-5);
-  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render({slab.brick, view, 0, 2}), InvalidArgument,
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render(slab.brick, view, 2), InvalidArgument,
                          HasSubstr("layer 2"), HasSubstr("has 2 layers"));
-}
-
-TEST(Raycast, RayPacketsMatchTheScalarLoop) {
-  // A 40^3 field with structure, empty space, NaN cells and a shell clip (two
-  // runs per ray), as float and as 1-byte cells: the SIMD packets (where the
-  // CPU has them) and the scalar loop give the same pixels.
-  constexpr int n = 40, a = n + 2;
-  std::vector<float> cells(static_cast<std::size_t>(a) * a * a);
-  for (int k = 0; k < a; ++k)
-    for (int j = 0; j < a; ++j)
-      for (int i = 0; i < a; ++i) {
-        const double r = std::hypot(i - 20.5, j - 19.0, k - 21.0) / 20;
-        float v = r < 1 ? static_cast<float>(0.5 + 0.5 * std::sin(9 * r) * std::cos(0.3 * i)) : 0.0f;
-        if (i == 30 && j == 12) v = std::numeric_limits<float>::quiet_NaN();
-        cells[static_cast<std::size_t>(i + a * (j + a * k))] = v;
-      }
-  const TransferFunction transfer({{0, 0.2f, 0.4f, 1}, {1, 1, 0.8f, 0.1f}}, {{0, 0.0f}, {0.3f, 0.0f}, {1, 0.4f}});
-  std::vector<std::uint8_t> bytes(cells.size());
-  for (std::size_t i = 0; i < cells.size(); ++i) bytes[i] = std::isnan(cells[i]) ? 0 : static_cast<std::uint8_t>(cells[i] * 255);
-  const ColorTable table = bakeColorTable(transfer);
-  Brick brick;
-  brick.size = {n, n, n};
-  brick.ghostWidth = 1;
-  brick.grid = {{-1, -1, -1}, {2.0 / n, 2.0 / n, 2.0 / n}};
-  for (int variant = 0; variant < 4; ++variant) {
-    if (variant < 2) brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
-    else brick.cells = ScaledByteCells{bytes.data(), &table};
-    View view;
-    view.camera.eye = variant % 2 ? Vec3{0.1, -0.2, 0.05} : Vec3{2.1, -2.7, 1.9};
-    view.camera.lookAt = {0.3, 0.4, 0.1};
-    view.camera.verticalFovDegrees = variant % 2 ? 100 : 35;
-    view.width = 37;  // not a multiple of the packet width
-    view.height = 29;
-    view.step = 0.45 * 2.0 / n;
-    view.opacityUnitLength = 2.0 / n;
-    if (variant % 2) view.sphereClip = {{0, 0, 0}, 0.3, 0.8};
-    const auto renderer = createRenderer("raycast");
-    const PartialPlane fast = renderer->render({brick, view, 0, 0, nullptr, true});
-    const PartialPlane plain = renderer->render({brick, view, 0, 0, nullptr, false});
-    ASSERT_EQ(fast.pixels.size(), plain.pixels.size());
-    float worst = 0, brightest = 0;
-    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
-      const PremultipliedRgba &p = fast.pixels[i], &q = plain.pixels[i];
-      worst = std::max({worst, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
-      brightest = std::max(brightest, q.a);
-    }
-    EXPECT_GT(brightest, 0.3f);
-    EXPECT_LT(worst, 2e-4f) << "variant " << variant;  // FMA rounding can move a sample to the next table entry
-  }
 }
 
 TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
   ConstantBrick slab(std::numeric_limits<float>::infinity());
   const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0, 0}}, {{0, 0.0f}, {1, 0.5f}});
   std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
-  const PartialPlane p = createRenderer("raycast")->render({slab.brick, headOnView(0.125)});
+  const PartialPlane p = createRenderer("raycast")->render(slab.brick, headOnView(0.125));
   EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);  // the f = 1 entry
   EXPECT_NEAR(p.pixels[0].r, 0.9375f, 1e-6);
 }
@@ -331,7 +282,7 @@ TEST(Raycast, BrickOffScreenGivesEmptyPartial) {
   View view = headOnView(0.125);
   view.camera.eye = {5.5, 0.5, -1};
   view.camera.lookAt = {5.5, 0.5, 0};
-  const PartialPlane p = createRenderer("raycast")->render({slab.brick, view});
+  const PartialPlane p = createRenderer("raycast")->render(slab.brick, view);
   EXPECT_TRUE(p.empty());
   EXPECT_TRUE(p.pixels.empty());
   EXPECT_EQ(p.brickBox, slab.brick.worldBox());
@@ -347,10 +298,10 @@ TEST(RendererRequest, RejectsBadBricksNamingThem) {
   ConstantBrick slab(0.5f);
   slab.brick.id = 12;
   const View view = headOnView(0.125);
-  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render({slab.brick, view}), InvalidArgument,
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render(slab.brick, view), InvalidArgument,
                          HasSubstr("brick 12"), HasSubstr("transfer function"));
   slab.brick.amrFactor = 0;
-  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render({slab.brick, view}), InvalidArgument,
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render(slab.brick, view), InvalidArgument,
                          HasSubstr("AMR factor 0"));
 }
 

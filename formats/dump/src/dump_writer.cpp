@@ -1,17 +1,23 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/formats/dump_writer.h"
 
+#include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <mutex>
+#include <thread>
 
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
+#include "kiln/formats/dump_folder.h"
 
 namespace kiln::formats {
-namespace fs = std::filesystem;
 namespace {
 
 double secondsSince(std::chrono::steady_clock::time_point start) {
@@ -20,131 +26,168 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
-DumpWriter::DumpWriter(DumpWriterOptions options) : options_(std::move(options)) {
-  if (!options_.log)
-    options_.log = [index = options_.writerIndex](const std::string& line) {
-      std::fprintf(stderr, "kiln[writer %u]: %s\n", index, line.c_str());
-    };
-  if (options_.queueDepth == 0) options_.queueDepth = 1;
-  if (options_.background) thread_ = std::thread([this] { loop(); });
+struct DumpWriter::Impl {
+  struct Job {
+    std::uint64_t dumpNumber = 0;
+    std::function<std::vector<std::byte>()> encode;
+  };
+
+  explicit Impl(DumpWriterOptions o) : options(std::move(o)) {
+    if (!options.log)
+      options.log = [index = options.writerIndex](const std::string& line) {
+        std::fprintf(stderr, "kiln[writer %u]: %s\n", index, line.c_str());
+      };
+    if (options.queueDepth == 0) options.queueDepth = 1;
+    if (options.background) thread = std::thread([this] { loop(); });
+  }
+
+  WriteStatus enqueue(Job job) {
+    {
+      std::unique_lock lock(mutex);
+      if (closed)
+        return {fmt::format("dump {} writer {}: the writer is closed; nothing was written", job.dumpNumber,
+                            options.writerIndex)};
+      if (options.background) {
+        const auto start = std::chrono::steady_clock::now();
+        changed.wait(lock, [&] { return queue.size() < options.queueDepth; });
+        stats.submitWaitSeconds += secondsSince(start);
+        queue.push_back(std::move(job));
+        changed.notify_all();
+        return takeErrorLocked();
+      }
+    }
+    run(job);
+    std::lock_guard lock(mutex);
+    return takeErrorLocked();
+  }
+
+  void run(Job& job) {
+    const std::filesystem::path path = dumpFilePath(options.root, job.dumpNumber, options.writerIndex);
+    std::string failure;
+    std::uint64_t bytes = 0;
+    double encodeSeconds = 0, writeSeconds = 0;
+    try {
+      auto start = std::chrono::steady_clock::now();
+      const std::vector<std::byte> file = job.encode();
+      encodeSeconds = secondsSince(start);
+      start = std::chrono::steady_clock::now();
+      writeFileAtomically(path, file);
+      writeSeconds = secondsSince(start);
+      bytes = file.size();
+    } catch (const std::bad_alloc&) {
+      failure = fmt::format("dump {} writer {}: not written: out of memory", job.dumpNumber, options.writerIndex);
+    } catch (const std::exception& e) {
+      failure = fmt::format("dump {} writer {}: not written: {}", job.dumpNumber, options.writerIndex, e.what());
+    }
+    if (!failure.empty()) options.log(failure);
+    std::lock_guard lock(mutex);
+    if (failure.empty()) {
+      stats.stepsWritten++;
+      stats.bytesWritten += bytes;
+      stats.encodeSeconds += encodeSeconds;
+      stats.writeSeconds += writeSeconds;
+    } else {
+      errors.push_back(std::move(failure));
+    }
+  }
+
+  void loop() {
+#ifdef __linux__
+    // Per-thread nice: setpriority on this thread's id affects only it.
+    if (options.threadNice != 0) setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), options.threadNice);
+#endif
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock lock(mutex);
+        changed.wait(lock, [&] { return !queue.empty() || closed; });
+        if (queue.empty()) return;  // closed and drained
+        job = std::move(queue.front());
+        queue.pop_front();
+        busy = true;
+        changed.notify_all();
+      }
+      run(job);
+      std::lock_guard lock(mutex);
+      busy = false;
+      changed.notify_all();
+    }
+  }
+
+  WriteStatus flush() {
+    std::unique_lock lock(mutex);
+    changed.wait(lock, [&] { return queue.empty() && !busy; });
+    return takeErrorLocked();
+  }
+
+  WriteStatus close() {
+    {
+      std::lock_guard lock(mutex);
+      if (closed && !thread.joinable()) return takeErrorLocked();
+      closed = true;
+      changed.notify_all();
+    }
+    if (thread.joinable()) thread.join();
+    std::lock_guard lock(mutex);
+    return takeErrorLocked();
+  }
+
+  WriteStatus takeErrorLocked() {
+    if (errors.empty()) return {};
+    WriteStatus s{errors.front()};
+    if (errors.size() > 1) s.error += fmt::format(" (and {} more failed steps)", errors.size() - 1);
+    errors.clear();
+    return s;
+  }
+
+  DumpWriterOptions options;
+  mutable std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Job> queue;
+  bool busy = false;
+  bool closed = false;
+  std::vector<std::string> errors;  // not yet returned to the caller
+  DumpWriterStats stats;
+  std::thread thread;
+};
+
+DumpWriter::DumpWriter(DumpWriterOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+
+DumpWriter::~DumpWriter() {
+  const WriteStatus s = impl_->close();
+  if (!s.ok()) impl_->options.log(s.error);
 }
 
-DumpWriter::~DumpWriter() { close(); }
+WriteStatus DumpWriter::submit(DumpContents step) {
+  step.header.writerIndex = impl_->options.writerIndex;
+  step.header.writerCount = impl_->options.writerCount;
+  const std::uint64_t dump = step.header.dumpNumber;
+  const EncodeOptions encode = impl_->options.encode;
+  return impl_->enqueue({dump, [c = std::move(step), encode] { return encodeDump(c, encode); }});
+}
 
-WriteStatus DumpWriter::submit(DumpContents contents) {
-  contents.header.writerIndex = options_.writerIndex;
-  contents.header.writerCount = options_.writerCount;
-  const std::uint64_t dump = contents.header.dumpNumber;
-  const EncodeOptions encode = options_.encode;
-  return enqueue({dump, [c = std::move(contents), encode] { return encodeDump(c, encode); }});
+WriteStatus DumpWriter::submitFailure(std::uint64_t dumpNumber, std::string reason) {
+  // The step's file says why it holds nothing, so the finish job names the
+  // reason instead of a bare missing file.
+  DumpContents failed;
+  failed.header.dumpNumber = dumpNumber;
+  failed.team = TeamStatus{1, {{0, std::nullopt, std::move(reason)}}};
+  return submit(std::move(failed));
 }
 
 WriteStatus DumpWriter::submitEncoded(std::uint64_t dumpNumber, std::vector<std::vector<std::byte>> records) {
-  const DumpHeader header{dumpNumber, options_.writerIndex, options_.writerCount};
-  return enqueue({dumpNumber, [header, r = std::move(records)] { return assembleDump(header, r); }});
+  const DumpHeader header{dumpNumber, impl_->options.writerIndex, impl_->options.writerCount};
+  return impl_->enqueue({dumpNumber, [header, r = std::move(records)] { return assembleDump(header, r); }});
 }
 
-WriteStatus DumpWriter::enqueue(Job job) {
-  {
-    std::unique_lock lock(mutex_);
-    if (closed_) {
-      return {fmt::format("dump {} writer {}: the writer is closed; nothing was written", job.dumpNumber,
-                          options_.writerIndex)};
-    }
-    if (options_.background) {
-      const auto start = std::chrono::steady_clock::now();
-      changed_.wait(lock, [&] { return queue_.size() < options_.queueDepth; });
-      stats_.submitWaitSeconds += secondsSince(start);
-      queue_.push_back(std::move(job));
-      changed_.notify_all();
-      return takeErrorLocked();
-    }
-  }
-  run(job);
-  std::lock_guard lock(mutex_);
-  return takeErrorLocked();
-}
-
-void DumpWriter::run(Job& job) {
-  const fs::path path = dumpFilePath(options_.root, job.dumpNumber, options_.writerIndex);
-  std::string failure;
-  std::uint64_t bytes = 0;
-  double encodeSeconds = 0, writeSeconds = 0;
-  try {
-    auto start = std::chrono::steady_clock::now();
-    const std::vector<std::byte> file = job.encode();
-    encodeSeconds = secondsSince(start);
-    start = std::chrono::steady_clock::now();
-    writeFileAtomically(path, file);
-    writeSeconds = secondsSince(start);
-    bytes = file.size();
-  } catch (const std::exception& e) {
-    failure = fmt::format("dump {} writer {}: not written: {}", job.dumpNumber, options_.writerIndex, e.what());
-  }
-  if (!failure.empty()) options_.log(failure);
-  std::lock_guard lock(mutex_);
-  if (failure.empty()) {
-    stats_.stepsWritten++;
-    stats_.bytesWritten += bytes;
-    stats_.encodeSeconds += encodeSeconds;
-    stats_.writeSeconds += writeSeconds;
-  } else {
-    errors_.push_back(std::move(failure));
-  }
-}
-
-void DumpWriter::loop() {
-#ifdef __linux__
-  // Per-thread nice: setpriority on this thread's id affects only it.
-  if (options_.threadNice != 0) setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), options_.threadNice);
-#endif
-  for (;;) {
-    Job job;
-    {
-      std::unique_lock lock(mutex_);
-      changed_.wait(lock, [&] { return !queue_.empty() || closed_; });
-      if (queue_.empty()) return;  // closed and drained
-      job = std::move(queue_.front());
-      queue_.pop_front();
-      busy_ = true;
-      changed_.notify_all();
-    }
-    run(job);
-    std::lock_guard lock(mutex_);
-    busy_ = false;
-    changed_.notify_all();
-  }
-}
-
-WriteStatus DumpWriter::flush() {
-  std::unique_lock lock(mutex_);
-  changed_.wait(lock, [&] { return queue_.empty() && !busy_; });
-  return takeErrorLocked();
-}
-
-WriteStatus DumpWriter::close() {
-  {
-    std::lock_guard lock(mutex_);
-    if (closed_ && !thread_.joinable()) return takeErrorLocked();
-    closed_ = true;
-    changed_.notify_all();
-  }
-  if (thread_.joinable()) thread_.join();
-  std::lock_guard lock(mutex_);
-  return takeErrorLocked();
-}
+WriteStatus DumpWriter::flush() { return impl_->flush(); }
+WriteStatus DumpWriter::close() { return impl_->close(); }
 
 DumpWriterStats DumpWriter::stats() const {
-  std::lock_guard lock(mutex_);
-  return stats_;
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
 }
 
-WriteStatus DumpWriter::takeErrorLocked() {
-  if (errors_.empty()) return {};
-  WriteStatus s{errors_.front()};
-  if (errors_.size() > 1) s.error += fmt::format(" (and {} more failed steps)", errors_.size() - 1);
-  errors_.clear();
-  return s;
-}
+const DumpWriterOptions& DumpWriter::options() const { return impl_->options; }
 
 }  // namespace kiln::formats

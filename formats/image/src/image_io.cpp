@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 
 namespace kiln::formats {
@@ -68,33 +69,34 @@ const std::vector<std::string>& imageExtensions() {
 }
 
 struct ImageRowWriter::Impl {
-  fs::path path, temporary;
+  explicit Impl(const fs::path& p) : path(p), file(p) {}
+  fs::path path;
+  AtomicFile file;
   std::string ext;
   int width = 0, height = 0, channels = 4, nextRow = 0;
   OIIO::TypeDesc stored;
   std::unique_ptr<OIIO::ImageOutput> out;
-  bool closed = false;
+  bool closed = false, failed = false;
 
-  void fail(const std::string& why) {
+  [[noreturn]] void fail(const std::string& why) {
     if (out) out->close();
     out.reset();
-    std::error_code ec;
-    fs::remove(temporary, ec);
-    closed = true;
+    failed = true;
     throw IoError(fmt::format("{}: cannot write image: {}", path.string(), why));
   }
 };
 
 ImageRowWriter::ImageRowWriter(const fs::path& path, int width, int height, bool alpha,
                                const ImageWriteOptions& options)
-    : impl_(std::make_unique<Impl>()) {
+    : impl_() {
+  const std::string ext = extensionOf(path);
+  if (std::find(imageExtensions().begin(), imageExtensions().end(), ext) == imageExtensions().end())
+    throw InvalidArgument(fmt::format("{}: unknown image extension '{}'; expected png, ppm or exr", path.string(), ext));
+  impl_ = std::make_unique<Impl>(path);
   Impl& m = *impl_;
-  m.path = path;
-  m.ext = extensionOf(path);
+  m.ext = ext;
   m.width = width;
   m.height = height;
-  if (std::find(imageExtensions().begin(), imageExtensions().end(), m.ext) == imageExtensions().end())
-    throw InvalidArgument(fmt::format("{}: unknown image extension '{}'; expected png, ppm or exr", path.string(), m.ext));
   if (width < 1 || height < 1) throw InvalidArgument(fmt::format("{}: image is {}x{}", path.string(), width, height));
   if (options.pngBits != 8 && options.pngBits != 16)
     throw InvalidArgument(fmt::format("{}: PNG depth {} bits; expected 8 or 16", path.string(), options.pngBits));
@@ -111,29 +113,22 @@ ImageRowWriter::ImageRowWriter(const fs::path& path, int width, int height, bool
   if (m.ext == "exr") spec.attribute("compression", "zip");
   spec.attribute("Software", "kiln");
 
-  std::error_code ec;
-  if (path.has_parent_path()) {
-    fs::create_directories(path.parent_path(), ec);
-    if (ec) throw IoError(fmt::format("{}: cannot create folder: {}", path.parent_path().string(), ec.message()));
-  }
-  m.temporary = path.parent_path() / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
   m.out = OIIO::ImageOutput::create(m.ext);
   if (!m.out) throw IoError(fmt::format("{}: OpenImageIO has no '{}' writer: {}", path.string(), m.ext, OIIO::geterror()));
-  if (!m.out->open(m.temporary.string(), spec)) m.fail(m.out->geterror());
+  if (!m.out->open(m.file.temporaryPath().string(), spec)) m.fail(m.out->geterror());
 }
 
+// Never committed: the AtomicFile removes the temporary, nothing appears
+// under the final name.
 ImageRowWriter::~ImageRowWriter() {
-  if (impl_ && !impl_->closed) {
-    // Never finished: nothing appears under the final name.
-    if (impl_->out) impl_->out->close();
-    std::error_code ec;
-    fs::remove(impl_->temporary, ec);
-  }
+  if (impl_ && impl_->out) impl_->out->close();
 }
+
+const fs::path& ImageRowWriter::path() const { return impl_->path; }
 
 void ImageRowWriter::write(const RgbaImage& rows) {
   Impl& m = *impl_;
-  if (m.closed) throw InvalidArgument(fmt::format("{}: rows written after close", m.path.string()));
+  if (m.closed || m.failed) throw InvalidArgument(fmt::format("{}: rows written after close", m.path.string()));
   if (rows.width != m.width || rows.height < 1 || m.nextRow + rows.height > m.height ||
       rows.pixels.size() != static_cast<std::size_t>(rows.width) * rows.height)
     throw InvalidArgument(fmt::format("{}: {}x{} rows at row {} do not fit the {}x{} image", m.path.string(), rows.width,
@@ -154,27 +149,31 @@ void ImageRowWriter::write(const RgbaImage& rows) {
 void ImageRowWriter::close() {
   Impl& m = *impl_;
   if (m.closed) return;
-  if (m.nextRow != m.height)
-    m.fail(fmt::format("closed after {} of {} rows", m.nextRow, m.height));
+  if (m.failed) throw IoError(fmt::format("{}: cannot close an image whose write failed", m.path.string()));
+  if (m.nextRow != m.height) m.fail(fmt::format("closed after {} of {} rows", m.nextRow, m.height));
   if (!m.out->close()) m.fail(m.out->geterror());
   m.out.reset();
   m.closed = true;
-  std::error_code ec;
-  fs::rename(m.temporary, m.path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(m.temporary, ignored);
-    throw IoError(fmt::format("{}: cannot rename the temporary image into place: {}", m.path.string(), ec.message()));
-  }
 }
 
-void writeImage(const fs::path& path, const RgbaImage& image, const ImageWriteOptions& options) {
+void ImageRowWriter::commit() {
+  close();
+  impl_->file.commit();
+}
+
+std::unique_ptr<ImageRowWriter> writeImageUncommitted(const fs::path& path, const RgbaImage& image,
+                                                      const ImageWriteOptions& options) {
   if (image.width < 1 || image.height < 1 || image.pixels.size() != static_cast<std::size_t>(image.width) * image.height)
     throw InvalidArgument(fmt::format("{}: image is {}x{} with {} pixels", path.string(), image.width, image.height,
                                       image.pixels.size()));
-  ImageRowWriter writer(path, image.width, image.height, !opaque(image), options);
-  writer.write(image);
-  writer.close();
+  auto writer = std::make_unique<ImageRowWriter>(path, image.width, image.height, !opaque(image), options);
+  writer->write(image);
+  writer->close();
+  return writer;
+}
+
+void writeImage(const fs::path& path, const RgbaImage& image, const ImageWriteOptions& options) {
+  writeImageUncommitted(path, image, options)->commit();
 }
 
 RgbaImage readImage(const fs::path& path) {

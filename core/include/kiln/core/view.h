@@ -169,10 +169,6 @@ std::pair<View, View> stereoPair(const View& view, double eyeSeparation, double 
 
 std::string toString(const View& view);
 
-// The finished image's path, relative to the output folder and without
-// extension, from View::outputPattern. The string form takes a dump "number"
-// such as "latest".
-std::string outputStem(const View& view, std::uint64_t dump, std::optional<std::uint32_t> layer = std::nullopt);
-std::string outputStem(const View& view, std::string_view dump, std::optional<std::uint32_t> layer = std::nullopt);
+// Image names from outputPattern: kiln/core/output_names.h.
 
 }  // namespace kiln

@@ -11,7 +11,12 @@ namespace kiln::jobs {
 
 class MpiSession {
  public:
+  // Initializes MPI when a launcher started the process (and MPI is not
+  // initialized already, e.g. by a test harness, which then finalizes it).
   MpiSession();
+  // One process, MPI untouched.
+  struct SingleProcess {};
+  explicit MpiSession(SingleProcess) {}
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
@@ -24,11 +29,15 @@ class MpiSession {
   void sumToRoot(std::vector<long long>& values) const;
   // Every rank's lines, in rank order, on rank 0.
   std::vector<std::string> gatherLinesToRoot(const std::vector<std::string>& lines) const;
+  // Every rank's values, in rank order, on every rank.
+  std::vector<float> allGather(const std::vector<float>& values) const;
+  void barrier() const;
   // Ends every rank: for a failure after which the others would wait forever.
   [[noreturn]] void abort(int status) const;
 
  private:
   bool active_ = false;
+  bool owns_ = false;  // this session initialized MPI, and finalizes it
   int rank_ = 0;
   int size_ = 1;
 };

@@ -1,31 +1,22 @@
 // SPDX-License-Identifier: Apache-2.0
-// The solver-side dump writer: dump steps are encoded and written on a
-// background thread, so a rank pays only for handing its partials over.
-// The queue is bounded: when it is full, submit() waits (nothing is dropped
-// and memory does not grow without bound). Nothing here throws into the
-// solver: failures come back as WriteStatus and as a log line.
+// The solver-side dump writer: steps are encoded and written on a
+// background thread, so a rank pays only for handing its partials over. The
+// queue is bounded: when it is full, submit() waits (nothing is dropped and
+// memory does not grow without bound). Failures come back as WriteStatus
+// and as a log line.
 #pragma once
 
-#include <chrono>
-#include <condition_variable>
+#include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <functional>
-#include <mutex>
+#include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
-#include "kiln/formats/dump.h"
+#include "kiln/formats/dump_sink.h"
 
 namespace kiln::formats {
-
-// Empty message: success.
-struct WriteStatus {
-  std::string error;
-  bool ok() const { return error.empty(); }
-};
 
 struct DumpWriterOptions {
   std::filesystem::path root;     // dumps go to ROOT/dump.NNNNNN/rank.RRRRRR.kiln
@@ -49,46 +40,28 @@ struct DumpWriterStats {
   double submitWaitSeconds = 0; // what the solver waited on a full queue
 };
 
-class DumpWriter {
+class DumpWriter final : public DumpSink {
  public:
   explicit DumpWriter(DumpWriterOptions options);
-  ~DumpWriter();  // close(); a failure is logged
+  ~DumpWriter() override;  // close(); a failure is logged
   DumpWriter(const DumpWriter&) = delete;
   DumpWriter& operator=(const DumpWriter&) = delete;
 
-  // Queues one dump step (its header's writer fields are set from the
-  // options). Returns the first failure not yet reported, if any.
-  WriteStatus submit(DumpContents contents);
-  // Queues a step from records already encoded (an MPI team writer gathers
-  // its members' records). Records: views first, then partials.
+  // Queues one step (its header's writer fields are set from the options).
+  WriteStatus submit(DumpContents step) override;
+  WriteStatus submitFailure(std::uint64_t dumpNumber, std::string reason) override;
+  // Queues a step from records already encoded (a team writer gathers its
+  // members' records). Records: views first, then partials, then any team record.
   WriteStatus submitEncoded(std::uint64_t dumpNumber, std::vector<std::vector<std::byte>> records);
-  // Waits until every queued step is on disk.
-  WriteStatus flush();
-  // flush() and stop the thread; later submits fail.
-  WriteStatus close();
+  WriteStatus flush() override;
+  WriteStatus close() override;
 
   DumpWriterStats stats() const;
-  const DumpWriterOptions& options() const { return options_; }
+  const DumpWriterOptions& options() const;
 
  private:
-  struct Job {
-    std::uint64_t dumpNumber = 0;
-    std::function<std::vector<std::byte>()> encode;
-  };
-  WriteStatus enqueue(Job job);
-  void run(Job& job);
-  void loop();
-  WriteStatus takeErrorLocked();  // mutex_ held
-
-  DumpWriterOptions options_;
-  mutable std::mutex mutex_;
-  std::condition_variable changed_;
-  std::deque<Job> queue_;
-  bool busy_ = false;
-  bool closed_ = false;
-  std::vector<std::string> errors_;  // not yet returned to the caller
-  DumpWriterStats stats_;
-  std::thread thread_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace kiln::formats

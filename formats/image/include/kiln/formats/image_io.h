@@ -23,20 +23,15 @@ std::string imageLibraryVersion();
 // Extensions writeImage accepts, without the dot.
 const std::vector<std::string>& imageExtensions();
 
-// Writes atomically: a temporary file in the same folder, then a rename.
-// Pixel values are written as they are (no colour-space conversion); NaN or
-// out-of-range values must be removed before (finish does). Throws IoError
-// naming the path, InvalidArgument for an unknown extension.
 struct ImageWriteOptions {
   int pngBits = 8;       // 8 or 16
   bool exrHalf = false;  // EXR channels as half instead of float
 };
-void writeImage(const std::filesystem::path& path, const RgbaImage& image, const ImageWriteOptions& options = {});
 
-// Writes an image a band of rows at a time, for targets too large to hold
-// whole: rows go to a temporary file that close() renames into place (and
-// the destructor removes when close() was never reached). `alpha` false
-// writes PNG as RGB (the caller knows the image is opaque).
+// Writes an image a band of rows at a time (targets too large to hold
+// whole), into a temporary file (kiln/core/atomic_file.h) that commit()
+// publishes, atomically and durably; never committed, it is removed.
+// `alpha` false writes PNG as RGB (the caller knows the image is opaque).
 class ImageRowWriter {
  public:
   ImageRowWriter(const std::filesystem::path& path, int width, int height, bool alpha,
@@ -46,12 +41,25 @@ class ImageRowWriter {
   ImageRowWriter& operator=(const ImageRowWriter&) = delete;
   // The next rows.height rows, top to bottom; rows.width is the image's.
   void write(const RgbaImage& rows);
+  // Completes the temporary file (every row must have been written).
   void close();
+  // close(), then publishes the file under its name.
+  void commit();
+  const std::filesystem::path& path() const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Pixel values are written as they are (no colour-space conversion); NaN or
+// out-of-range values must be removed before (finish does). Throws IoError
+// naming the path, InvalidArgument for an unknown extension.
+void writeImage(const std::filesystem::path& path, const RgbaImage& image, const ImageWriteOptions& options = {});
+// The same, complete in its temporary but not yet published: for writers
+// that publish several files together (a finish item) or none.
+std::unique_ptr<ImageRowWriter> writeImageUncommitted(const std::filesystem::path& path, const RgbaImage& image,
+                                                      const ImageWriteOptions& options = {});
 
 // Reads an image back as premultiplied float RGBA (alpha 1 when the file has
 // none). Used by tests and by `kiln diff`-style tools.

@@ -5,6 +5,11 @@
 // (and compresses) its own records before the gather, so the work stays
 // spread over the ranks; only the file write is the writer's, and it runs on
 // the writer's background thread.
+//
+// Nothing is lost silently: a member whose step failed (its encode, its
+// render, a view that disagrees with the team's) still takes part in the
+// gather; the team file's team record names it and why, so the finish job
+// reports it, and every member's submit returns the step's status.
 #pragma once
 
 #include <mpi.h>
@@ -15,7 +20,7 @@
 
 namespace kiln::formats {
 
-class TeamDumpWriter {
+class TeamDumpWriter final : public DumpSink {
  public:
   // Collective over `world`. Consecutive groups of teamSize ranks form teams
   // (teamSize <= 1: every rank writes its own file). `base.writerIndex` and
@@ -24,17 +29,21 @@ class TeamDumpWriter {
   // Collective over `world`: `team` is a communicator of the caller's team
   // (any grouping the solver already has, e.g. a node or a region).
   TeamDumpWriter(MPI_Comm world, MPI_Comm team, DumpWriterOptions base);
-  ~TeamDumpWriter();
+  ~TeamDumpWriter() override;
   TeamDumpWriter(const TeamDumpWriter&) = delete;
   TeamDumpWriter& operator=(const TeamDumpWriter&) = delete;
 
   // Collective over the team: every member hands its step (same views, its
-  // own partials). Returns at once on members; the writer queues the file.
-  WriteStatus submit(const DumpContents& contents);
+  // own partials). Every member gets the step's status: failed members,
+  // and the writer's first unreported write failure.
+  WriteStatus submit(DumpContents step) override;
+  // Collective over the team: this member takes part with nothing, and the
+  // file records it as missing with `reason`.
+  WriteStatus submitFailure(std::uint64_t dumpNumber, std::string reason) override;
   // Collective over the team: waits for the writer's queue; every member
   // gets the writer's first unreported failure.
-  WriteStatus flush();
-  WriteStatus close();
+  WriteStatus flush() override;
+  WriteStatus close() override;
 
   bool isWriter() const { return teamRank_ == 0; }
   int teamIndex() const { return teamIndex_; }
@@ -43,10 +52,12 @@ class TeamDumpWriter {
 
  private:
   void setUp(MPI_Comm world, MPI_Comm team, DumpWriterOptions base);
+  // The collective part of a step: this member's packed records (or its failure).
+  WriteStatus exchange(std::uint64_t dumpNumber, const std::vector<std::byte>& packed);
   WriteStatus shareStatus(WriteStatus local);
 
   MPI_Comm team_ = MPI_COMM_NULL;
-  int teamRank_ = 0, teamSize_ = 1, teamIndex_ = 0, teamCount_ = 1;
+  int worldRank_ = 0, teamRank_ = 0, teamSize_ = 1, teamIndex_ = 0, teamCount_ = 1;
   EncodeOptions encode_;
   std::unique_ptr<DumpWriter> writer_;  // on the team's writer rank only
   bool closed_ = false;

@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: Apache-2.0
+// What every `kiln` sub-command shares: argument parsing helpers (so a flag
+// such as --precision is read one way everywhere), progress lines, and the
+// mapping of kiln's errors to exit statuses. Each sub-command is one file
+// with its own main(); the `kiln` front end runs the right one.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "kiln/core/view.h"
+
+namespace kiln::cli {
+
+// "kiln: LINE" on stderr.
+void progressLine(const std::string& line);
+
+// Comma-separated items, empties dropped.
+std::vector<std::string> splitList(const std::string& text, char separator = ',');
+// "WxH" with both positive; `flag` names the option in errors.
+std::pair<int, int> parseSize(const std::string& text, const char* flag);
+// "LOW:HIGH".
+std::pair<double, double> parsePair(const std::string& text, const char* flag);
+// "I:J" integers.
+std::pair<int, int> parseIntPair(const std::string& text, const char* flag);
+// "u8", "u16", "f16" or "f32".
+PixelPrecision parsePrecision(const std::string& text, const char* flag = "--precision");
+// "I/N" with 0 <= I < N.
+std::pair<unsigned, unsigned> parseShare(const std::string& text, const char* flag = "--share");
+
+// Runs a sub-command's body: kiln::Error -> "kiln NAME: message", exit 2;
+// any other exception -> "internal error", exit 3.
+int runCommand(const char* name, const std::function<int()>& body);
+
+}  // namespace kiln::cli

@@ -1,0 +1,115 @@
+// SPDX-License-Identifier: Apache-2.0
+// kiln jobs plan | slurm: predict finish jobs; write a Slurm job-array script.
+#include <cstdio>
+#include <filesystem>
+#include <span>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli_support.h"
+#include "kiln/core/atomic_file.h"
+#include "kiln/core/error.h"
+#include "kiln/finish/finish_options.h"
+#include "kiln/jobs/job_plan.h"
+#include "kiln/jobs/slurm.h"
+
+namespace {
+
+using namespace kiln;
+namespace fs = std::filesystem;
+
+// The `kiln` front end the tasks run: beside this program (the build tree,
+// bin/), or bin/ above the install's libexec/kiln.
+fs::path frontEnd() {
+  const fs::path self = fs::canonical("/proc/self/exe");
+  for (const fs::path& candidate : {self.parent_path() / "kiln", self.parent_path().parent_path().parent_path() / "bin" / "kiln"}) {
+    std::error_code ec;
+    if (fs::is_regular_file(candidate, ec)) return candidate;
+  }
+  throw IoError(fmt::format("{}: cannot find the kiln program beside it", self.string()));
+}
+
+jobs::PlannedView parsePlannedView(const std::string& v) {
+  jobs::PlannedView pv;
+  int n = std::sscanf(v.c_str(), "%dx%dx%d*%d", &pv.width, &pv.height, &pv.layers, &pv.count);
+  if (n == 2 && v.find('*') != std::string::npos) n = std::sscanf(v.c_str(), "%dx%d*%d", &pv.width, &pv.height, &pv.count);
+  if (n < 2 || pv.width < 1 || pv.height < 1 || pv.layers < 1 || pv.count < 1)
+    throw InvalidArgument(fmt::format("--view '{}': expected WxH[xLAYERS][*COUNT]", v));
+  return pv;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Plan finish jobs, write Slurm scripts", "kiln jobs"};
+  app.require_subcommand(1);
+  jobs::SlurmJob slurm;
+  std::string dumps, views, formats = "png", root, out, scriptPath;
+  std::vector<std::string> extra;
+  auto* slurmCmd = app.add_subcommand("slurm", "Write an sbatch script: a job array finishing a span in shares");
+  slurmCmd->add_option("DUMPDIR", root, "Dump folder")->required();
+  slurmCmd->add_option("--out", out, "Image folder")->required();
+  slurmCmd->add_option("--dumps", dumps, "Dump numbers A:B[:STEP]");
+  slurmCmd->add_option("--views", views, "Views, comma-separated");
+  slurmCmd->add_option("--format", formats, "Image formats")->capture_default_str();
+  slurmCmd->add_option("--tasks", slurm.arrayTasks, "Array tasks")->capture_default_str();
+  slurmCmd->add_option("--ranks", slurm.ranksPerTask, "MPI ranks per task (srun --mpi=pmix)")->capture_default_str();
+  slurmCmd->add_option("--cpus", slurm.cpusPerRank, "Cores per rank (OpenMP threads)")->capture_default_str();
+  slurmCmd->add_option("--partition", slurm.partition, "Slurm partition");
+  slurmCmd->add_option("--time", slurm.timeLimit, "Time limit, e.g. 01:00:00");
+  slurmCmd->add_option("--log-folder", slurm.logFolder, "Where each task writes its log");
+  slurmCmd->add_option("--script", scriptPath, "Write the script here (default: print it)");
+  slurmCmd->add_option("--finish-args", extra, "More arguments for kiln finish (e.g. --tiles 4x2)");
+  jobs::RunShape shape;
+  bool paper = false;
+  std::vector<std::string> planViews;
+  std::string precision = "f16", finishRanks;
+  auto* planCmd = app.add_subcommand("plan", "Predict dump bytes, files, finish memory and time from measured rates");
+  planCmd->add_flag("--paper", paper, "The Srend paper's 110,592-rank, 216-team PPMstar run");
+  planCmd->add_option("--ranks", shape.ranks, "Solver ranks (bricks)")->capture_default_str();
+  planCmd->add_option("--teams", shape.teams, "Team writers (dump files per step)")->capture_default_str();
+  planCmd->add_option("--view", planViews, "WxH[xLAYERS][*COUNT], repeatable (default 1024x512)");
+  planCmd->add_option("--precision", precision, "Partial precision: u8, u16, f16, f32")->capture_default_str();
+  planCmd->add_option("--finish-ranks", finishRanks, "Finish rank counts to predict, comma-separated");
+  CLI11_PARSE(app, argc, argv);
+
+  return cli::runCommand("jobs", [&] {
+    if (slurmCmd->parsed()) {
+      slurm.kiln = frontEnd();
+      slurm.finishArguments = {fs::absolute(root).string(), "--out", fs::absolute(out).string(), "--format", formats, "-q"};
+      if (!dumps.empty()) {
+        finish::parseDumpSpan(dumps);  // fail now, not in every task
+        slurm.finishArguments.insert(slurm.finishArguments.end(), {"--dumps", dumps});
+      }
+      if (!views.empty()) slurm.finishArguments.insert(slurm.finishArguments.end(), {"--views", views});
+      slurm.finishArguments.insert(slurm.finishArguments.end(), extra.begin(), extra.end());
+      if (slurm.logFolder.empty()) slurm.logFolder = fs::absolute(out) / "logs";
+      const std::string script = jobs::slurmScript(slurm);
+      if (scriptPath.empty()) {
+        fmt::print("{}", script);
+      } else {
+        writeFileAtomically(scriptPath, std::as_bytes(std::span(script.data(), script.size())));
+        fs::create_directories(slurm.logFolder);
+        fmt::print("wrote {}: sbatch {} ({} array tasks x {} ranks; logs in {})\n", scriptPath, scriptPath,
+                   slurm.arrayTasks, slurm.ranksPerTask, slurm.logFolder.string());
+      }
+      return 0;
+    }
+    if (paper) shape = jobs::srendPaperShape();
+    if (!planViews.empty()) shape.views.clear();
+    for (const std::string& v : planViews) shape.views.push_back(parsePlannedView(v));
+    if (shape.views.empty()) shape.views.push_back({});
+    shape.precision = cli::parsePrecision(precision);
+    if (!finishRanks.empty()) {
+      shape.finishRanks.clear();
+      for (const std::string& r : cli::splitList(finishRanks)) shape.finishRanks.push_back(std::stoi(r));
+    }
+    const jobs::MeasuredRates rates = jobs::measureRates(shape.precision);
+    fmt::print("{}", jobs::formatPlan(shape, rates, jobs::planRun(shape, rates)));
+    if (paper)
+      fmt::print("paper (section 7): 36 GB per dump from 216 teams; 8 GB of incoming buffers + 2.2 GB target for 16 "
+                 "shells at 4096x2048 RGBA; about 7 minutes on one thread per dump; 82 images\n");
+    return 0;
+  });
+}

@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "movie_flags.h"
+
+#include <cstdio>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "kiln/core/error.h"
+
+namespace kiln::cli {
+
+void addMovieFlags(CLI::App* cmd, MovieFlags& f) {
+  cmd->add_option("--view", f.views, "View(s) to show, comma-separated; several tile into one frame");
+  cmd->add_option("--columns", f.columns, "Tiles per row when several views are shown (default: all in one row)");
+  cmd->add_option("--fps", f.fps, "Frames per second")->capture_default_str();
+  cmd->add_option("--crf", f.crf, "Constant quality (lower is better); default: the codec's");
+  cmd->add_option("--bitrate", f.bitRate, "Target bit rate instead of --crf, e.g. 5M or 800k");
+  cmd->add_option("--preset", f.preset, "Speed: ultrafast .. veryslow")->capture_default_str();
+  cmd->add_option("--fit", f.fit, "Scale to fit within WxH (keeps the aspect, even sizes)");
+  cmd->add_option("--chroma", f.chroma, "420, 444 or rgb (4:2:0 smears thin colormap lines)")->capture_default_str();
+  cmd->add_flag("--lossless", f.lossless, "FFV1 in .mkv, bit-exact RGB");
+  cmd->add_option("--codec", f.codec, "libvpx-vp9, libx264, libx265, libsvtav1, libaom-av1, ffv1 (default by container)");
+  cmd->add_option("--background", f.background, "Opaque background R,G,B in 0..1")->capture_default_str();
+  cmd->add_option("--poster", f.poster, "Also write the first frame as this PNG");
+  cmd->add_option("--missing", f.missing, "A missing frame: error, skip or hold (repeat the previous)")->capture_default_str();
+  cmd->add_option("--threads", f.threads, "Encoder threads (0: automatic)")->capture_default_str();
+}
+
+formats::MovieOptions movieOptions(const MovieFlags& f) {
+  formats::MovieOptions o;
+  o.codec = f.codec;
+  o.framesPerSecond = f.fps;
+  o.crf = f.crf;
+  o.preset = f.preset;
+  o.lossless = f.lossless;
+  o.threads = f.threads;
+  if (f.chroma == "420") o.chroma = formats::ChromaFormat::Yuv420;
+  else if (f.chroma == "444") o.chroma = formats::ChromaFormat::Yuv444;
+  else if (f.chroma == "rgb") o.chroma = formats::ChromaFormat::Rgb;
+  else throw InvalidArgument(fmt::format("--chroma '{}': expected 420, 444 or rgb", f.chroma));
+  if (!f.fit.empty() && std::sscanf(f.fit.c_str(), "%dx%d", &o.fitWidth, &o.fitHeight) != 2)
+    throw InvalidArgument(fmt::format("--fit '{}': expected WxH, e.g. 1920x1080", f.fit));
+  if (!f.bitRate.empty()) {
+    char unit = 0;
+    double value = 0;
+    const int n = std::sscanf(f.bitRate.c_str(), "%lf%c", &value, &unit);
+    const double scale = unit == 'k' || unit == 'K' ? 1e3 : unit == 'M' || unit == 'm' ? 1e6 : 1;
+    if (n < 1 || value <= 0) throw InvalidArgument(fmt::format("--bitrate '{}': expected e.g. 5M or 800k", f.bitRate));
+    o.bitRate = static_cast<std::int64_t>(value * scale);
+  }
+  float r = 0, g = 0, b = 0;
+  if (std::sscanf(f.background.c_str(), "%f,%f,%f", &r, &g, &b) != 3)
+    throw InvalidArgument(fmt::format("--background '{}': expected R,G,B in 0..1", f.background));
+  o.background = {r, g, b, 1.0f};
+  return o;
+}
+
+void printMovieSummary(const pipelines::MovieSummary& s, const std::string& path) {
+  fmt::print("movie {}: {} frames, {}x{} {}, {:.2f} s at {:.0f} fps, {} bytes ({:.0f} kbit/s); encoded at {:.1f} frames/s\n",
+             path, s.frames, s.width, s.height, s.codec, s.durationSeconds,
+             s.durationSeconds > 0 ? s.frames / s.durationSeconds : 0.0, s.bytes,
+             s.durationSeconds > 0 ? static_cast<double>(s.bytes) * 8e-3 / s.durationSeconds : 0.0,
+             s.frames / std::max(s.seconds, 1e-9));
+  if (s.held > 0) fmt::print("  {} frames held (repeat the previous frame)\n", s.held);
+  if (!s.missing.empty()) fmt::print("  missing: {}\n", fmt::join(s.missing, ", "));
+  if (!s.skipped.empty()) fmt::print("  dump steps left out: {}\n", fmt::join(s.skipped, ", "));
+}
+}  // namespace kiln::cli

@@ -1,0 +1,135 @@
+// SPDX-License-Identifier: Apache-2.0
+// kiln render INPUT --var NAME [...]   solver output (netCDF, HDF5) to dumps or an image
+// kiln render --scene SCENE.json --volume FILE.raw|ml|star [...]   the reference scene
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli_support.h"
+#include "kiln/core/error.h"
+#include "kiln/jobs/mpi_session.h"
+#include "kiln/pipelines/scene_render.h"
+#include "kiln/scenes/decomposition.h"
+#if KILN_HAVE_SOLVER_IO
+#include "kiln/pipelines/solver_render.h"
+#endif
+
+namespace {
+
+using namespace kiln;
+
+int renderReferenceScene(pipelines::SceneRenderOptions scene) {
+  if (scene.volume.empty()) throw InvalidArgument("--scene needs --volume FILE.raw (or ml / star)");
+  if (scene.image.empty() && scene.dumpRoot.empty() && scene.repeat == 0)
+    throw InvalidArgument("kiln render --scene needs --image FILE, --out DUMPDIR or --repeat R");
+  const pipelines::SceneRenderSummary r = pipelines::renderScene(scene);
+  if (scene.repeat > 0)
+    fmt::print("{{\"tool\": \"kiln\", \"scene\": \"{}\", \"volume\": \"{}\", \"alpha_scale\": {}, \"threads\": {}, "
+               "\"bricks\": \"{}x{}x{}\", \"runs\": {}, \"best_s\": {:.5f}, \"samples\": {:.0f}, \"samples_taken\": {}}}\n",
+               scene.scene.string(), scene.volume, scene.opacityScale, scene.threads, scene.bricks[0], scene.bricks[1],
+               scene.bricks[2], r.runs, r.bestSeconds, r.nominalSamples, r.samplesTaken);
+  if (!scene.image.empty()) fmt::print(stderr, "kiln: image {}\n", scene.image.string());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Render a variable of solver output (netCDF WRF/CM1, HDF5), or the reference scene, into dumps or an image",
+               "kiln render"};
+  pipelines::SceneRenderOptions scene;
+  std::string bricks, renderSpacing, imageSize, order = "C", range, log, symmetric, percentiles;
+  std::filesystem::path image, dumpRoot;
+  int threads = 0;
+  app.add_option("--scene", scene.scene, "A reference scene (scene.json format; 'builtin:reference' is built in) instead of INPUT");
+  app.add_option("--volume", scene.volume, "The scene's volume: a raw file in its layout, or ml / star (analytic)");
+  app.add_option("--opacity-scale", scene.opacityScale, "Scene opacity factor (the 'thin' variant is 0.05)")->capture_default_str();
+  app.add_option("--repeat", scene.repeat, "Render the scene R times; print one JSON line with the best time");
+  app.add_option("--out", dumpRoot, "Dump folder for kiln finish");
+  app.add_option("--image", image, "Also finish the first view straight into this image");
+  app.add_option("--bricks", bricks, "Split NXxNYxNZ as solver ranks would (default: bricks of ~96 cells)");
+  app.add_option("--threads", threads, "Render threads (0: the cores this process may use)")->capture_default_str();
+#if KILN_HAVE_SOLVER_IO
+  pipelines::SolverRenderOptions render;
+  app.add_option("INPUT", render.input, "FILE.nc, or FILE.h5:/group/dataset");
+  app.add_option("--var", render.variable, "NAME, A+B+C (e.g. QCLOUD+QRAIN+QICE), speed(U,V,W) or wind");
+  app.add_option("--time", render.times, "Time index T, A:B or all (dump number = time index)")->capture_default_str();
+  app.add_option("--views", render.viewsFile, "Views file (TOML); default: one oblique view of the domain");
+  app.add_option("--size", imageSize, "Image size WxH for views that do not set it (default 800x600)");
+  app.add_option("--range", range, "Value range LOW:HIGH mapped onto the colour map");
+  app.add_option("--log", log, "Log scale; LOW:HIGH in data units, or 'auto' (percentiles)");
+  app.add_option("--symmetric", symmetric, "Signed field: range -M:M with M given or 'auto'; diverging map");
+  app.add_option("--percentiles", percentiles, "Automatic range from percentiles LOW:HIGH (default 1:99)");
+  app.add_option("--colormap", render.colormap, "viridis, magma, inferno, plasma, cividis, coolwarm, grey, white")
+      ->capture_default_str();
+  app.add_option("--colormap-file", render.colormapFile, "Lines 'f r g b [a]', or 256 lines 'r g b [a]'");
+  app.add_option("--opacity", render.opacity, "Opacity per cell at the top of the range")->capture_default_str();
+  app.add_option("--spacing", renderSpacing, "Cell size DX,DY,DZ overriding the file's");
+  app.add_option("--vertical-scale", render.verticalScale, "Stretch the vertical cell size")->capture_default_str();
+  app.add_option("--order", order, "HDF5 dimension order: C (x last) or F (x first)")->capture_default_str();
+#endif
+  CLI11_PARSE(app, argc, argv);
+
+  return cli::runCommand("render", [&]() -> int {
+    if (!scene.scene.empty()) {
+      if (!bricks.empty()) scene.bricks = scenes::parseBrickCounts(bricks);
+      scene.threads = threads;
+      scene.image = image;
+      scene.dumpRoot = dumpRoot;
+      return renderReferenceScene(scene);
+    }
+#if KILN_HAVE_SOLVER_IO
+    if (render.input.empty() || render.variable.empty())
+      throw InvalidArgument("kiln render needs INPUT and --var NAME (or --scene SCENE.json --volume FILE)");
+    render.image = image;
+    render.dumpRoot = dumpRoot;
+    render.threads = threads;
+    // Under mpirun every rank reads and renders its own brick.
+    jobs::MpiSession mpi;
+    render.mpi = &mpi;
+    render.progress = mpi.rank() == 0 ? cli::progressLine : std::function<void(const std::string&)>{};
+    auto& sc = render.scaling;
+    if (!range.empty()) {
+      sc.mode = pipelines::Scaling::Mode::Range;
+      std::tie(sc.low, sc.high) = cli::parsePair(range, "--range");
+    }
+    if (!log.empty()) {
+      sc.mode = pipelines::Scaling::Mode::Log;
+      if (log != "auto") std::tie(sc.low, sc.high) = cli::parsePair(log, "--log");
+    }
+    if (!symmetric.empty()) {
+      sc.mode = pipelines::Scaling::Mode::Symmetric;
+      if (symmetric != "auto") sc.high = std::stod(symmetric);
+    }
+    if (!percentiles.empty()) std::tie(sc.lowPercentile, sc.highPercentile) = cli::parsePair(percentiles, "--percentiles");
+    if (!bricks.empty()) render.bricks = scenes::parseBrickCounts(bricks);
+    if (!renderSpacing.empty()) {
+      std::array<double, 3> h{};
+      if (std::sscanf(renderSpacing.c_str(), "%lf,%lf,%lf", &h[0], &h[1], &h[2]) != 3 || !(h[0] > 0 && h[1] > 0 && h[2] > 0))
+        throw InvalidArgument(fmt::format("--spacing '{}': expected DX,DY,DZ > 0", renderSpacing));
+      render.spacing = h;
+    }
+    if (!imageSize.empty()) std::tie(render.width, render.height) = cli::parseSize(imageSize, "--size");
+    if (order == "C" || order == "c") render.order = formats::ArrayOrder::C;
+    else if (order == "F" || order == "f") render.order = formats::ArrayOrder::Fortran;
+    else throw InvalidArgument(fmt::format("--order '{}': expected C or F", order));
+    pipelines::SolverRenderSummary s;
+    try {
+      s = pipelines::renderSolverOutput(render);
+    } catch (const std::exception& e) {
+      if (mpi.size() == 1) throw;
+      // One rank's failure must not leave the others waiting in a collective.
+      fmt::print(stderr, "kiln render[rank {}]: {}\n", mpi.rank(), e.what());
+      mpi.abort(2);
+    }
+    if (mpi.rank() != 0) return 0;
+    fmt::print("rendered {} of {} ({} times, {} views, {}x{}x{} bricks) in {:.2f} s\n", render.variable, render.input,
+               s.times.size(), s.views.size(), s.bricks[0], s.bricks[1], s.bricks[2], s.seconds);
+    if (!render.dumpRoot.empty())
+      fmt::print("dumps in {}: kiln finish {} --out IMAGES\n", render.dumpRoot.string(), render.dumpRoot.string());
+    for (const auto& out : s.images) fmt::print("image {}\n", out.string());
+    return 0;
+#else
+    throw InvalidArgument("kiln render INPUT needs a build with netCDF and HDF5; --scene works without them");
+#endif
+  });
+}

@@ -1,0 +1,16 @@
+// SPDX-License-Identifier: Apache-2.0
+// kiln renderers: the registered renderer plugins.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli_support.h"
+#include "kiln/render/renderer.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"List the registered renderer plugins", "kiln renderers"};
+  CLI11_PARSE(app, argc, argv);
+  return kiln::cli::runCommand("renderers", [] {
+    for (const std::string& name : kiln::render::rendererNames()) fmt::print("{}\n", name);
+    return 0;
+  });
+}

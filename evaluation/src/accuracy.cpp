@@ -1,0 +1,233 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "kiln/evaluation/accuracy.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <span>
+
+#include <fmt/format.h>
+
+#include "kiln/core/camera_rays.h"
+#include "kiln/core/atomic_file.h"
+#include "kiln/core/error.h"
+#include "kiln/formats/dump.h"
+#include "kiln/scenes/reference_scene.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::evaluation {
+using namespace kiln::scenes;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Setup {
+  View view;
+  render::TransferFunction transfer = render::TransferFunction::ramp(1);
+  render::GridFrame grid;
+  ScalarField field;
+  Box3 box;
+};
+
+// The converged answer: the analytic field itself along each ray, midpoint
+// samples every 1/64 cell, classification and opacity correction in double.
+RgbaImage analyticReference(const Setup& s, double cell) {
+  const CameraRays rays(s.view);
+  const double h = cell / 64.0;
+  const double exponent = h / s.view.opacityUnitLength;
+  RgbaImage out(s.view.width, s.view.height);
+#pragma omp parallel for schedule(dynamic, 2)
+  for (int y = 0; y < s.view.height; ++y)
+    for (int x = 0; x < s.view.width; ++x) {
+      const Ray ray = rays.throughPixel(x, y);
+      double t0, t1;
+      if (!intersect(ray, s.box, t0, t1)) continue;
+      t0 = std::max(t0, 0.0);
+      double r = 0, g = 0, b = 0, a = 0;
+      for (double t = t0 + 0.5 * h; t < t1 && a < 1 - 1e-9; t += h) {
+        const render::StraightRgba c = s.transfer.evaluate(s.field(ray.origin + t * ray.direction));
+        const double alpha = c.a >= 1 ? 1.0 : -std::expm1(exponent * std::log1p(-static_cast<double>(c.a)));
+        const double w = (1 - a) * alpha;
+        r += w * c.r, g += w * c.g, b += w * c.b, a += w;
+      }
+      out.at(x, y) = {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b), static_cast<float>(a)};
+    }
+  return out;
+}
+
+void errors(const RgbaImage& got, const RgbaImage& reference, AccuracyPoint& p) {
+  double sum = 0, worst = 0;
+  for (std::size_t i = 0; i < got.pixels.size(); ++i) {
+    const PremultipliedRgba &q = got.pixels[i], &r = reference.pixels[i];
+    for (double d : {q.r - r.r, q.g - r.g, q.b - r.b, q.a - r.a}) {
+      sum += d * d;
+      worst = std::max(worst, std::abs(d));
+    }
+  }
+  p.rmse = std::sqrt(sum / (4.0 * static_cast<double>(got.pixels.size())));
+  p.psnr = p.rmse > 0 ? -20 * std::log10(p.rmse) : 999;
+  p.maxAbs = worst;
+}
+
+PixelPrecision precisionOf(const std::string& name) {
+  for (PixelPrecision q : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
+    if (name == toString(q)) return q;
+  throw InvalidArgument(fmt::format("precision '{}'", name));
+}
+
+// One frame: render the single brick, then the partial's trip through a dump
+// (encode at the precision, decode), as a finish job would see it.
+RgbaImage renderPoint(const Setup& s, const SampledBrick& brick, AccuracyPoint& p, int repeats) {
+  View view = s.view;
+  const double cell = s.grid.cellSize[0];
+  view.step = p.stepCells * cell;
+  view.opacityCorrection = p.opacityCorrection;
+  view.earlyTermination = p.earlyTermination;
+  view.reconstruction = p.reconstruction == "nearest"        ? Reconstruction::Nearest
+                        : p.reconstruction == "cubic-bspline" ? Reconstruction::CubicBSpline
+                                                              : Reconstruction::Trilinear;
+  view.precision = precisionOf(p.precision);
+  const auto renderer = render::createRenderer("raycast");
+  PartialPlane decoded;
+  p.seconds = 1e30;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = Clock::now();
+    const PartialPlane partial = renderer->render(brick.brick, view);
+    formats::EncodeOptions encode;
+    encode.zstdLevel = p.zstdLevel;
+    const std::vector<std::byte> record = formats::encodePartialRecord(partial, view, encode);
+    const std::vector<std::byte> file = formats::assembleDump({}, {formats::encodeViewRecord(view), record});
+    const formats::DumpReader reader(file, "accuracy");
+    decoded = reader.readPartial(reader.index().back());
+    p.seconds = std::min(p.seconds, std::chrono::duration<double>(Clock::now() - t0).count());
+    p.partialBytes = record.size();
+  }
+  RgbaImage image(view.width, view.height);
+  for (int y = decoded.rect.y0; y < decoded.rect.y1; ++y)
+    for (int x = decoded.rect.x0; x < decoded.rect.x1; ++x) image.at(x, y) = decoded.at(x, y);
+  return image;
+}
+
+}  // namespace
+
+AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
+  AccuracyReport report;
+  const auto say = [&](const std::string& line) {
+    if (o.progress) o.progress(line);
+  };
+  for (const std::string& volume : o.volumes) {
+    ReferenceScene scene = loadReferenceScene(o.scene, o.opacityScale);
+    Setup s;
+    s.view = scene.view;
+    s.view.width = s.view.height = o.size;
+    s.transfer = scene.transfer;
+    s.grid = unitCubeGrid(o.cells);
+    s.field = referenceField(volume);
+    s.box = {{-1, -1, -1}, {1, 1, 1}};
+    const double cell = s.grid.cellSize[0];
+    s.view.opacityUnitLength = cell;  // the scene's opacities are per cell
+    // Two ghost layers: the cubic B-spline reads two cells around a sample.
+    const SampledBrick brick = sampleBrick(s.field, s.grid, {{0, 0, 0}, {o.cells, o.cells, o.cells}}, 2, 0, s.transfer);
+    say(fmt::format("{}: converged reference (analytic field, 1/64 cell)...", volume));
+    const RgbaImage reference = analyticReference(s, cell);
+
+    std::vector<AccuracyPoint> points;
+    const auto add = [&](std::string knob, std::string setting, auto&& change) {
+      AccuracyPoint p;
+      p.volume = volume, p.knob = std::move(knob), p.setting = std::move(setting), p.reconstruction = "trilinear";
+      change(p);
+      errors(renderPoint(s, brick, p, o.repeats), reference, p);
+      say(fmt::format("{} {} {}: {:.2f} ms, RMSE {:.2e}", volume, p.knob, p.setting, 1e3 * p.seconds, p.rmse));
+      points.push_back(p);
+    };
+    for (const char* filter : {"nearest", "trilinear", "cubic-bspline"})
+      for (double step : {1.0, 0.5, 0.25, 0.125})
+        add("step x filter", fmt::format("{} {} cell", filter, step), [&](AccuracyPoint& p) {
+          p.reconstruction = filter;
+          p.stepCells = step;
+        });
+    for (double step : {1.0, 0.5, 0.25})
+      add("opacity correction off", fmt::format("{} cell", step), [&](AccuracyPoint& p) {
+        p.opacityCorrection = false;
+        p.stepCells = step;
+      });
+    {
+      // Early termination matters only where rays become opaque: the scene's
+      // "ref" variant (opacity scale 1), against its own converged reference.
+      Setup opaque = s;
+      opaque.transfer = loadReferenceScene(o.scene, 1.0).transfer;
+      const SampledBrick opaqueBrick =
+          sampleBrick(opaque.field, opaque.grid, {{0, 0, 0}, {o.cells, o.cells, o.cells}}, 2, 0, opaque.transfer);
+      const RgbaImage opaqueReference = analyticReference(opaque, cell);
+      for (double et : {1.0, 0.999, 0.99, 0.95}) {
+        AccuracyPoint p;
+        p.volume = volume, p.knob = "early termination (opaque variant)";
+        p.setting = et >= 1 ? "off" : fmt::format("{}", et);
+        p.reconstruction = "trilinear";
+        p.earlyTermination = et;
+        errors(renderPoint(opaque, opaqueBrick, p, o.repeats), opaqueReference, p);
+        say(fmt::format("{} {} {}: {:.2f} ms, RMSE {:.2e}", volume, p.knob, p.setting, 1e3 * p.seconds, p.rmse));
+        points.push_back(p);
+      }
+    }
+    for (const char* precision : {"u8", "u16", "f16", "f32"})
+      add("partial precision", precision, [&](AccuracyPoint& p) { p.precision = precision; });
+    for (int level : {0, 1, 9})
+      add("dump compression", fmt::format("zstd {}", level), [&](AccuracyPoint& p) { p.zstdLevel = level; });
+    report.points.insert(report.points.end(), points.begin(), points.end());
+
+    // Convergence in the step for each filter, against the same filter at 1/64 cell.
+    for (const char* filter : {"nearest", "trilinear", "cubic-bspline"}) {
+      AccuracyPoint fine;
+      fine.reconstruction = filter;
+      fine.stepCells = 1.0 / 64;
+      fine.earlyTermination = 1;
+      fine.precision = "f32";
+      const RgbaImage converged = renderPoint(s, brick, fine, 1);
+      ConvergenceRow row{volume, filter, {}, {}, {}};
+      for (double step : {1.0, 0.5, 0.25, 0.125}) {
+        AccuracyPoint p = fine;
+        p.stepCells = step;
+        errors(renderPoint(s, brick, p, 1), converged, p);
+        row.steps.push_back(step);
+        row.errors.push_back(p.rmse);
+      }
+      for (std::size_t i = 0; i + 1 < row.errors.size(); ++i)
+        row.orders.push_back(std::log2(row.errors[i] / row.errors[i + 1]));
+      say(fmt::format("{} {}: RMSE {:.2e} {:.2e} {:.2e} {:.2e} at 1, 1/2, 1/4, 1/8 cell; orders {:.2f} {:.2f} {:.2f}",
+                      volume, filter, row.errors[0], row.errors[1], row.errors[2], row.errors[3], row.orders[0],
+                      row.orders[1], row.orders[2]));
+      report.convergence.push_back(std::move(row));
+    }
+  }
+  return report;
+}
+
+void writeAccuracyReport(const AccuracyReport& report, const std::filesystem::path& folder) {
+  std::string csv = "volume,knob,setting,reconstruction,step_cells,opacity_correction,early_termination,precision,"
+                    "zstd,seconds,rmse,psnr_db,max_abs,partial_bytes\n";
+  std::string md = "| volume | knob | setting | ms / frame | RMSE | PSNR dB | max abs | partial bytes |\n"
+                   "|---|---|---|---:|---:|---:|---:|---:|\n";
+  for (const AccuracyPoint& p : report.points) {
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob, p.setting,
+                       p.reconstruction, p.stepCells, p.opacityCorrection ? 1 : 0, p.earlyTermination, p.precision,
+                       p.zstdLevel, p.seconds, p.rmse, p.psnr, p.maxAbs, p.partialBytes);
+    md += fmt::format("| {} | {} | {} | {:.1f} | {:.2e} | {:.1f} | {:.3f} | {} |\n", p.volume, p.knob, p.setting,
+                      1e3 * p.seconds, p.rmse, p.psnr, p.maxAbs, p.partialBytes);
+  }
+  md += "\nConvergence in the step (RMSE against the same filter at 1/64 cell; order = log2 of successive ratios). "
+        "The samples are a Riemann sum of opacity segments: second order where the integrand is continuous and "
+        "fades to zero at the volume's faces (the star), first order where the lattice's arbitrary start inside the "
+        "first step matters (Marschner-Lobb is nonzero at the faces) or where nearest reconstruction jumps at every "
+        "cell face:\n\n"
+        "| volume | filter | 1 cell | 1/2 | 1/4 | 1/8 | orders |\n|---|---|---:|---:|---:|---:|---|\n";
+  for (const ConvergenceRow& c : report.convergence)
+    md += fmt::format("| {} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2f}, {:.2f}, {:.2f} |\n", c.volume,
+                      c.reconstruction, c.errors[0], c.errors[1], c.errors[2], c.errors[3], c.orders[0], c.orders[1],
+                      c.orders[2]);
+  std::filesystem::create_directories(folder);
+  writeFileAtomically(folder / "accuracy.csv", std::as_bytes(std::span(csv.data(), csv.size())));
+  writeFileAtomically(folder / "accuracy.md", std::as_bytes(std::span(md.data(), md.size())));
+}
+
+}  // namespace kiln::evaluation

@@ -1,0 +1,135 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "item_finisher.h"
+
+#include <fmt/format.h>
+
+#include "item_outputs.h"
+#include "kiln/core/error.h"
+#include "kiln/core/output_names.h"
+#include "kiln/finish/composite.h"
+#include "kiln/finish/sphere.h"
+#include "kiln/finish/tiles.h"
+
+namespace kiln::finish::detail {
+namespace {
+
+std::string layerText(const WorkItem& item, std::uint32_t layer) {
+  return item.layered() ? fmt::format(" layer {}", layer) : "";
+}
+
+}  // namespace
+
+RgbaImage ItemFinisher::composite(const WorkItem& item, const View& view, std::uint32_t layer, const OpenStep& step,
+                                  PixelRect region) {
+  CompositeOptions options;
+  options.fanIn = o_.fanIn;
+  options.region = region;
+  CompositeStats stats;
+  try {
+    std::vector<PartialSource> sources;
+    std::uint64_t stored = 0;
+    for (const auto& reader : step.readers())
+      for (const formats::IndexEntry& e : reader->index())
+        if (e.type == formats::RecordType::Partial && e.viewId == view.id && e.layer == layer) {
+          // The footprint checks the whole record: a damaged partial fails
+          // the item here, before the plan could drop it as out of frame.
+          sources.push_back({reader.get(), e, reader->footprintOf(e)});
+          stored += e.length;
+        }
+    const DumpFeed feed(std::move(sources), view.precision);
+    RgbaImage image = compositeView(view, feed, options, &stats);
+    // Bands count the view's partials once, with the first band.
+    if (region.empty()) s_.partials += stats.partials;
+    else if (region.y0 == 0) s_.partials += feed.size();
+    if (region.empty() || region.y0 == 0) s_.storedBytes += stored;
+    s_.pixelBytes += stats.pixelBytes;
+    return image;
+  } catch (const Error& e) {
+    throw Error(fmt::format("dump {} view {} '{}'{}: {}", item.dump, view.id, view.name, layerText(item, layer), e.what()));
+  }
+}
+
+void ItemFinisher::run(const WorkItem& item, const OpenStep& step, std::vector<KeptImage>* keep) {
+  pending_.clear();
+  pendingCounted_ = 0;
+  const bool layered = item.layered();
+  if (o_.bandRows > 0 && !item.sphere && !keep && !o_.outputFolder.empty()) {
+    runInBands(item, step);
+    return commit();
+  }
+  for (std::uint32_t layer : item.layers) {
+    std::vector<std::pair<const View*, RgbaImage>> finished;
+    for (const View& view : item.views) finished.push_back({&view, composite(item, view, layer, step)});
+    if (item.sphere) {
+      const View& sphere = item.sphere->sphere;
+      finished.push_back({&sphere, assembleSphere(item.views[0], finished[0].second, item.views[1], finished[1].second,
+                                                  item.views[2], finished[2].second, sphere.width)});
+    }
+    const std::optional<std::uint32_t> layerTag = layered ? std::optional(layer) : std::nullopt;
+    for (auto& [view, image] : finished) {
+      if (layered && o_.layersKeepAlpha) s_.nonFinitePixels += scrubForAlpha(image);
+      else s_.nonFinitePixels += finishOverBackground(*view, image);
+      write(*view, image, fmt::format("{:06}", item.dump), layerTag);
+      if (o_.writeLatest) write(*view, image, "latest", layerTag);
+      if (keep) keep->push_back({*view, std::move(image), layerTag});
+    }
+  }
+  commit();
+}
+
+// A single view finished o_.bandRows rows at a time: memory is one band and
+// one partial; a partial spanning several bands is decoded for each.
+void ItemFinisher::runInBands(const WorkItem& item, const OpenStep& step) {
+  const View& view = item.views.front();
+  const bool layered = item.layered();
+  const bool keepAlpha = layered && o_.layersKeepAlpha;
+  formats::ImageWriteOptions writeOptions;
+  writeOptions.pngBits = o_.pngBits;
+  for (std::uint32_t layer : item.layers) {
+    const std::optional<std::uint32_t> tag = layered ? std::optional(layer) : std::nullopt;
+    std::vector<formats::ImageRowWriter*> writers;
+    std::vector<std::string> dumps{fmt::format("{:06}", item.dump)};
+    if (o_.writeLatest) dumps.push_back("latest");
+    for (const std::string& dump : dumps)
+      for (const std::string& ext : o_.extensions) {
+        pending_.push_back(std::make_unique<formats::ImageRowWriter>(
+            piecePath(o_, outputStem(view, dump, tag), Piece{}, ext), view.width, view.height,
+            keepAlpha || view.background.a < 1, writeOptions));
+        writers.push_back(pending_.back().get());
+        if (dump != "latest") ++pendingCounted_;
+      }
+    for (int y0 = 0; y0 < view.height; y0 += o_.bandRows) {
+      const PixelRect band{0, y0, view.width, std::min(view.height, y0 + o_.bandRows)};
+      RgbaImage rows = composite(item, view, layer, step, band);
+      if (keepAlpha) s_.nonFinitePixels += scrubForAlpha(rows);
+      else s_.nonFinitePixels += finishOverBackground(view, rows);
+      for (formats::ImageRowWriter* w : writers) w->write(rows);
+    }
+    for (formats::ImageRowWriter* w : writers) w->close();
+  }
+}
+
+void ItemFinisher::write(const View& view, const RgbaImage& image, std::string_view dump,
+                         std::optional<std::uint32_t> layer) {
+  if (o_.outputFolder.empty()) return;
+  formats::ImageWriteOptions writeOptions;
+  writeOptions.pngBits = o_.pngBits;
+  const std::string stem = outputStem(view, dump, layer);
+  for (const Piece& piece : piecesOf(o_, view)) {
+    const RgbaImage cropped = piece.rect ? crop(image, *piece.rect) : RgbaImage{};
+    for (const std::string& ext : o_.extensions) {
+      pending_.push_back(formats::writeImageUncommitted(piecePath(o_, stem, piece, ext), piece.rect ? cropped : image,
+                                                        writeOptions));
+      if (dump != "latest") ++pendingCounted_;
+    }
+  }
+}
+
+void ItemFinisher::commit() {
+  for (const auto& image : pending_) image->commit();
+  s_.imagesWritten += pendingCounted_;
+  pending_.clear();
+  pendingCounted_ = 0;
+}
+
+}  // namespace kiln::finish::detail

@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: Apache-2.0
+// A dump opened for reading: memory-mapped (or over a caller's buffer). The
+// constructor checks the header, trailer, index, view and team records;
+// partials are checked and decoded on demand, so a finish job can seek to
+// the partials of one view.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "kiln/formats/dump_file.h"
+#include "kiln/formats/partial_record.h"
+
+namespace kiln::formats {
+
+class DumpReader {
+ public:
+  // Maps the file. Throws IoError or FormatError naming it.
+  explicit DumpReader(const std::filesystem::path& path);
+  // Reads from bytes the caller keeps alive; `source` names them in errors.
+  DumpReader(std::span<const std::byte> bytes, std::string source);
+  ~DumpReader();
+  DumpReader(const DumpReader&) = delete;
+  DumpReader& operator=(const DumpReader&) = delete;
+
+  const DumpHeader& header() const { return header_; }
+  const std::vector<View>& views() const { return views_; }
+  const std::optional<TeamStatus>& team() const { return team_; }
+  const std::vector<IndexEntry>& index() const { return index_; }
+  const std::string& source() const { return source_; }
+  std::uint64_t fileBytes() const { return bytes_.size(); }
+
+  // Checks the record of a partial index entry and decodes its pixels.
+  PartialPlane readPartial(const IndexEntry& entry) const;
+  // Checks the record (checksum included) and reads its fixed start: the
+  // brick box and pixel rectangle, so a finish job can plan the visibility
+  // order before decoding any pixel. A damaged record fails here, before
+  // the plan could drop it for lying outside the target.
+  PartialFootprint footprintOf(const IndexEntry& entry) const;
+  PartialStorage storageOf(const IndexEntry& entry) const;
+  // Drops the mapped pages of a record from this process's memory (they
+  // stay in the page cache), so streaming through a large step keeps the
+  // resident set near one record.
+  void releasePages(const IndexEntry& entry) const;
+  // Every partial of one view, in file order.
+  std::vector<PartialPlane> readPartials(std::uint32_t viewId) const;
+  // Walks every record, checking framing, checksums and pixels. Throws
+  // FormatError at the first problem.
+  void verify() const;
+  // Everything, verified.
+  DumpContents readAll() const;
+
+ private:
+  void open();
+  std::span<const std::byte> recordBytes(const IndexEntry& entry) const;
+
+  std::string source_;
+  std::span<const std::byte> bytes_;
+  void* mapping_ = nullptr;
+  std::size_t mappingLength_ = 0;
+  DumpHeader header_;
+  std::vector<View> views_;
+  std::optional<TeamStatus> team_;
+  std::vector<IndexEntry> index_;
+};
+
+}  // namespace kiln::formats

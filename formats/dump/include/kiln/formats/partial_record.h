@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: Apache-2.0
+// The partial record: one brick's premultiplied pixels for one view and
+// layer, stored at the view's precision (DUMP_FORMAT.md, "Partial record").
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "kiln/core/partial_plane.h"
+#include "kiln/core/view.h"
+#include "kiln/formats/dump_file.h"
+
+namespace kiln::formats {
+
+// The partial's pixels are stored in `view.precision`. Validates the partial
+// against the view (rect inside the image, pixel count); throws InvalidArgument.
+std::vector<std::byte> encodePartialRecord(const PartialPlane& partial, const View& view, const EncodeOptions& options);
+
+// What a partial record costs on disk, for `kiln dump info`.
+struct PartialStorage {
+  PixelPrecision precision = PixelPrecision::F16;
+  std::uint32_t tilesTotal = 0;
+  std::uint32_t tilesStored = 0;  // the others are fully transparent
+  bool compressed = false;
+  std::uint64_t storedBytes = 0;  // pixel bytes in the file
+};
+
+// Where a partial lands, known before its pixels are decoded.
+struct PartialFootprint {
+  Box3 brickBox;
+  PixelRect rect;
+};
+
+}  // namespace kiln::formats

@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: Apache-2.0
+// The contract that makes any split of the grid give the image of one
+// brick, for every renderer plugin: along each ray of the view, samples sit
+// at t = k * view.step (the same lattice in every brick, since rays are
+// bit-identical: CameraRays::throughPixel); a brick takes exactly the
+// samples whose position lies in its half-open owned box, decided in double
+// on that position; clipping (near/far, half-spaces, sphere, shell layer)
+// becomes at most two parameter intervals per ray, the same in every brick.
+// So every sample is taken by exactly one brick, and composited in order.
+#pragma once
+
+#include <cstdint>
+
+#include "kiln/core/camera_rays.h"
+#include "kiln/core/geometry.h"
+#include "kiln/core/view.h"
+
+namespace kiln::render {
+
+// The parameter intervals [t0, t1) of a ray inside the view's clipping for
+// one shell layer. At most two (a shell cuts a ray through its hole in two).
+int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]);
+
+// First and last k with lo <= k * step < hi, k * step computed as every
+// brick computes it. False when there is none.
+bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB);
+
+// The lattice samples of one ray that one brick takes for one layer: at
+// most two runs first[i]..last[i] (inclusive), front to back.
+struct SampleRuns {
+  int count = 0;
+  std::int64_t first[2] = {0, 0}, last[2] = {0, 0};
+};
+
+// `owned` is the brick's world box intersected with the view's clip box.
+SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer);
+
+}  // namespace kiln::render

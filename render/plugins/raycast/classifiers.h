@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: Apache-2.0
+// Classifiers: a reconstructed sample becomes premultiplied, step-corrected
+// colour and opacity. Each owns its sampler, table and (scalar cells) empty-space blocks.
+#pragma once
+
+#include <optional>
+#include <utility>
+
+#include "plugins/raycast/macrocells.h"
+#include "plugins/raycast/opacity_table.h"
+#include "plugins/raycast/sampler.h"
+
+namespace kiln::render::raycast {
+
+
+// Scalar cells: interpolate the value, then classify through a table
+// (post-classification). 1-byte cells index their 256-entry color table;
+// float cells map [valueMin, valueMax] onto 4096 samples of the transfer function.
+template <class T>
+class ScalarClassifier {
+ public:
+  ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax, CorrectedTable table,
+                   Reconstruction mode)
+      : sample_(values, brick, valueMin, valueMax), table_(std::move(table)), mode_(mode), valueMin_(valueMin),
+        valueRange_(valueMax - valueMin) {
+    scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
+    offset_ = -valueMin * scale_;
+    // Nonzero-alpha entries counted up to each index: any in [i, j] in O(1).
+    std::vector<std::uint32_t> opaque(table_.size() + 1, 0);
+    for (std::size_t i = 0; i < table_.size(); ++i) opaque[i + 1] = opaque[i] + (table_.at(static_cast<float>(i)).a > 0);
+    const float last = static_cast<float>(table_.size() - 1);
+    macrocells_.emplace(values, brick.allocatedSize(), [&](float lo, float hi) {
+      const float a = std::clamp(lo * scale_ + offset_, 0.0f, last), b = std::clamp(hi * scale_ + offset_, 0.0f, last);
+      const auto i = static_cast<std::size_t>(std::floor(a)), j = static_cast<std::size_t>(std::ceil(b));
+      return opaque[j + 1] == opaque[i];
+    });
+  }
+  // A cubic B-spline reads a cell beyond the blocks' value ranges: no skipping.
+  const MacrocellGrid* macrocells() const { return mode_ == Reconstruction::CubicBSpline ? nullptr : &*macrocells_; }
+  const CorrectedTable& table() const { return table_; }
+  Reconstruction mode() const { return mode_; }
+  // The reconstructed value (NaN where data is missing), and its place in the range.
+  float value(const float (&u)[3]) const {
+    float v[1];
+    if (mode_ == Reconstruction::Trilinear) sample_(u, v);
+    else sample_.reconstruct(mode_, u, v);
+    return v[0];
+  }
+  float normalized(float v) const { return std::clamp((v - valueMin_) / valueRange_, 0.0f, 1.0f); }
+  PremultipliedRgba classify(float v) const {
+    return table_.at(std::clamp(v * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)));
+  }
+  float scale() const { return scale_; }
+  float offset() const { return offset_; }
+  const TrilinearSampler<T, 1>& sampler() const { return sample_; }
+  // False when the sample is missing data (NaN): it is skipped.
+  bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
+    const float v = value(u);
+    if (std::isnan(v)) return false;
+    out = classify(v);
+    return true;
+  }
+
+ private:
+  TrilinearSampler<T, 1> sample_;
+  CorrectedTable table_;
+  Reconstruction mode_;
+  float valueMin_, valueRange_;
+  float scale_, offset_;
+  std::optional<MacrocellGrid> macrocells_;
+};
+
+// RGB and RGBA byte cells: interpolate the straight colour, correct alpha
+// through a 256-entry table refined 8x (the interpolated alpha falls between
+// byte levels).
+template <int Channels>
+class ColorClassifier {
+ public:
+  ColorClassifier(const std::uint8_t* values, const Brick& brick, float opacity, double exponent, Reconstruction mode)
+      : sample_(values, brick, 0.0f, 255.0f), mode_(mode) {
+    CorrectedTable levels;
+    for (int i = 0; i < 256; ++i)
+      levels.add({1, 1, 1, Channels == 4 ? static_cast<float>(i) / 255.0f : opacity}, exponent);
+    alpha_ = levels.refined(kRefine);
+  }
+  const TrilinearSampler<std::uint8_t, Channels>& sampler() const { return sample_; }
+  const MacrocellGrid* macrocells() const { return nullptr; }
+  bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
+    float v[Channels];
+    sample_.reconstruct(mode_, u, v);
+    const float a = alpha_.at(Channels == 4 ? v[3] * kRefine : 0.0f).a;
+    const float k = a / 255.0f;
+    out = {k * v[0], k * v[1], k * v[2], a};
+    return true;
+  }
+
+ private:
+  static constexpr int kRefine = 8;
+  TrilinearSampler<std::uint8_t, Channels> sample_;
+  Reconstruction mode_;
+  CorrectedTable alpha_;
+};
+
+// Front-to-back "over" of one sample into a ray, in two regimes so neither
+
+}  // namespace kiln::render::raycast

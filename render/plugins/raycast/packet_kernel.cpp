@@ -1,0 +1,290 @@
+// SPDX-License-Identifier: Apache-2.0
+// The packet march, compiled once per Highway target (foreach_target.h
+// re-includes this file for each). The scalar reference is marchScalar in
+// ray_march.h; both accumulate in the same two regimes with compensated
+// colour sums, so they agree to rounding.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "plugins/raycast/packet_kernel.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include <cstring>
+
+#include "plugins/raycast/macrocells.h"
+#include "plugins/raycast/packet_kernel.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace kiln::render::raycast {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using DU = hn::RebindToUnsigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using MF = hn::Mask<DF>;
+
+// The empty-space block of local cell index i along one axis of n blocks.
+HWY_INLINE VI BlockOf(VI i, int n) {
+  const DI di;
+  return hn::Min(hn::Max(hn::ShiftRight<MacrocellGrid::kShift>(i), hn::Zero(di)), hn::Set(di, n - 1));
+}
+
+// Steps until u leaves its block [k blk, k blk + k) along one axis (1e9 when d = 0).
+HWY_INLINE VF StepsToFace(VF u, VF d, VI blk) {
+  const DF df;
+  const VF zero = hn::Zero(df);
+  const VF lo = hn::ConvertTo(df, hn::ShiftLeft<MacrocellGrid::kShift>(blk));
+  const VF hi = hn::Add(lo, hn::Set(df, static_cast<float>(MacrocellGrid::kSize)));
+  const VF up = hn::Div(hn::Sub(hi, u), d), down = hn::Div(hn::Sub(u, lo), hn::Sub(zero, d));
+  return hn::IfThenElse(hn::Gt(d, zero), up, hn::IfThenElse(hn::Lt(d, zero), down, hn::Set(df, 1e9f)));
+}
+
+// Compensated (Kahan) sum += term, per lane.
+HWY_INLINE void Kahan(VF& sum, VF& comp, VF term) {
+  const VF y = hn::Sub(term, comp), t = hn::Add(sum, y);
+  comp = hn::Sub(hn::Sub(t, sum), y);
+  sum = t;
+}
+
+HWY_INLINE VF Lerp(VF p, VF q, VF w) { return hn::MulAdd(w, hn::Sub(q, p), p); }
+
+// 1-byte cells at index and index + 1 from one 4-byte gather (never past the array).
+HWY_INLINE void CellPair(const PacketContext& c, VI index, VF& first, VF& second) {
+  const DF df;
+  const DI di;
+  const DU du;
+  const VI past = hn::Max(hn::Sub(index, hn::Set(di, c.lastReadable)), hn::Zero(di));
+  const VI word = hn::GatherOffset(di, static_cast<const std::int32_t*>(c.values), hn::Sub(index, past));
+  const auto bits = hn::Shr(hn::BitCast(du, word), hn::BitCast(du, hn::ShiftLeft<3>(past)));
+  const auto byte = hn::Set(du, 0xffu);
+  first = hn::ConvertTo(df, hn::BitCast(di, hn::And(bits, byte)));
+  second = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(bits), byte)));
+}
+
+template <bool Bytes, PacketEffect Effect>
+HWY_INLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
+                               std::uint64_t& taken) {
+  const DF df;
+  const DI di;
+  const std::size_t n = hn::Lanes(df);
+  HWY_ALIGN float u0[3][kMaxPacketLanes], du[3][kMaxPacketLanes], runStart[kMaxPacketLanes];
+  HWY_ALIGN std::int32_t steps[kMaxPacketLanes], live[kMaxPacketLanes];
+  for (std::size_t l = 0; l < n; ++l) {
+    for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
+    runStart[l] = lanes[l].t0;
+    steps[l] = lanes[l].active ? static_cast<std::int32_t>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
+    live[l] = lanes[l].active ? 1 : 0;
+  }
+  const VF ux0 = hn::Load(df, u0[0]), uy0 = hn::Load(df, u0[1]), uz0 = hn::Load(df, u0[2]);
+  const VF dux = hn::Load(df, du[0]), duy = hn::Load(df, du[1]), duz = hn::Load(df, du[2]);
+  const VI len = hn::Load(di, steps);
+  const VI one_i = hn::Set(di, 1);
+  VI j = hn::Zero(di);
+  const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), half = hn::Set(df, 0.5f), stop = hn::Set(df, c.stopAt);
+  VF r = zero, g = zero, b = zero, a = zero;
+  VF tr = one;                   // transmittance, exact once a lane is past half opacity
+  VF cr = zero, cg = zero, cb = zero;  // Kahan compensation of the colour sums
+  [[maybe_unused]] VF brightest = hn::Set(df, -1.0f);  // maximum-intensity projection
+  [[maybe_unused]] const VF tStart = hn::Load(df, runStart), tStep = hn::Set(df, c.step), cue = hn::Set(df, c.cue),
+                            cueNear = hn::Set(df, c.cueNear), cueScale = hn::Set(df, c.cueScale);
+  const VI sy = hn::Set(di, c.strideY), sz = hn::Set(di, c.strideZ), syz = hn::Add(sy, sz);
+  const VF scale = hn::Set(df, c.scale), offset = hn::Set(df, c.offset);
+  const VF tableLast = hn::Set(df, static_cast<float>(c.tableLast));
+  const VI nbx = hn::Set(di, c.blocks[0]), nby = hn::Set(di, c.blocks[1]);
+  MF running = hn::RebindMask(df, hn::Gt(hn::Load(di, live), hn::Zero(di)));
+  MF redo = hn::FirstN(df, 0);
+  std::uint64_t count = 0;
+  for (;;) {
+    // A lane runs while it has samples left, is not opaque and needs no redo.
+    running = hn::And(running, hn::RebindMask(df, hn::Gt(len, j)));
+    running = hn::AndNot(hn::Ge(a, stop), running);
+    running = hn::AndNot(redo, running);
+    if (hn::AllFalse(df, running)) break;
+    const VF jf = hn::ConvertTo(df, j);
+    const VF ux = hn::MulAdd(jf, dux, ux0), uy = hn::MulAdd(jf, duy, uy0), uz = hn::MulAdd(jf, duz, uz0);
+    const VF fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
+    const VI ix = hn::ConvertTo(di, fx), iy = hn::ConvertTo(di, fy), iz = hn::ConvertTo(di, fz);
+    MF sampling = running;
+    if (c.empty) {
+      // The lane's block; empty ones are jumped over, lane by lane.
+      const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
+      const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
+      const VI safe = hn::IfThenElseZero(hn::RebindMask(di, running), flat);
+      const VI flags =
+          hn::And(hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(c.empty), safe), hn::Set(di, 0xff));
+      const MF skipping = hn::And(running, hn::RebindMask(df, hn::Gt(flags, hn::Zero(di))));
+      if (!hn::AllFalse(df, skipping)) {
+        // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
+        VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx), StepsToFace(uy, duy, by)), StepsToFace(uz, duz, bz));
+        steps_ = hn::Max(hn::Ceil(hn::Sub(hn::Min(steps_, hn::Set(df, 1e9f)), hn::Set(df, 1e-3f))), one);
+        j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Add(j, hn::ConvertTo(di, steps_)), j);
+        sampling = hn::AndNot(skipping, running);
+        if (hn::AllFalse(df, sampling)) continue;
+      }
+    }
+    const auto sampleMask = hn::RebindMask(di, sampling);
+    // Trilinear from gathers (ghost cells make every index valid).
+    const VF wx = hn::Sub(ux, fx), wy = hn::Sub(uy, fy), wz = hn::Sub(uz, fz);
+    const VI base = hn::IfThenElseZero(sampleMask, hn::Add(ix, hn::Add(hn::Mul(iy, sy), hn::Mul(iz, sz))));
+    VF c000, c100, c010, c110, c001, c101, c011, c111;
+    if constexpr (Bytes) {
+      // A 4-byte gather brings both x-neighbours of a row: 4 gathers, not 8.
+      CellPair(c, base, c000, c100);
+      CellPair(c, hn::Add(base, sy), c010, c110);
+      CellPair(c, hn::Add(base, sz), c001, c101);
+      CellPair(c, hn::Add(base, syz), c011, c111);
+    } else {
+      const float* v = static_cast<const float*>(c.values);
+      c000 = hn::GatherIndex(df, v, base), c100 = hn::GatherIndex(df, v, hn::Add(base, one_i));
+      c010 = hn::GatherIndex(df, v, hn::Add(base, sy)), c110 = hn::GatherIndex(df, v, hn::Add(base, hn::Add(sy, one_i)));
+      c001 = hn::GatherIndex(df, v, hn::Add(base, sz)), c101 = hn::GatherIndex(df, v, hn::Add(base, hn::Add(sz, one_i)));
+      c011 = hn::GatherIndex(df, v, hn::Add(base, syz));
+      c111 = hn::GatherIndex(df, v, hn::Add(base, hn::Add(syz, one_i)));
+    }
+    const VF value = Lerp(Lerp(Lerp(c000, c100, wx), Lerp(c010, c110, wx), wy),
+                          Lerp(Lerp(c001, c101, wx), Lerp(c011, c111, wx), wy), wz);
+    // Non-finite values go to the scalar loop (its careful path).
+    const MF finite = hn::Eq(hn::Sub(value, value), zero);
+    redo = hn::Or(redo, hn::AndNot(finite, sampling));
+    sampling = hn::And(sampling, finite);
+    const auto stepMask = hn::RebindMask(di, sampling);
+    const VF pos = hn::Min(hn::Max(hn::MulAdd(value, scale, offset), zero), tableLast);
+    if constexpr (Effect == PacketEffect::MaximumIntensity) {  // the brightest value, in [0, 1]
+      brightest = hn::IfThenElse(sampling, hn::Max(brightest, hn::Div(pos, tableLast)), brightest);
+      j = hn::IfThenElse(stepMask, hn::Add(j, one_i), j);
+      count += hn::CountTrue(df, sampling);
+      continue;
+    }
+    // Classify: the nearest entry of the premultiplied, step-corrected table.
+    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, hn::ConvertTo(di, hn::Add(pos, half))));
+    const VF sr = hn::GatherIndex(df, c.table, entry), sg = hn::GatherIndex(df, c.table + 1, entry);
+    const VF sb = hn::GatherIndex(df, c.table + 2, entry), sa = hn::GatherIndex(df, c.table + 3, entry);
+    const MF thick = hn::Ge(a, half);
+    const VF opacityWeight = hn::IfThenElseZero(sampling, hn::IfThenElse(thick, tr, hn::Sub(one, a)));
+    VF transmit = opacityWeight;
+    if constexpr (Effect == PacketEffect::DepthCue) {  // depth cueing fades colour, not opacity
+      const VF t = hn::MulAdd(hn::ConvertTo(df, j), tStep, tStart);
+      const VF f = hn::Min(hn::Max(hn::Mul(hn::Sub(t, cueNear), cueScale), zero), one);
+      transmit = hn::Mul(transmit, hn::NegMulAdd(cue, f, one));
+    }
+    Kahan(r, cr, hn::Mul(transmit, sr));
+    Kahan(g, cg, hn::Mul(transmit, sg));
+    Kahan(b, cb, hn::Mul(transmit, sb));
+    const VF thinA = hn::MulAdd(opacityWeight, sa, a);
+    const VF thickT = hn::NegMulAdd(hn::IfThenElseZero(sampling, tr), sa, tr);
+    tr = hn::IfThenElse(thick, thickT, hn::Sub(one, thinA));
+    a = hn::IfThenElse(thick, hn::Sub(one, thickT), thinA);
+    j = hn::IfThenElse(stepMask, hn::Add(j, one_i), j);
+    count += hn::CountTrue(df, sampling);
+  }
+  HWY_ALIGN float rr[kMaxPacketLanes], gg[kMaxPacketLanes], bb[kMaxPacketLanes], aa[kMaxPacketLanes];
+  if constexpr (Effect == PacketEffect::MaximumIntensity) {  // grey, premultiplied; nothing sampled: transparent
+    hn::Store(brightest, df, aa);
+    for (std::size_t l = 0; l < n; ++l) {
+      const float m = std::max(aa[l], 0.0f);
+      out[l] = {m, m, m, m};
+    }
+  } else {
+    hn::Store(r, df, rr), hn::Store(g, df, gg), hn::Store(b, df, bb), hn::Store(a, df, aa);
+    for (std::size_t l = 0; l < n; ++l) out[l] = {rr[l], gg[l], bb[l], aa[l]};
+  }
+  taken += count;
+  std::uint8_t bits[(kMaxPacketLanes + 7) / 8 + 8] = {};
+  hn::StoreMaskBits(df, redo, bits);
+  std::uint64_t mask = 0;
+  std::memcpy(&mask, bits, 8);
+  return n >= 64 ? mask : mask & ((std::uint64_t{1} << n) - 1);
+}
+
+std::uint64_t MarchPacketImpl(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
+                              std::uint64_t& taken) {
+  // Depth cueing and maximum intensity are instantiations of their own: the
+  // plain view's kernel has neither.
+  switch (c.effect) {
+    case PacketEffect::DepthCue:
+      return c.bytes ? March<true, PacketEffect::DepthCue>(c, lanes, out, taken)
+                     : March<false, PacketEffect::DepthCue>(c, lanes, out, taken);
+    case PacketEffect::MaximumIntensity:
+      return c.bytes ? March<true, PacketEffect::MaximumIntensity>(c, lanes, out, taken)
+                     : March<false, PacketEffect::MaximumIntensity>(c, lanes, out, taken);
+    case PacketEffect::Plain: break;
+  }
+  return c.bytes ? March<true, PacketEffect::Plain>(c, lanes, out, taken)
+                 : March<false, PacketEffect::Plain>(c, lanes, out, taken);
+}
+
+int LanesImpl() {
+#if HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR
+  return 0;
+#else
+  return static_cast<int>(hn::Lanes(DF()));
+#endif
+}
+
+std::int64_t TargetImpl() { return HWY_TARGET; }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace kiln::render::raycast
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include <cstdlib>
+#include <mutex>
+
+namespace kiln::render::raycast {
+
+HWY_EXPORT(MarchPacketImpl);
+HWY_EXPORT(LanesImpl);
+HWY_EXPORT(TargetImpl);
+
+namespace {
+
+// KILN_PACKET_TARGET=AVX2 (a Highway target name) pins the kernels, once.
+void applyEnvironment() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (const char* name = std::getenv("KILN_PACKET_TARGET"); name && *name) usePacketTarget(name);
+  });
+}
+
+}  // namespace
+
+int packetLanes() {
+  applyEnvironment();
+  return HWY_DYNAMIC_DISPATCH(LanesImpl)();
+}
+
+std::string packetTargetName() {
+  applyEnvironment();
+  return hwy::TargetName(HWY_DYNAMIC_DISPATCH(TargetImpl)());
+}
+
+std::uint64_t marchPacket(const PacketContext& context, const PacketLane* lanes, PremultipliedRgba* out,
+                          std::uint64_t& taken) {
+  return HWY_DYNAMIC_DISPATCH(MarchPacketImpl)(context, lanes, out, taken);
+}
+
+std::vector<std::string> packetTargets() {
+  std::vector<std::string> names;
+  for (std::int64_t target : hwy::SupportedAndGeneratedTargets())
+    if (target != HWY_EMU128 && target != HWY_SCALAR) names.push_back(hwy::TargetName(target));
+  return names;
+}
+
+bool usePacketTarget(std::string_view name) {
+  hwy::SetSupportedTargetsForTest(0);
+  if (name.empty()) return true;
+  // "SCALAR" (or "EMU128") pins the kernels to the emulated target: no packets.
+  for (std::int64_t target : hwy::SupportedAndGeneratedTargets())
+    if (name == hwy::TargetName(target)) {
+      hwy::SetSupportedTargetsForTest(target);
+      return true;
+    }
+  return false;
+}
+
+}  // namespace kiln::render::raycast
+#endif  // HWY_ONCE

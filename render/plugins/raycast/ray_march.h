@@ -1,0 +1,170 @@
+// SPDX-License-Identifier: Apache-2.0
+// One ray at a time: its plan (the lattice runs this brick takes, in local
+// cell coordinates), the optional per-sample effects, and the scalar march
+// that is the reference for the packet kernels and runs whatever they do not.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "kiln/core/camera_rays.h"
+#include "kiln/core/view.h"
+#include "kiln/render/sample_lattice.h"
+#include "plugins/raycast/accumulation.h"
+#include "plugins/raycast/macrocells.h"
+
+namespace kiln::render::raycast {
+
+// A ray's runs of owned, unclipped lattice samples (at most two; a shell can
+// cut a ray in two), each with its first sample in local coordinates.
+struct RayPlan {
+  int pieces = 0;
+  std::int64_t kA[2] = {0, 0}, kB[2] = {0, 0};
+  float u0[2][3] = {}, du[3] = {};
+  Vec3 origin, direction;  // for effects that need world positions and the view direction
+};
+
+// Ownership and clipping are settled here in double (sample_lattice.h);
+// inside a run rays step through local coordinates in float (positions
+// drift by ~1e-5 cells over a thousand steps).
+template <class Sampler>
+void planRay(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer, const Sampler& sampler,
+             RayPlan& plan) {
+  plan.pieces = 0;
+  plan.origin = ray.origin, plan.direction = ray.direction;
+  const SampleRuns runs = ownedSampleRuns(ray, owned, view, layer);
+  if (runs.count == 0) return;
+  double stepLocal[3];
+  sampler.localStep(ray.direction, view.step, stepLocal);
+  for (int a = 0; a < 3; ++a) plan.du[a] = static_cast<float>(stepLocal[a]);
+  for (int i = 0; i < runs.count; ++i) {
+    double start[3];
+    sampler.toLocal(ray.origin + (static_cast<double>(runs.first[i]) * view.step) * ray.direction, start);
+    plan.kA[i] = runs.first[i], plan.kB[i] = runs.last[i];
+    for (int a = 0; a < 3; ++a) plan.u0[i][a] = static_cast<float>(start[a]);
+  }
+  plan.pieces = runs.count;
+}
+
+// The per-sample effects of the scalar march: gradient shading, depth
+// cueing, clip-plane highlight. Set up once per render.
+template <class Classifier>
+class EffectShader {
+ public:
+  static constexpr bool kScalarCells = requires(const Classifier& c, const float (&u)[3]) { c.value(u); };
+
+  EffectShader(const View& view, const Classifier& classify) : view_(view), fx_(view.effects), classify_(classify) {
+    fixedLight_ = fx_.headlight || length(fx_.lightDirection) == 0 ? Vec3{0, 0, 1} : normalize(fx_.lightDirection);
+    for (const HalfSpace& h : view.halfSpaces) planeNormals_.push_back(normalize(h.normal));
+  }
+
+  void apply(const float (&u)[3], const RayPlan& plan, std::int64_t k, PremultipliedRgba& sample) const {
+    const double t = static_cast<double>(k) * view_.step;
+    if constexpr (kScalarCells) {
+      if (fx_.shading && sample.a > 0) shade(u, plan, sample);
+    }
+    if (fx_.depthCue > 0) {
+      const auto fade = static_cast<float>(
+          1.0 - fx_.depthCue * std::clamp((t - fx_.cueNear) / (fx_.cueFar - fx_.cueNear), 0.0, 1.0));
+      sample.r *= fade, sample.g *= fade, sample.b *= fade;
+    }
+    if (fx_.highlightWidth > 0 && sample.a > 0) {
+      const Vec3 p = plan.origin + t * plan.direction;
+      for (std::size_t i = 0; i < planeNormals_.size(); ++i)
+        if (std::abs(dot(planeNormals_[i], p - view_.halfSpaces[i].point)) < fx_.highlightWidth) {
+          // The cut surface in the highlight's colour, at the material's opacity.
+          const float scale = fx_.highlight.a > 0 ? sample.a / fx_.highlight.a : 0.0f;
+          sample = {fx_.highlight.r * scale, fx_.highlight.g * scale, fx_.highlight.b * scale, sample.a};
+          break;
+        }
+    }
+  }
+
+ private:
+  // Blinn-Phong on central differences of the reconstructed field, in world units.
+  void shade(const float (&u)[3], const RayPlan& plan, PremultipliedRgba& sample) const {
+    Vec3 g;
+    for (int a = 0; a < 3; ++a) {
+      float lo[3] = {u[0], u[1], u[2]}, hi[3] = {u[0], u[1], u[2]};
+      lo[a] -= 0.5f, hi[a] += 0.5f;
+      g[a] = (classify_.value(hi) - classify_.value(lo)) * classify_.sampler().cellScale(a);
+    }
+    const double norm = length(g);
+    if (!(norm > 0) || !std::isfinite(norm)) return;
+    // The normal points down the gradient (out of dense material). A
+    // headlight lights both sides (no dark back faces); a fixed light only
+    // the side facing it.
+    const Vec3 n = (-1.0 / norm) * g, toEye = -1.0 * plan.direction;
+    const Vec3 light = fx_.headlight ? toEye : fixedLight_;
+    const Vec3 half = normalize(light + toEye);
+    const double facing = fx_.headlight ? std::abs(dot(n, light)) : std::max(0.0, dot(n, light));
+    const double glint = fx_.headlight ? std::abs(dot(n, half)) : std::max(0.0, dot(n, half));
+    const auto lit = static_cast<float>(fx_.ambient + fx_.diffuse * facing);
+    const auto shine = static_cast<float>(fx_.specular * std::pow(glint, fx_.shininess)) * sample.a;
+    sample = {std::min(sample.a, sample.r * lit + shine), std::min(sample.a, sample.g * lit + shine),
+              std::min(sample.a, sample.b * lit + shine), sample.a};
+  }
+
+  const View& view_;
+  const Effects& fx_;
+  const Classifier& classify_;
+  Vec3 fixedLight_;
+  std::vector<Vec3> planeNormals_;
+};
+
+// The scalar march of one planned ray: empty blocks skipped, samples
+// classified and accumulated front to back until the ray is opaque enough.
+// WithEffects instantiates the optional effects (maximum intensity included);
+// the plain instantiation has none of them.
+template <bool WithEffects, class Classifier>
+PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, const MacrocellGrid* empty,
+                              float stopAt, const EffectShader<Classifier>& shader, bool maximumIntensity,
+                              std::uint64_t& taken) {
+  constexpr bool kScalarCells = EffectShader<Classifier>::kScalarCells;
+  PremultipliedRgba acc;
+  float transmittance = 1;
+  Compensation compensation;
+  float brightest = -1;  // maximum-intensity projection
+  const bool mip = WithEffects && kScalarCells && maximumIntensity;
+  const float(&du)[3] = plan.du;
+  for (int piece = 0; piece < plan.pieces && acc.a < stopAt; ++piece) {
+    const std::int64_t kA = plan.kA[piece], kB = plan.kB[piece];
+    const float(&u0)[3] = plan.u0[piece];
+    float u[3];
+    std::int64_t block[3];
+    std::int64_t recheck = kA;  // blocks are looked up only when the ray may have left one
+    for (std::int64_t k = kA; k <= kB;) {
+      const auto i = static_cast<float>(k - kA);
+      u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
+      if (empty && !mip && k >= recheck) {
+        const bool skip = empty->emptyAt(u, block);
+        const std::int64_t inside = empty->stepsInside(u, du, block);
+        if (skip) {
+          k += inside;
+          continue;
+        }
+        recheck = k + inside;
+      }
+      ++k;
+      ++taken;
+      PremultipliedRgba sample;
+      if constexpr (WithEffects && kScalarCells) {
+        if (mip) {
+          const float v = classify.value(u);
+          if (!std::isnan(v)) brightest = std::max(brightest, classify.normalized(v));
+          continue;
+        }
+      }
+      if (!classify(u, sample)) continue;  // missing data is transparent
+      if constexpr (WithEffects) shader.apply(u, plan, k - 1, sample);
+      accumulate(acc, transmittance, compensation, sample);
+      if (acc.a >= stopAt) break;
+    }
+  }
+  if (mip) return brightest < 0 ? PremultipliedRgba{} : PremultipliedRgba{brightest, brightest, brightest, brightest};
+  return acc;
+}
+
+}  // namespace kiln::render::raycast

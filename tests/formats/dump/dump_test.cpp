@@ -1,0 +1,224 @@
+// SPDX-License-Identifier: Apache-2.0
+// Dump container v1: round trips at every precision (exact at f32, within
+// half a quantization step otherwise), transparent tiles skipped, seeking by
+// view through the index, and a clear error naming the file for every kind
+// of damage (truncation, flipped bytes, wrong magic, a newer format).
+#include "kiln_test.h"
+
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+#include "kiln/core/error.h"
+#include "kiln/formats/dump.h"
+
+namespace kiln::formats {
+namespace {
+
+using kiln::testing::TempFolder;
+using ::testing::HasSubstr;
+
+PartialPlane rampPartial(std::uint32_t viewId, std::uint32_t brickId, PixelRect rect) {
+  PartialPlane p;
+  p.viewId = viewId;
+  p.brickId = brickId;
+  p.layer = 2;
+  p.brickBox = {{0, 0, 0}, {0.5, 0.25, 1}};
+  p.rect = rect;
+  // Transparent on the left, a ramp on the right: some tiles are skipped.
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      const float f = x < 18 ? 0.0f : static_cast<float>(x + y) / 64.0f;
+      p.pixels.push_back({f * 0.5f, f * 0.25f, f * 0.125f, f});
+    }
+  return p;
+}
+
+DumpContents sampleContents(PixelPrecision precision = PixelPrecision::F32) {
+  DumpContents c;
+  c.header = {42, 3, 8};
+  View a;
+  a.id = 0;
+  a.name = "front";
+  a.clipBox = {{-1, -1, -1}, {1, 1, 0.5}};
+  a.precision = precision;
+  View b = a;
+  b.id = 5;
+  b.name = "top";
+  b.camera.projection = Projection::Orthographic;
+  b.width = 32;
+  b.height = 16;
+  b.background = {0.1f, 0.2f, 0.3f, 0.5f};
+  c.views = {a, b};
+  PartialPlane empty;  // an explicit "covers nothing"
+  empty.viewId = 0;
+  empty.brickId = 3;
+  empty.brickBox = {{0, 0, 0}, {0.5, 0.25, 1}};
+  c.partials = {rampPartial(5, 3, {2, 3, 30, 16}), empty};
+  return c;
+}
+
+void writeBytes(const std::filesystem::path& path, const std::vector<std::byte>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(Dump, RoundTripIsExactAtF32) {
+  for (int level : {0, 3}) {
+    const DumpContents c = sampleContents();
+    const DumpContents back = decodeDump(encodeDump(c, {level, 16}), "memory");
+    EXPECT_EQ(back.header, c.header);
+    EXPECT_EQ(back.views, c.views);
+    EXPECT_EQ(back.partials, c.partials);
+  }
+}
+
+TEST(Dump, RoundTripIsWithinHalfAStepAtEveryPrecision) {
+  const struct {
+    PixelPrecision precision;
+    float tolerance;
+  } cases[] = {{PixelPrecision::U8, 0.5f / 255}, {PixelPrecision::U16, 0.5f / 65535}, {PixelPrecision::F16, 1.0f / 2048}};
+  for (const auto& k : cases) {
+    const DumpContents c = sampleContents(k.precision);
+    const std::vector<std::byte> bytes = encodeDump(c);
+    const DumpContents back = decodeDump(bytes, "memory");
+    ASSERT_EQ(back.partials.size(), 2u);
+    const PartialPlane &p = c.partials[0], &q = back.partials[0];
+    ASSERT_EQ(q.rect, p.rect);
+    for (std::size_t i = 0; i < p.pixels.size(); ++i) {
+      EXPECT_NEAR(q.pixels[i].r, p.pixels[i].r, k.tolerance * 1.0001f) << toString(k.precision);
+      EXPECT_NEAR(q.pixels[i].a, p.pixels[i].a, k.tolerance * 1.0001f) << toString(k.precision);
+    }
+    // Lossless at the stored precision: decoding and re-encoding gives the same bytes.
+    EXPECT_EQ(encodeDump(back), bytes) << toString(k.precision);
+  }
+}
+
+TEST(Dump, NonFinitePixelsAreStoredAsZeroAtEveryPrecision) {
+  for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32}) {
+    DumpContents c = sampleContents(precision);
+    auto& px = c.partials[0].pixels;
+    px[20] = {std::numeric_limits<float>::quiet_NaN(), 0.5f, 0.25f, 0.5f};
+    px[21] = {std::numeric_limits<float>::infinity(), 0.5f, 0.25f, 0.5f};
+    px[22] = {-std::numeric_limits<float>::infinity(), 0.5f, 0.25f, 0.5f};
+    const DumpContents back = decodeDump(encodeDump(c), "memory");
+    for (int i : {20, 21, 22}) {
+      EXPECT_EQ(back.partials[0].pixels[static_cast<std::size_t>(i)].r, 0.0f) << toString(precision) << " pixel " << i;
+      EXPECT_NEAR(back.partials[0].pixels[static_cast<std::size_t>(i)].a, 0.5f, 2.5e-3f);
+    }
+  }
+}
+
+TEST(Dump, TransparentTilesAreNotStoredAndCompressionShrinksData) {
+  const DumpContents c = sampleContents(PixelPrecision::U8);
+  const std::vector<std::byte> bytes = encodeDump(c, {3, 8});
+  const DumpReader reader(bytes, "memory");
+  const IndexEntry& entry = reader.index()[2];  // views 0, 5, then the ramp partial
+  ASSERT_EQ(entry.type, RecordType::Partial);
+  const PartialStorage s = reader.storageOf(entry);
+  EXPECT_EQ(s.tilesTotal, 4u * 2u);  // 28x13 pixels in 8x8 tiles
+  EXPECT_EQ(s.tilesStored, 4u);      // x < 18 is transparent: 2 of 4 tile columns
+  EXPECT_TRUE(s.compressed);
+  EXPECT_LT(s.storedBytes, 28u * 13u * 4u / 2u);
+}
+
+TEST(Dump, IndexSeeksToOneView) {
+  DumpContents c = sampleContents();
+  c.partials.push_back(rampPartial(5, 4, {0, 0, 32, 16}));
+  const std::vector<std::byte> bytes = encodeDump(c);
+  const DumpReader reader(bytes, "memory");
+  EXPECT_EQ(reader.views().size(), 2u);
+  const std::vector<PartialPlane> top = reader.readPartials(5);
+  ASSERT_EQ(top.size(), 2u);
+  EXPECT_EQ(top[0], c.partials[0]);
+  EXPECT_EQ(top[1], c.partials[2]);
+  EXPECT_TRUE(reader.readPartials(0)[0].empty());
+}
+
+TEST(Dump, FileRoundTripLeavesNoTemporaryFile) {
+  TempFolder tmp;
+  const auto path = dumpFilePath(tmp.path(), 42, 3);
+  writeDumpFile(path, sampleContents());
+  EXPECT_EQ(readDumpFile(path).partials, sampleContents().partials);
+  EXPECT_EQ(path, tmp.path() / "dump.000042" / "rank.000003.kiln");
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(path.parent_path())) {
+    ++files;
+    EXPECT_EQ(e.path().extension(), ".kiln");
+  }
+  EXPECT_EQ(files, 1);
+  EXPECT_EQ(listDumpSteps(tmp.path()), std::vector<std::uint64_t>{42});
+  EXPECT_EQ(listDumpFiles(tmp.path(), 42), std::vector<std::filesystem::path>{path});
+}
+
+TEST(Dump, EveryTruncationIsDetectedAndNamesTheFile) {
+  TempFolder tmp;
+  const auto path = tmp.path() / "cut.kiln";
+  const std::vector<std::byte> whole = encodeDump(sampleContents());
+  for (std::size_t length = 0; length < whole.size(); length += (length < 200 ? 1 : 13)) {
+    writeBytes(path, std::vector<std::byte>(whole.begin(), whole.begin() + static_cast<long>(length)));
+    KILN_EXPECT_THROW_WITH(readDumpFile(path), FormatError, HasSubstr(path.string())) << "length " << length;
+  }
+  writeBytes(path, std::vector<std::byte>(whole.begin(), whole.end() - 1));
+  KILN_EXPECT_THROW_WITH(readDumpFile(path), FormatError, HasSubstr("truncated"));
+}
+
+TEST(Dump, EveryFlippedByteIsDetected) {
+  const std::vector<std::byte> whole = encodeDump(sampleContents(PixelPrecision::U16));
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    std::vector<std::byte> bad = whole;
+    bad[i] ^= std::byte{0x10};
+    EXPECT_THROW(decodeDump(bad, "flipped.kiln"), FormatError) << "byte " << i;
+  }
+  std::vector<std::byte> bad = whole;
+  bad[200] ^= std::byte{1};  // inside the first view record
+  KILN_EXPECT_THROW_WITH(decodeDump(bad, "flipped.kiln"), FormatError, HasSubstr("flipped.kiln: offset 48"),
+                         HasSubstr("checksum mismatch"), HasSubstr("view 0"));
+}
+
+TEST(Dump, RejectsOtherFilesAndNewerFormats) {
+  std::vector<std::byte> bytes = encodeDump(sampleContents());
+  std::vector<std::byte> png = bytes;
+  png[0] = std::byte{0x89};
+  KILN_EXPECT_THROW_WITH(decodeDump(png, "x.png"), FormatError, HasSubstr("x.png"), HasSubstr("not a kiln dump"));
+  bytes[8] = std::byte{2};  // major version 2
+  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "new.kiln"), FormatError, HasSubstr("new.kiln: dump format 2."),
+                         HasSubstr("this build reads 1.x"), HasSubstr("upgrade kiln"));
+}
+
+TEST(Dump, TrailingBytesAreAnError) {
+  std::vector<std::byte> bytes = encodeDump(sampleContents());
+  bytes.push_back(std::byte{0});
+  KILN_EXPECT_THROW_WITH(decodeDump(bytes, "long.kiln"), FormatError, HasSubstr("long.kiln"), HasSubstr("trailer"));
+}
+
+TEST(Dump, WriterRefusesInconsistentContents) {
+  DumpContents c = sampleContents();
+  c.partials[0].viewId = 9;
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("names view 9"));
+  c = sampleContents();
+  c.partials[0].rect = {20, 0, 40, 4};  // view 5 is 32 wide
+  c.partials[0].pixels.resize(80);
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("outside the 32x16 image"));
+  c = sampleContents();
+  c.header.writerIndex = 8;
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("writer index 8 of 8"));
+  c = sampleContents();
+  c.views.push_back(c.views[0]);
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("view 0 appears twice"));
+}
+
+TEST(Dump, UnwritableFolderIsAnIoErrorNamingThePath) {
+  TempFolder tmp;
+  const auto blocker = tmp.path() / "file";
+  writeBytes(blocker, {std::byte{1}});
+  KILN_EXPECT_THROW_WITH(writeDumpFile(blocker / "dump.000001" / "rank.000000.kiln", sampleContents()), IoError,
+                         HasSubstr(blocker.string()));
+}
+
+TEST(Dump, MissingRootIsAnIoError) {
+  KILN_EXPECT_THROW_WITH(listDumpSteps("/nonexistent/kiln"), IoError, HasSubstr("/nonexistent/kiln"));
+}
+
+}  // namespace
+}  // namespace kiln::formats

@@ -1,0 +1,68 @@
+# Whole programs: kiln under mpirun and a one-node Slurm cluster, the
+# example solvers, the browser explorer, the solver side's link closure.
+set(_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+set(_kiln $<TARGET_FILE:kiln>)
+
+# `kiln bench accuracy` end to end on a tiny grid, on the built-in reference scene.
+add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
+         COMMAND sh -c "d=$(mktemp -d) && \"$0\" bench accuracy --cells 8 --size 12 --repeats 1 --out \"$d\" >/dev/null 2>&1 && n=$(wc -l < \"$d/accuracy.csv\") && rm -rf \"$d\" && [ \"$n\" -eq 53 ]"
+                 ${_kiln})
+set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit")
+
+# The solver side stays light: an in-situ session and a dump writer only.
+add_executable(solver_loop solver_side/solver_loop.cpp)
+target_link_libraries(solver_loop PRIVATE kiln::insitu kiln::render kiln::dump kiln_warnings)
+add_test(NAME SolverSide.LinksOnlyTheLightLibraries
+         COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:solver_loop> -P ${CMAKE_CURRENT_SOURCE_DIR}/solver_side/check_needed.cmake)
+add_test(NAME SolverSide.RendersAndWritesADump
+         COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:solver_loop>)
+set_tests_properties(SolverSide.LinksOnlyTheLightLibraries SolverSide.RendersAndWritesADump PROPERTIES LABELS "unit")
+
+if(KILN_WITH_MPI)
+  # Team writers at several rank counts (odd ones find bugs).
+  add_executable(team_writer_test team_writer_test.cpp)
+  target_link_libraries(team_writer_test PRIVATE kiln::team kiln::insitu kiln_warnings fmt::fmt GTest::gtest)
+  foreach(ranks 1 3 4)
+    add_test(NAME TeamDumpWriter.Ranks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:team_writer_test> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(TeamDumpWriter.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} ENVIRONMENT "${_root_env}")
+  endforeach()
+  add_test(NAME FinishJobs.UnderMpirunMatchOneProcess
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_finish.sh ${_kiln} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(FinishJobs.UnderMpirunMatchOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)
+  if(KILN_BUILD_EXAMPLES)
+    if(KILN_BUILD_FORTRAN)
+      set(_fortran_solver $<TARGET_FILE:fortran_solver>)
+    else()
+      set(_fortran_solver none)
+    endif()
+    add_test(NAME Examples.SolversUnderMpirunMatchTheDemo
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_examples.sh ${_kiln} $<TARGET_FILE:c_solver> ${_fortran_solver}
+                     ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(Examples.SolversUnderMpirunMatchTheDemo PROPERTIES LABELS "mpi" PROCESSORS 2)
+  endif()
+  if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
+    add_test(NAME SolverRender.UnderMpirunMatchesOneProcess
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_render.sh ${_kiln} ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(SolverRender.UnderMpirunMatchesOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)
+  endif()
+endif()
+
+# A Slurm job array on a slurmctld/slurmd the test starts on localhost
+# (skipped only where Slurm is not installed). RUN_SERIAL: fixed ports 6817/6818.
+add_test(NAME FinishJobs.SlurmArrayOnALocalClusterMatchesOneProcess
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_slurm_finish.sh ${_kiln})
+set_tests_properties(FinishJobs.SlurmArrayOnALocalClusterMatchesOneProcess PROPERTIES
+  LABELS "slurm" SKIP_RETURN_CODE 77 RUN_SERIAL ON TIMEOUT 180)
+
+if(KILN_WITH_EXPLORER)
+  # The explorer page in headless chromium over WebDriver (skipped only without chromium).
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME Explorer.InHeadlessChromiumMatchesTheRangeComposite
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py ${_kiln})
+    set_tests_properties(Explorer.InHeadlessChromiumMatchesTheRangeComposite PROPERTIES
+      LABELS "browser" SKIP_RETURN_CODE 77 TIMEOUT 180)
+  endif()
+endif()

@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: Apache-2.0
+// Team dump writers under MPI, run by ctest at 1, 3 and 4 ranks: teams of
+// 1, 2 and 3 ranks (odd counts leave a short last team) and a team
+// communicator supplied by the solver. Every rank's partial lands exactly
+// once, in its team's file, and the files say how many teams there are.
+#include <mpi.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "kiln/formats/dump.h"
+#include "kiln/formats/team_writer.h"
+
+namespace kiln::formats {
+namespace {
+
+}  // namespace
+
+int worldRank() {
+  int r;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+namespace {
+int worldSize() {
+  int s;
+  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  return s;
+}
+
+// A folder made by rank 0 and shared by every rank.
+std::filesystem::path sharedTempFolder() {
+  char path[256] = {};
+  if (worldRank() == 0) {
+    std::string pattern = "/tmp/kiln-mpi-XXXXXX";
+    if (mkdtemp(pattern.data())) std::snprintf(path, sizeof path, "%s", pattern.c_str());
+  }
+  MPI_Bcast(path, sizeof path, MPI_CHAR, 0, MPI_COMM_WORLD);
+  return path;
+}
+
+DumpContents stepOfRank(std::uint64_t dump) {
+  DumpContents c;
+  c.header.dumpNumber = dump;
+  View v;
+  v.id = 3;
+  v.width = 24;
+  v.height = 8;
+  v.precision = PixelPrecision::F32;
+  c.views = {v};
+  PartialPlane p;
+  p.viewId = 3;
+  p.brickId = static_cast<std::uint32_t>(worldRank());
+  p.rect = {worldRank() % 24, 0, worldRank() % 24 + 1, 8};
+  for (int i = 0; i < 8; ++i) p.pixels.push_back({0.0f, 0.0f, 0.0f, static_cast<float>(worldRank() + 1) / 64.0f});
+  c.partials = {p};
+  return c;
+}
+
+void expectEveryRankOnce(const std::filesystem::path& root, std::uint64_t dump, int teams) {
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (worldRank() != 0) return;
+  const auto files = listDumpFiles(root, dump);
+  ASSERT_EQ(static_cast<int>(files.size()), teams);
+  std::vector<int> seen(static_cast<std::size_t>(worldSize()), 0);
+  for (const auto& f : files) {
+    const DumpContents c = readDumpFile(f);
+    EXPECT_EQ(static_cast<int>(c.header.writerCount), teams);
+    ASSERT_EQ(c.views.size(), 1u);
+    for (const PartialPlane& p : c.partials) {
+      ASSERT_LT(p.brickId, seen.size());
+      ++seen[p.brickId];
+      EXPECT_EQ(p.pixels[0].a, static_cast<float>(p.brickId + 1) / 64.0f);
+    }
+  }
+  for (int r = 0; r < worldSize(); ++r) EXPECT_EQ(seen[static_cast<std::size_t>(r)], 1) << "rank " << r;
+}
+
+TEST(TeamDumpWriter, TeamsOfEverySizeWriteEveryRankOnce) {
+  const auto root = sharedTempFolder();
+  for (int teamSize : {1, 2, 3}) {
+    DumpWriterOptions o;
+    o.root = root / fmt::format("teams{}", teamSize);
+    TeamDumpWriter writer(MPI_COMM_WORLD, teamSize, o);
+    const int expectedTeams = (worldSize() + teamSize - 1) / teamSize;
+    EXPECT_EQ(writer.teamCount(), expectedTeams);
+    EXPECT_EQ(writer.teamIndex(), worldRank() / teamSize);
+    for (std::uint64_t d = 0; d < 3; ++d) EXPECT_TRUE(writer.submit(stepOfRank(d)).ok());
+    EXPECT_TRUE(writer.close().ok());
+    for (std::uint64_t d = 0; d < 3; ++d) expectEveryRankOnce(o.root, d, expectedTeams);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (worldRank() == 0) std::filesystem::remove_all(root);
+}
+
+TEST(TeamDumpWriter, SolverSuppliedTeamCommunicator) {
+  const auto root = sharedTempFolder();
+  // Even and odd ranks form two teams, not consecutive ones.
+  MPI_Comm team;
+  MPI_Comm_split(MPI_COMM_WORLD, worldRank() % 2, worldRank(), &team);
+  DumpWriterOptions o;
+  o.root = root;
+  TeamDumpWriter writer(MPI_COMM_WORLD, team, o);
+  MPI_Comm_free(&team);
+  EXPECT_EQ(writer.teamCount(), std::min(worldSize(), 2));
+  EXPECT_TRUE(writer.submit(stepOfRank(7)).ok());
+  EXPECT_TRUE(writer.close().ok());
+  expectEveryRankOnce(root, 7, std::min(worldSize(), 2));
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (worldRank() == 0) std::filesystem::remove_all(root);
+}
+
+TEST(TeamDumpWriter, WriteFailureReachesEveryMember) {
+  DumpWriterOptions o;
+  o.root = "/proc/kiln-cannot-write-here";
+  o.log = [](const std::string&) {};
+  TeamDumpWriter writer(MPI_COMM_WORLD, 2, o);
+  EXPECT_TRUE(writer.submit(stepOfRank(1)).ok());
+  const WriteStatus s = writer.flush();
+  EXPECT_NE(s.error.find("not written"), std::string::npos) << s.error;
+}
+
+}  // namespace
+}  // namespace kiln::formats
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  // Only rank 0 prints, so the output reads like one run; failures on any rank
+  // still fail the run through the exit status.
+  if (kiln::formats::worldRank() != 0) {
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int failed = RUN_ALL_TESTS();
+  int anyFailed = 0;
+  MPI_Allreduce(&failed, &anyFailed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Finalize();
+  return anyFailed;
+}

@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: Apache-2.0
+// The ray-packet kernel is written once (Highway) and compiled for every
+// vector target; each target this CPU has is run explicitly here, and must
+// give the scalar loop's pixels: float and 1-byte cells, empty space, NaN
+// cells, a shell clip (two runs per ray), the eye inside and outside, depth
+// cueing and maximum intensity. RenderStats::kernel says which one ran.
+#include "kiln_test.h"
+
+#include <cmath>
+#include <limits>
+
+#include "kiln/render/raycast.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::render {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Field {
+  static constexpr int n = 40, a = n + 2;
+  std::vector<float> cells = std::vector<float>(static_cast<std::size_t>(a) * a * a);
+  std::vector<std::uint8_t> bytes;
+  TransferFunction transfer{{{0, 0.2f, 0.4f, 1}, {1, 1, 0.8f, 0.1f}}, {{0, 0.0f}, {0.3f, 0.0f}, {1, 0.4f}}};
+  ColorTable table;
+  Field() {
+    for (int k = 0; k < a; ++k)
+      for (int j = 0; j < a; ++j)
+        for (int i = 0; i < a; ++i) {
+          const double r = std::hypot(i - 20.5, j - 19.0, k - 21.0) / 20;
+          float v = r < 1 ? static_cast<float>(0.5 + 0.5 * std::sin(9 * r) * std::cos(0.3 * i)) : 0.0f;
+          if (i == 30 && j == 12) v = std::numeric_limits<float>::quiet_NaN();
+          cells[static_cast<std::size_t>(i + a * (j + a * k))] = v;
+        }
+    for (float v : cells) bytes.push_back(std::isnan(v) ? 0 : static_cast<std::uint8_t>(v * 255));
+    table = bakeColorTable(transfer);
+  }
+  Brick brick(bool asBytes) const {
+    Brick b;
+    b.size = {n, n, n};
+    b.ghostWidth = 1;
+    b.grid = {{-1, -1, -1}, {2.0 / n, 2.0 / n, 2.0 / n}};
+    if (asBytes) b.cells = ScaledByteCells{bytes.data(), &table};
+    else b.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+    return b;
+  }
+};
+
+View variantView(int variant) {
+  View view;
+  const bool inside = variant % 2;
+  view.camera.eye = inside ? Vec3{0.1, -0.2, 0.05} : Vec3{2.1, -2.7, 1.9};
+  view.camera.lookAt = {0.3, 0.4, 0.1};
+  view.camera.verticalFovDegrees = inside ? 100 : 35;
+  view.width = 37;  // not a multiple of any packet width
+  view.height = 29;
+  view.step = 0.45 * 2.0 / Field::n;
+  view.opacityUnitLength = 2.0 / Field::n;
+  if (inside) view.sphereClip = {{0, 0, 0}, 0.3, 0.8};
+  if (variant == 2) view.effects.depthCue = 0.6f, view.effects.cueNear = 2, view.effects.cueFar = 6;
+  if (variant == 3) view.effects.maximumIntensity = true;
+  return view;
+}
+
+float maxDifference(const PartialPlane& a, const PartialPlane& b) {
+  if (a.rect != b.rect) return std::numeric_limits<float>::infinity();
+  RgbaImage x(a.rect.width(), a.rect.height()), y = x;
+  x.pixels = a.pixels, y.pixels = b.pixels;
+  return kiln::testing::maxDifference(x, y);
+}
+
+class PacketTargets : public ::testing::Test {
+ protected:
+  void TearDown() override { useRaycastPacketTarget(""); }
+};
+
+TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
+  const std::vector<std::string> targets = raycastPacketTargets();
+#if defined(__x86_64__)
+  // Every x86-64 machine kiln supports has SSE4; AVX2 and AVX-512 where present.
+  ASSERT_FALSE(targets.empty()) << "no vector target compiled in";
+  EXPECT_EQ(targets.back(), "SSE4");
+#endif
+  const Field field;
+  const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
+  for (const std::string& target : targets) {
+    ASSERT_TRUE(useRaycastPacketTarget(target)) << target;
+    for (bool bytes : {false, true})
+      for (int variant = 0; variant < 4; ++variant) {
+        const Brick brick = field.brick(bytes);
+        const View view = variantView(variant);
+        RenderStats fastStats, slowStats;
+        const PartialPlane fast = packets->render(brick, view, 0, {1, &fastStats});
+        const PartialPlane slow = scalar->render(brick, view, 0, {1, &slowStats});
+        const std::string what = target + (bytes ? " bytes" : " float") + " variant " + std::to_string(variant);
+        EXPECT_THAT(fastStats.kernel, HasSubstr("packets " + target)) << what;
+        EXPECT_EQ(slowStats.kernel, "scalar");
+        EXPECT_EQ(fastStats.nonFinitePixels, 0u) << what << ": the kernel's own output must be finite";
+        float brightest = 0;
+        for (const PremultipliedRgba& p : slow.pixels) brightest = std::max(brightest, p.a);
+        EXPECT_GT(brightest, 0.3f) << what;
+        // FMA rounding can move a sample to the neighbouring table entry.
+        EXPECT_LT(maxDifference(fast, slow), 2e-4f) << what;
+      }
+  }
+}
+
+TEST_F(PacketTargets, AnUnknownTargetIsRefusedAndScalarPinsTheScalarLoop) {
+  EXPECT_FALSE(useRaycastPacketTarget("AVX9000"));
+  ASSERT_TRUE(useRaycastPacketTarget("SCALAR") || useRaycastPacketTarget("EMU128"));
+  const Field field;
+  RenderStats stats;
+  createRaycastRenderer()->render(field.brick(false), variantView(0), 0, {1, &stats});
+  EXPECT_EQ(stats.kernel, "scalar");
+}
+
+}  // namespace
+}  // namespace kiln::render

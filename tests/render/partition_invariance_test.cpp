@@ -1,0 +1,181 @@
+// SPDX-License-Identifier: Apache-2.0
+// Partition invariance: the finished image of a 1x1x1 split equals that of
+// several uneven and AMR splits within 1/255 per channel, for every camera:
+// perspective outside and inside, orthographic, lon/lat and both polar caps
+// from a centre inside the volume, a stereo eye with its near sphere, a
+// clipped hemisphere, and a shell layer.
+#include "kiln_test.h"
+
+#include <fmt/format.h>
+
+#include "kiln/finish/finish_span.h"
+#include "kiln/scenes/analytic_fields.h"
+#include "kiln/render/renderer.h"
+#include "kiln/core/view.h"
+
+namespace kiln::render {
+using namespace kiln::scenes;
+namespace {
+
+constexpr int kGrid = 24;
+
+// Renders every brick of the split in memory (no files) and finishes the view
+// (the given shell layer of it).
+RgbaImage renderSplit(const View& view, const AxisCuts& cuts, std::uint32_t layer = 0,
+                      const ScalarField& field = StarField{1.3}) {
+  const render::TransferFunction transfer = StarField::transferFunction();
+  const render::GridFrame grid = unitCubeGrid(kGrid);
+  const auto renderer = render::createRenderer("raycast");
+  std::vector<PartialPlane> partials;
+  const std::vector<BrickExtent> extents = decompose(cuts);
+  for (std::size_t b = 0; b < extents.size(); ++b) {
+    const SampledBrick sampled = sampleBrick(field, grid, extents[b], 1, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render(sampled.brick, view, layer));
+  }
+  return finish::finishView(view, partials);
+}
+
+View makeView(const std::string& name, Projection projection, Vec3 eye, Vec3 lookAt, int width = 48, int height = 40) {
+  View v;
+  v.name = name;
+  v.camera.projection = projection;
+  v.camera.eye = eye;
+  v.camera.lookAt = lookAt;
+  v.camera.up = {0, 0, 1};
+  v.camera.verticalFovDegrees = name == "inside" ? 90 : 35;
+  v.camera.orthoHeight = 2.4;
+  v.width = width;
+  v.height = height;
+  v.step = 0.5 * 2.0 / kGrid;
+  v.opacityUnitLength = 2.0 / kGrid;
+  return v;
+}
+
+struct Split {
+  std::string name;
+  AxisCuts cuts;
+};
+
+// A refined brick (AMR factor 2) covers the octant x, y, z >= 0 with cells
+// half the size, and a coarsened one (factor -2) the octant x, y, z < 0 with
+// cells twice the size, sampled from the same field: what an AMR solver holds.
+RgbaImage renderAmr(const View& view, const ScalarField& field) {
+  const render::TransferFunction transfer = StarField::transferFunction();
+  const render::GridFrame grid = unitCubeGrid(kGrid);
+  const auto renderer = render::createRenderer("raycast");
+  std::vector<PartialPlane> partials;
+  std::uint32_t id = 0;
+  const int h = kGrid / 2;
+  for (const BrickExtent& e : decompose({{{0, h, kGrid}, {0, h, kGrid}, {0, h, kGrid}}})) {
+    const bool refined = e.origin[0] == h && e.origin[1] == h && e.origin[2] == h;
+    const bool coarsened = e.origin[0] == 0 && e.origin[1] == 0 && e.origin[2] == 0;
+    BrickExtent own = e;
+    render::GridFrame g = grid;
+    if (refined)  // in its own (half-size) cells, on a grid of half-size cells
+      for (int a = 0; a < 3; ++a) own.origin[a] *= 2, own.size[a] *= 2, g.cellSize[a] /= 2;
+    if (coarsened)  // in its own (double-size) cells
+      for (int a = 0; a < 3; ++a) own.origin[a] /= 2, own.size[a] /= 2, g.cellSize[a] *= 2;
+    SampledBrick b = sampleBrick(field, g, own, 1, id++, transfer);
+    if (refined || coarsened) {
+      b.brick.grid = grid;
+      b.brick.amrFactor = refined ? 2 : -2;
+    }
+    partials.push_back(renderer->render(b.brick, view));
+  }
+  return finish::finishView(view, partials);
+}
+
+class PartitionInvariance : public ::testing::TestWithParam<View> {};
+
+TEST_P(PartitionInvariance, UnevenSplitsMatchOneBrick) {
+  const View& view = GetParam();
+  const RgbaImage whole = renderSplit(view, {{{0, kGrid}, {0, kGrid}, {0, kGrid}}});
+  // The image must show something, or the comparison proves nothing.
+  float maxAlpha = 0;
+  for (const auto& p : whole.pixels) maxAlpha = std::max(maxAlpha, p.r);
+  ASSERT_GT(maxAlpha, 0.3f);
+
+  const std::vector<Split> splits{
+      {"2x2x2", {evenCuts(kGrid, 2), evenCuts(kGrid, 2), evenCuts(kGrid, 2)}},
+      {"3x1x5 uneven", {evenCuts(kGrid, 3), evenCuts(kGrid, 1), evenCuts(kGrid, 5)}},
+      {"ragged", {{{0, 1, 11, 12, 24}, {0, 7, 24}, {0, 13, 23, 24}}}},
+      {"slabs of one cell in x", {{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 24}, {0, 24}, {0, 24}}}},
+  };
+  const std::uint32_t layer = layerCount(view) > 1 ? 1 : 0;
+  const RgbaImage reference = layer ? renderSplit(view, {{{0, kGrid}, {0, kGrid}, {0, kGrid}}}, layer) : whole;
+  for (const Split& split : splits) {
+    const RgbaImage parts = renderSplit(view, split.cuts, layer);
+    EXPECT_LE(kiln::testing::maxDifference(reference, parts), 1.0f / 255) << view.name << ", split " << split.name;
+  }
+}
+
+// Trilinear reconstruction reproduces a linear field exactly at any cell
+// size, so with one the AMR split must match one uniform brick within 1/255:
+// any gap, overlap or misplaced refined brick would show.
+TEST_P(PartitionInvariance, AmrSplitMatchesOneBrick) {
+  const View& view = GetParam();
+  const ScalarField linear = [](Vec3 p) { return static_cast<float>(0.55 + 0.2 * p.x + 0.15 * p.y - 0.1 * p.z); };
+  const std::uint32_t layer = layerCount(view) > 1 ? 1 : 0;
+  View single = view;
+  if (layer) {  // the AMR renderer draws layer 0 of a layered view: compare like with like
+    single.shellRadii.clear();
+    single.sphereClip.innerRadius = view.shellRadii[0];
+    single.sphereClip.outerRadius = view.shellRadii[1];
+  }
+  const RgbaImage uniform = renderSplit(single, {{{0, kGrid}, {0, kGrid}, {0, kGrid}}}, 0, linear);
+  const RgbaImage amr = renderAmr(single, linear);
+  EXPECT_LE(kiln::testing::maxDifference(uniform, amr), 1.0f / 255) << view.name << ", AMR split";
+}
+
+std::vector<View> cameras() {
+  std::vector<View> v{makeView("perspective", Projection::Perspective, {1.4, -3.2, 1.1}, {0, 0, 0}),
+                      makeView("orthographic", Projection::Orthographic, {-2.0, -1.5, 2.5}, {0, 0, 0}),
+                      makeView("inside", Projection::Perspective, {0.12, -0.31, 0.07}, {0.5, 0.6, 0.2}),
+                      makeView("onBrickFace", Projection::Perspective, {0.0, -0.31, 0.07}, {0.5, 0.6, 0.2}),
+                      makeView("lonlat", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16),
+                      makeView("northPole", Projection::NorthPole, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 32, 32),
+                      makeView("southPole", Projection::SouthPole, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 32, 32)};
+  View hemisphere = makeView("hemisphere", Projection::Perspective, {1.4, -3.2, 1.1}, {0, 0, 0});
+  hemisphere.halfSpaces = {{{0, 0, 1}, {0, 0, 0.05}}};
+  v.push_back(hemisphere);
+  View eye = makeView("stereo", Projection::Perspective, {1.4, -3.2, 1.1}, {0, 0, 0});
+  View left = stereoPair(eye, 0.2, 3.6, 3.0).first;
+  left.name = "stereoLeft";
+  v.push_back(left);
+  View shells = makeView("shellLayer", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16);
+  shells.sphereClip.centre = shells.camera.eye;
+  shells.shellRadii = {0.2, 0.45, 0.8};
+  v.push_back(shells);
+  return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Cameras, PartitionInvariance, ::testing::ValuesIn(cameras()),
+                         [](const ::testing::TestParamInfo<View>& param) { return param.param.name; });
+
+// The layers of a shell view, composited inner to outer, are the view
+// clipped to the whole shell range.
+TEST(ShellLayers, CompositeToTheWholeShell) {
+  View layered = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16);
+  layered.sphereClip.centre = layered.camera.eye;
+  layered.shellRadii = {0.1, 0.3, 0.5, 0.9};
+  layered.earlyTermination = 1.0;
+  View whole = layered;
+  whole.shellRadii.clear();
+  whole.sphereClip.innerRadius = 0.1;
+  whole.sphereClip.outerRadius = 0.9;
+  const AxisCuts cuts{evenCuts(kGrid, 2), evenCuts(kGrid, 2), evenCuts(kGrid, 1)};
+  RgbaImage composite(layered.width, layered.height);
+  for (std::uint32_t layer = 0; layer < 3; ++layer) {
+    // finishView puts the layer over an opaque background: undo that by
+    // using a transparent one for the layers.
+    View transparent = layered;
+    transparent.background = {0, 0, 0, 0};
+    const RgbaImage img = renderSplit(transparent, cuts, layer);
+    for (std::size_t i = 0; i < img.pixels.size(); ++i) composite.pixels[i] = over(composite.pixels[i], img.pixels[i]);
+  }
+  whole.background = {0, 0, 0, 0};
+  EXPECT_LE(kiln::testing::maxDifference(composite, renderSplit(whole, cuts)), 5e-5f);  // float reassociation
+}
+
+}  // namespace
+}  // namespace kiln::render
