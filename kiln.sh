@@ -70,7 +70,7 @@ case "$cmd" in
   build) setup; build ;;
   demo)
     setup; build
-    "$BUILD_DIR/jobs/kiln" demo --out kiln-demo "$@"
+    "$BUILD_DIR/bin/kiln" demo --out kiln-demo "$@"
     ;;
   test)
     setup; build

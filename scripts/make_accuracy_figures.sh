@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-"$build/jobs/kiln" bench accuracy --scene ../shared/bench/scene.json --out docs/accuracy
+"$build/bin/kiln" bench accuracy --out docs/accuracy
 venv="$build/plot-venv"
 if ! "$venv/bin/python" -c "import matplotlib" 2>/dev/null; then
   python3 -m venv "$venv"

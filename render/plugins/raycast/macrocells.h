@@ -22,25 +22,60 @@ class MacrocellGrid {
   static constexpr int kShift = 2;
   static constexpr int kSize = 1 << kShift;
 
+  // Separable: a block's range is the range over its kSize + 1 planes of the
+  // ranges over their kSize + 1 rows of the ranges along x, so a cell is read
+  // about 5/4 times instead of (5/4)^3, into small per-thread buffers (one
+  // slab of blocks at a time). NaN (missing) cells are ignored: `v < lo` is
+  // false for them.
   template <class T, class Transparent>
   MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const Transparent& transparent) {
     for (int a = 0; a < 3; ++a) count_[a] = std::max<std::int64_t>(1, (alloc[a] - 1 + kSize - 1) / kSize);
-    empty_.assign(static_cast<std::size_t>(count_[0] * count_[1] * count_[2]) + 4, 0);
-    const std::int64_t sy = alloc[0], sz = alloc[0] * alloc[1];
-#pragma omp parallel for collapse(2) schedule(static)
-    for (std::int64_t mz = 0; mz < count_[2]; ++mz)
-      for (std::int64_t my = 0; my < count_[1]; ++my)
-        for (std::int64_t mx = 0; mx < count_[0]; ++mx) {
-          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-          for (std::int64_t z = mz * kSize; z <= std::min((mz + 1) * kSize, alloc[2] - 1); ++z)
-            for (std::int64_t y = my * kSize; y <= std::min((my + 1) * kSize, alloc[1] - 1); ++y)
-              for (std::int64_t x = mx * kSize; x <= std::min((mx + 1) * kSize, alloc[0] - 1); ++x) {
-                const float v = static_cast<float>(values[x + y * sy + z * sz]);
-                if (std::isnan(v)) continue;
-                lo = std::min(lo, v), hi = std::max(hi, v);
+    const std::int64_t nx = alloc[0], ny = alloc[1], nz = alloc[2], bx = count_[0], by = count_[1], bz = count_[2];
+    const auto span = [](std::int64_t block, std::int64_t cells) {
+      return std::pair{block * kSize, std::min((block + 1) * kSize, cells - 1)};
+    };
+    empty_.assign(static_cast<std::size_t>(bx * by * bz) + 4, 0);
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+#pragma omp parallel
+    {
+      std::vector<float> rowLo(static_cast<std::size_t>(bx * ny)), rowHi(rowLo.size());
+      std::vector<float> lo(static_cast<std::size_t>(bx * by)), hi(lo.size());
+#pragma omp for schedule(static)
+      for (std::int64_t mz = 0; mz < bz; ++mz) {
+        std::fill(lo.begin(), lo.end(), kInf);
+        std::fill(hi.begin(), hi.end(), -kInf);
+        const auto [z0, z1] = span(mz, nz);
+        for (std::int64_t z = z0; z <= z1; ++z) {
+          // Along x, for every row of plane z.
+          for (std::int64_t y = 0; y < ny; ++y) {
+            const T* v = values + (y + ny * z) * nx;
+            for (std::int64_t mx = 0; mx < bx; ++mx) {
+              const auto [x0, x1] = span(mx, nx);
+              float l = kInf, h = -kInf;
+              for (std::int64_t x = x0; x <= x1; ++x) {
+                const float c = static_cast<float>(v[x]);
+                l = c < l ? c : l;
+                h = c > h ? c : h;
               }
-          empty_[static_cast<std::size_t>(mx + count_[0] * (my + count_[1] * mz))] = lo > hi || transparent(lo, hi);
+              rowLo[static_cast<std::size_t>(y * bx + mx)] = l, rowHi[static_cast<std::size_t>(y * bx + mx)] = h;
+            }
+          }
+          // Along y, into the slab's blocks.
+          for (std::int64_t my = 0; my < by; ++my) {
+            const auto [y0, y1] = span(my, ny);
+            float* bl = lo.data() + my * bx;
+            float* bh = hi.data() + my * bx;
+            for (std::int64_t y = y0; y <= y1; ++y) {
+              const float* l = rowLo.data() + y * bx;
+              const float* h = rowHi.data() + y * bx;
+              for (std::int64_t mx = 0; mx < bx; ++mx) bl[mx] = std::min(bl[mx], l[mx]), bh[mx] = std::max(bh[mx], h[mx]);
+            }
+          }
         }
+        for (std::size_t i = 0; i < lo.size(); ++i)
+          empty_[static_cast<std::size_t>(mz * bx * by) + i] = lo[i] > hi[i] || transparent(lo[i], hi[i]);
+      }
+    }
   }
 
   const std::uint8_t* flags() const { return empty_.data(); }  // padded: 4-byte gathers stay inside

@@ -26,6 +26,48 @@ using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 using MF = hn::Mask<DF>;
 
+// Float to int32, truncating. Every value converted here (cell indices of a
+// brick under 2^31 cells, table positions, step counts under 1e9) is in
+// range, so x86 skips Highway's overflow fix-up (three more instructions
+// per conversion, five conversions per sample).
+HWY_INLINE VI ToIndex(VF v) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  return VI{_mm512_cvttps_epi32(v.raw)};
+#elif HWY_TARGET == HWY_AVX2
+  return VI{_mm256_cvttps_epi32(v.raw)};
+#elif HWY_TARGET == HWY_SSE4 || HWY_TARGET == HWY_SSSE3
+  return VI{_mm_cvttps_epi32(v.raw)};
+#else
+  return hn::ConvertTo(DI(), v);
+#endif
+}
+
+// Gathers that load only the active lanes: lanes whose rays have ended or
+// are skipping empty space cost nothing (Highway 1.0 has no masked gather;
+// on targets without one, every lane loads index 0 or its own index).
+HWY_INLINE VF GatherFloats(MF active, const float* base, VI index) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  return VF{_mm512_mask_i32gather_ps(_mm512_setzero_ps(), active.raw, index.raw, base, 4)};
+#elif HWY_TARGET == HWY_AVX2
+  return VF{_mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, index.raw, active.raw, 4)};
+#else
+  return hn::IfThenElseZero(active, hn::GatherIndex(DF(), base, index));
+#endif
+}
+
+// Four bytes from each byte offset, active lanes only.
+HWY_INLINE VI GatherWords(MF active, const void* base, VI offset) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  return VI{_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), active.raw, offset.raw, base, 1)};
+#elif HWY_TARGET == HWY_AVX2
+  return VI{_mm256_mask_i32gather_epi32(_mm256_setzero_si256(), static_cast<const int*>(base), offset.raw,
+                                        _mm256_castps_si256(active.raw), 1)};
+#else
+  return hn::IfThenElseZero(hn::RebindMask(DI(), active),
+                            hn::GatherOffset(DI(), static_cast<const std::int32_t*>(base), offset));
+#endif
+}
+
 // The empty-space block of local cell index i along one axis of n blocks.
 HWY_INLINE VI BlockOf(VI i, int n) {
   const DI di;
@@ -52,12 +94,12 @@ HWY_INLINE void Kahan(VF& sum, VF& comp, VF term) {
 HWY_INLINE VF Lerp(VF p, VF q, VF w) { return hn::MulAdd(w, hn::Sub(q, p), p); }
 
 // 1-byte cells at index and index + 1 from one 4-byte gather (never past the array).
-HWY_INLINE void CellPair(const PacketContext& c, VI index, VF& first, VF& second) {
+HWY_INLINE void CellPair(const PacketContext& c, MF active, VI index, VF& first, VF& second) {
   const DF df;
   const DI di;
   const DU du;
   const VI past = hn::Max(hn::Sub(index, hn::Set(di, c.lastReadable)), hn::Zero(di));
-  const VI word = hn::GatherOffset(di, static_cast<const std::int32_t*>(c.values), hn::Sub(index, past));
+  const VI word = GatherWords(active, c.values, hn::Sub(index, past));
   const auto bits = hn::Shr(hn::BitCast(du, word), hn::BitCast(du, hn::ShiftLeft<3>(past)));
   const auto byte = hn::Set(du, 0xffu);
   first = hn::ConvertTo(df, hn::BitCast(di, hn::And(bits, byte)));
@@ -65,7 +107,7 @@ HWY_INLINE void CellPair(const PacketContext& c, VI index, VF& first, VF& second
 }
 
 template <bool Bytes, PacketEffect Effect>
-HWY_INLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
+HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
                                std::uint64_t& taken) {
   const DF df;
   const DI di;
@@ -106,21 +148,20 @@ HWY_INLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, 
     const VF jf = hn::ConvertTo(df, j);
     const VF ux = hn::MulAdd(jf, dux, ux0), uy = hn::MulAdd(jf, duy, uy0), uz = hn::MulAdd(jf, duz, uz0);
     const VF fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
-    const VI ix = hn::ConvertTo(di, fx), iy = hn::ConvertTo(di, fy), iz = hn::ConvertTo(di, fz);
+    const VI ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     MF sampling = running;
     if (c.empty) {
       // The lane's block; empty ones are jumped over, lane by lane.
       const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
       const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
       const VI safe = hn::IfThenElseZero(hn::RebindMask(di, running), flat);
-      const VI flags =
-          hn::And(hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(c.empty), safe), hn::Set(di, 0xff));
+      const VI flags = hn::And(GatherWords(running, c.empty, safe), hn::Set(di, 0xff));
       const MF skipping = hn::And(running, hn::RebindMask(df, hn::Gt(flags, hn::Zero(di))));
       if (!hn::AllFalse(df, skipping)) {
         // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
         VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx), StepsToFace(uy, duy, by)), StepsToFace(uz, duz, bz));
         steps_ = hn::Max(hn::Ceil(hn::Sub(hn::Min(steps_, hn::Set(df, 1e9f)), hn::Set(df, 1e-3f))), one);
-        j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Add(j, hn::ConvertTo(di, steps_)), j);
+        j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Add(j, ToIndex(steps_)), j);
         sampling = hn::AndNot(skipping, running);
         if (hn::AllFalse(df, sampling)) continue;
       }
@@ -132,17 +173,19 @@ HWY_INLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, 
     VF c000, c100, c010, c110, c001, c101, c011, c111;
     if constexpr (Bytes) {
       // A 4-byte gather brings both x-neighbours of a row: 4 gathers, not 8.
-      CellPair(c, base, c000, c100);
-      CellPair(c, hn::Add(base, sy), c010, c110);
-      CellPair(c, hn::Add(base, sz), c001, c101);
-      CellPair(c, hn::Add(base, syz), c011, c111);
+      CellPair(c, sampling, base, c000, c100);
+      CellPair(c, sampling, hn::Add(base, sy), c010, c110);
+      CellPair(c, sampling, hn::Add(base, sz), c001, c101);
+      CellPair(c, sampling, hn::Add(base, syz), c011, c111);
     } else {
       const float* v = static_cast<const float*>(c.values);
-      c000 = hn::GatherIndex(df, v, base), c100 = hn::GatherIndex(df, v, hn::Add(base, one_i));
-      c010 = hn::GatherIndex(df, v, hn::Add(base, sy)), c110 = hn::GatherIndex(df, v, hn::Add(base, hn::Add(sy, one_i)));
-      c001 = hn::GatherIndex(df, v, hn::Add(base, sz)), c101 = hn::GatherIndex(df, v, hn::Add(base, hn::Add(sz, one_i)));
-      c011 = hn::GatherIndex(df, v, hn::Add(base, syz));
-      c111 = hn::GatherIndex(df, v, hn::Add(base, hn::Add(syz, one_i)));
+      c000 = GatherFloats(sampling, v, base), c100 = GatherFloats(sampling, v, hn::Add(base, one_i));
+      c010 = GatherFloats(sampling, v, hn::Add(base, sy));
+      c110 = GatherFloats(sampling, v, hn::Add(base, hn::Add(sy, one_i)));
+      c001 = GatherFloats(sampling, v, hn::Add(base, sz));
+      c101 = GatherFloats(sampling, v, hn::Add(base, hn::Add(sz, one_i)));
+      c011 = GatherFloats(sampling, v, hn::Add(base, syz));
+      c111 = GatherFloats(sampling, v, hn::Add(base, hn::Add(syz, one_i)));
     }
     const VF value = Lerp(Lerp(Lerp(c000, c100, wx), Lerp(c010, c110, wx), wy),
                           Lerp(Lerp(c001, c101, wx), Lerp(c011, c111, wx), wy), wz);
@@ -159,9 +202,9 @@ HWY_INLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, 
       continue;
     }
     // Classify: the nearest entry of the premultiplied, step-corrected table.
-    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, hn::ConvertTo(di, hn::Add(pos, half))));
-    const VF sr = hn::GatherIndex(df, c.table, entry), sg = hn::GatherIndex(df, c.table + 1, entry);
-    const VF sb = hn::GatherIndex(df, c.table + 2, entry), sa = hn::GatherIndex(df, c.table + 3, entry);
+    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, ToIndex(hn::Add(pos, half))));
+    const VF sr = GatherFloats(sampling, c.table, entry), sg = GatherFloats(sampling, c.table + 1, entry);
+    const VF sb = GatherFloats(sampling, c.table + 2, entry), sa = GatherFloats(sampling, c.table + 3, entry);
     const MF thick = hn::Ge(a, half);
     const VF opacityWeight = hn::IfThenElseZero(sampling, hn::IfThenElse(thick, tr, hn::Sub(one, a)));
     VF transmit = opacityWeight;
