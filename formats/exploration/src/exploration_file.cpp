@@ -12,9 +12,10 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 #include "kiln/core/half.h"
-#include "kiln/formats/dump.h"
+#include "kiln/formats/view_record.h"
 
 namespace kiln::formats {
 namespace fs = std::filesystem;
@@ -101,12 +102,9 @@ void writeIntAttribute(hid_t object, const char* name, long long value) {
 
 std::vector<std::byte> viewRecordBytes(const View& view) { return encodeViewRecord(view); }
 
-// The view record is the dump format's: decode it with the dump reader.
+// The view record is the dump format's.
 View viewFromRecord(const std::vector<std::byte>& record, const std::string& source) {
-  const std::vector<std::byte> file = assembleDump({}, {record});
-  const DumpReader reader(file, source + ":/view_record");
-  if (reader.views().size() != 1) throw FormatError(fmt::format("{}: /view_record holds no view", source));
-  return reader.views().front();
+  return decodeViewRecord(record, source + ":/view_record");
 }
 
 // A fixed-size 1-D dataset written whole.
@@ -244,7 +242,7 @@ LayerOrder layerOrderOf(const View& view) {
 }
 
 ExplorationWriter::ExplorationWriter(const fs::path& path, const ExplorationInfo& info, bool append)
-    : path_(path), temporary_(path.string() + fmt::format(".tmp{}", ::getpid())), info_(info) {
+    : path_(path), output_(std::make_unique<AtomicFile>(path)), temporary_(output_->temporaryPath()), info_(info) {
   validate(info.view);
   if (info.view.shellRadii.size() < 2)
     throw InvalidArgument(fmt::format("{}: view '{}' has no shells; expected a view with shell radii", path.string(),
@@ -261,7 +259,6 @@ ExplorationWriter::ExplorationWriter(const fs::path& path, const ExplorationInfo
       present_ = o.dumps;
       fs::copy_file(path, temporary_, fs::copy_options::overwrite_existing);
     } else {
-      if (path.has_parent_path()) fs::create_directories(path.parent_path());
       createFile(temporary_, info);
     }
     file_ = H5Fopen(temporary_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
@@ -272,10 +269,9 @@ ExplorationWriter::ExplorationWriter(const fs::path& path, const ExplorationInfo
   }
 }
 
+// Never committed: the AtomicFile removes the temporary.
 ExplorationWriter::~ExplorationWriter() {
   if (file_ >= 0) H5Fclose(file_);
-  std::error_code ec;
-  if (file_ >= 0 || fs::exists(temporary_, ec)) fs::remove(temporary_, ec);
 }
 
 void ExplorationWriter::add(const ExplorationStep& step) {
@@ -297,9 +293,7 @@ void ExplorationWriter::commit() {
   const bool closed = H5Fclose(file_) >= 0;
   file_ = -1;
   errors.check(flushed && closed, "flush and close the file");
-  std::error_code ec;
-  fs::rename(temporary_, path_, ec);
-  if (ec) throw IoError(fmt::format("{}: cannot rename the temporary file into place: {}", path_.string(), ec.message()));
+  output_->commit();
 }
 
 void writeExploration(const fs::path& path, const ExplorationInfo& info, const std::vector<ExplorationStep>& steps,

@@ -21,6 +21,7 @@ extern "C" {
 #include <libswscale/swscale.h>
 }
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 
 namespace kiln::formats {
@@ -138,6 +139,7 @@ void fitSize(int w, int h, const MovieOptions& o, bool even, int& outW, int& out
 
 struct MovieEncoder::State {
   fs::path path, temporary;
+  std::unique_ptr<AtomicFile> file;  // published by finish(); otherwise its temporary is removed
   MovieOptions options;
   std::string codecName;
   AVFormatContext* format = nullptr;
@@ -176,9 +178,8 @@ struct MovieEncoder::State {
 
     if (avformat_alloc_output_context2(&format, nullptr, muxer, nullptr) < 0 || !format)
       fail("cannot create the movie container");
-    std::error_code ec;
-    if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
-    temporary = path.parent_path() / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
+    file = std::make_unique<AtomicFile>(path);
+    temporary = file->temporaryPath();
     format->url = av_strdup(temporary.c_str());  // mp4's faststart pass reopens the file by name
     stream = avformat_new_stream(format, nullptr);
     codec = avcodec_alloc_context3(encoder);
@@ -271,12 +272,7 @@ MovieEncoder::MovieEncoder(fs::path path, MovieOptions options) : state_(std::ma
 
 MovieEncoder::~MovieEncoder() {
   State& s = *state_;
-  if (s.opened && !s.finished) {
-    std::error_code ec;
-    s.cleanup();
-    fs::remove(s.temporary, ec);  // never leave a partial movie behind
-  }
-  s.cleanup();
+  s.cleanup();  // an unfinished movie's temporary goes with its AtomicFile
 }
 
 void MovieEncoder::addFrame(const RgbaImage& image) {
@@ -321,12 +317,7 @@ void MovieEncoder::finish() {
   const int rc = av_write_trailer(s.format);
   if (rc < 0) s.fail(fmt::format("cannot write the container trailer: {}", averror(rc)));
   if (avio_closep(&s.format->pb) < 0) s.fail("cannot close the file");
-  std::error_code ec;
-  fs::rename(s.temporary, s.path, ec);
-  if (ec) {
-    fs::remove(s.temporary, ec);
-    s.fail("cannot rename the temporary movie into place");
-  }
+  s.file->commit();
   s.finished = true;
 }
 
@@ -424,17 +415,9 @@ void concatMovies(const std::vector<fs::path>& segments, const fs::path& output)
     if (f->pb) avio_closep(&f->pb);
     avformat_free_context(f);
   });
-  const fs::path temporary = output.parent_path() / fmt::format(".{}.tmp{}", output.filename().string(), ::getpid());
+  AtomicFile file(output);  // published at the end; otherwise its temporary is removed
+  const fs::path& temporary = file.temporaryPath();
   out->url = av_strdup(temporary.c_str());
-  bool published = false;
-  struct RemoveUnpublished {
-    const fs::path& path;
-    const bool& published;
-    ~RemoveUnpublished() {
-      std::error_code ec;
-      if (!published) fs::remove(path, ec);
-    }
-  } removeUnpublished{temporary, published};
 
   AVStream* stream = nullptr;
   AVCodecParameters* first = avcodec_parameters_alloc();
@@ -455,8 +438,6 @@ void concatMovies(const std::vector<fs::path>& segments, const fs::path& output)
       stream->codecpar->codec_tag = 0;
       stream->time_base = source->time_base;
       stream->avg_frame_rate = source->avg_frame_rate;
-      std::error_code ec;
-      if (output.has_parent_path()) fs::create_directories(output.parent_path(), ec);
       const int io = avio_open(&out->pb, temporary.c_str(), AVIO_FLAG_WRITE);
       if (io < 0) throw IoError(fmt::format("{}: cannot open for writing: {}", output.string(), averror(io)));
       const int header = avformat_write_header(out, nullptr);
@@ -490,10 +471,7 @@ void concatMovies(const std::vector<fs::path>& segments, const fs::path& output)
   }
   if (av_write_trailer(out) < 0) throw IoError(fmt::format("{}: cannot write the trailer", output.string()));
   avio_closep(&out->pb);
-  std::error_code ec;
-  fs::rename(temporary, output, ec);
-  if (ec) throw IoError(fmt::format("{}: cannot rename the temporary movie into place: {}", output.string(), ec.message()));
-  published = true;
+  file.commit();
 }
 
 std::vector<std::string> availableMovieCodecs() {

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 #include "kiln/formats/solver_file.h"
 
@@ -107,9 +108,16 @@ void writeStorm(const std::string& path, const SyntheticStorm& s, bool wrf) {
   check(nc_close(w.id), path);
 }
 
+// Written to a temporary and published whole, like every kiln output.
+void writeExample(const std::string& path, const SyntheticStorm& storm, bool wrf) {
+  AtomicFile file(path);
+  writeStorm(file.temporaryPath().string(), storm, wrf);
+  file.commit();
+}
+
 }  // namespace
 
-void writeWrfExample(const std::string& path, const SyntheticStorm& storm) { writeStorm(path, storm, true); }
-void writeCm1Example(const std::string& path, const SyntheticStorm& storm) { writeStorm(path, storm, false); }
+void writeWrfExample(const std::string& path, const SyntheticStorm& storm) { writeExample(path, storm, true); }
+void writeCm1Example(const std::string& path, const SyntheticStorm& storm) { writeExample(path, storm, false); }
 
 }  // namespace kiln::formats

@@ -15,6 +15,10 @@
 #include "kiln/core/partial_plane.h"
 #include "kiln/core/view.h"
 
+namespace kiln {
+class AtomicFile;
+}
+
 namespace kiln::formats {
 
 // Which way the layers lie along the rays. Inside-out (the eye inside the
@@ -61,7 +65,9 @@ class ExplorationWriter {
   std::size_t dumpsAdded() const { return added_; }
 
  private:
-  std::filesystem::path path_, temporary_;
+  std::filesystem::path path_;
+  std::unique_ptr<AtomicFile> output_;  // written in its temporary, published by commit()
+  std::filesystem::path temporary_;
   ExplorationInfo info_;
   std::vector<std::uint64_t> present_;
   std::int64_t file_ = -1;
