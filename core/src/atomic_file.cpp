@@ -79,7 +79,7 @@ void AtomicFile::write(std::span<const std::byte> bytes) {
   if (::close(fd) != 0) failIo(temporary_, "close failed", errno);
 }
 
-void AtomicFile::commit() {
+void AtomicFile::commit(bool syncFolder) {
   if (committed_) return;
   // The data reaches the disk before the name does: a crash after the
   // rename cannot leave a complete-looking name over torn contents.
@@ -95,7 +95,7 @@ void AtomicFile::commit() {
   if (::rename(temporary_.c_str(), path_.c_str()) != 0) failIo(path_, "cannot rename the temporary file into place", errno);
   committed_ = true;
   // The rename itself is durable once the folder is.
-  syncPath(path_.has_parent_path() ? path_.parent_path() : fs::path("."));
+  if (syncFolder) syncPath(path_.has_parent_path() ? path_.parent_path() : fs::path("."));
 }
 
 void writeFileAtomically(const fs::path& path, std::span<const std::byte> bytes) {

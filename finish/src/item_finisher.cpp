@@ -3,7 +3,10 @@
 
 #include <fmt/format.h>
 
+#include <set>
+
 #include "item_outputs.h"
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 #include "kiln/core/output_names.h"
 #include "kiln/finish/composite.h"
@@ -126,7 +129,14 @@ void ItemFinisher::write(const View& view, const RgbaImage& image, std::string_v
 }
 
 void ItemFinisher::commit() {
-  for (const auto& image : pending_) image->commit();
+  // Every image's data is on disk before any name appears; each folder is
+  // synced once, after the item's last rename.
+  std::set<std::filesystem::path> folders;
+  for (const auto& image : pending_) {
+    image->commit(false);
+    folders.insert(image->path().has_parent_path() ? image->path().parent_path() : ".");
+  }
+  for (const std::filesystem::path& folder : folders) syncPath(folder);
   s_.imagesWritten += pendingCounted_;
   pending_.clear();
   pendingCounted_ = 0;

@@ -154,6 +154,7 @@ void DumpReader::open() {
   }
   if (expectedOffset != indexOffset)
     ir.fail(fmt::format("records end at {} but the index starts at {}", expectedOffset, indexOffset));
+  checked_ = std::make_unique<std::atomic<bool>[]>(index_.size());
 
   // View and team records are small: decode them all now.
   for (const IndexEntry& e : index_) {
@@ -173,10 +174,26 @@ void DumpReader::open() {
   }
 }
 
+void DumpReader::checkRecord(const IndexEntry& e, std::string_view what) const {
+  // The entry is one of index_ (index() hands out references), or a copy: found by offset.
+  std::size_t i = static_cast<std::size_t>(&e - index_.data());
+  if (&e < index_.data() || i >= index_.size()) {
+    const auto it = std::lower_bound(index_.begin(), index_.end(), e.offset,
+                                     [](const IndexEntry& x, std::uint64_t offset) { return x.offset < offset; });
+    if (it == index_.end() || it->offset != e.offset || it->length != e.length)
+      throw FormatError(fmt::format("{}: offset {}: no record of the index starts here", source_, e.offset));
+    i = static_cast<std::size_t>(it - index_.begin());
+  }
+  if (checked_[i].load(std::memory_order_acquire)) return;
+  checkedPayload(recordBytes(index_[i]), index_[i].offset, index_[i].type, source_, what);
+  checked_[i].store(true, std::memory_order_release);
+}
+
 PartialFootprint DumpReader::footprintOf(const IndexEntry& e) const {
   if (e.type != RecordType::Partial)
     throw FormatError(fmt::format("{}: offset {}: index entry is not a partial", source_, e.offset));
-  ByteReader r = checkedPayload(recordBytes(e), e.offset, RecordType::Partial, source_, partialName(e));
+  checkRecord(e, partialName(e));
+  ByteReader r = uncheckedPayload(recordBytes(e), e.offset, source_);
   const PartialPrefix pre = decodePartialPrefix(r);
   if (pre.viewId != e.viewId || pre.brickId != e.brickId || pre.layer != e.layer)
     r.fail(fmt::format("partial is brick {} view {} layer {}; the index says brick {} view {} layer {}", pre.brickId,

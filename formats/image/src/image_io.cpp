@@ -156,9 +156,9 @@ void ImageRowWriter::close() {
   m.closed = true;
 }
 
-void ImageRowWriter::commit() {
+void ImageRowWriter::commit(bool syncFolder) {
   close();
-  impl_->file.commit();
+  impl_->file.commit(syncFolder);
 }
 
 std::unique_ptr<ImageRowWriter> writeImageUncommitted(const fs::path& path, const RgbaImage& image,

@@ -30,8 +30,10 @@ class AtomicFile {
   // for nothing: for callers that hold the bytes in memory.
   void write(std::span<const std::byte> bytes);
   // fsync the temporary, rename it over path(), fsync the folder. Throws
-  // IoError naming the file; the temporary is then removed.
-  void commit();
+  // IoError naming the file; the temporary is then removed. A writer that
+  // publishes several files of one folder together may pass false and sync
+  // the folder once after the last (syncPath).
+  void commit(bool syncFolder = true);
   bool committed() const { return committed_; }
 
  private:

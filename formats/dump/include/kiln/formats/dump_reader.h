@@ -6,10 +6,13 @@
 #pragma once
 
 #include <cstddef>
+#include <atomic>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "kiln/formats/dump_file.h"
@@ -57,6 +60,9 @@ class DumpReader {
  private:
   void open();
   std::span<const std::byte> recordBytes(const IndexEntry& entry) const;
+  // Checks a record's framing and checksum once; later calls for the same
+  // record (the plan, then the decode) skip the hash.
+  void checkRecord(const IndexEntry& entry, std::string_view what) const;
 
   std::string source_;
   std::span<const std::byte> bytes_;
@@ -66,6 +72,7 @@ class DumpReader {
   std::vector<View> views_;
   std::optional<TeamStatus> team_;
   std::vector<IndexEntry> index_;
+  std::unique_ptr<std::atomic<bool>[]> checked_;  // per index entry: checksum verified
 };
 
 }  // namespace kiln::formats

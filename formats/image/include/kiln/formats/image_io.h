@@ -43,8 +43,8 @@ class ImageRowWriter {
   void write(const RgbaImage& rows);
   // Completes the temporary file (every row must have been written).
   void close();
-  // close(), then publishes the file under its name.
-  void commit();
+  // close(), then publishes the file under its name (see AtomicFile::commit).
+  void commit(bool syncFolder = true);
   const std::filesystem::path& path() const;
 
  private:
