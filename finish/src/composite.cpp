@@ -137,6 +137,16 @@ std::size_t bytesPerChannel(PixelPrecision p) {
   return 4;
 }
 
+// A ray whose composite reached the view's early-termination opacity is
+// opaque, as the renderer makes a ray that terminates inside one brick: so
+// a pixel's alpha is the same for every split of the grid.
+void snapTerminated(const View& view, std::vector<PremultipliedRgba>& pixels) {
+  const auto threshold = static_cast<float>(view.earlyTermination);
+  if (threshold >= 1.0f) return;
+  for (PremultipliedRgba& p : pixels)
+    if (p.a >= threshold) p.a = 1.0f;
+}
+
 }  // namespace
 
 void accumulateBehind(PremultipliedRgba* dst, const PremultipliedRgba* src, std::size_t n) {
@@ -198,6 +208,7 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
     s.perPixelOrder = true;
     compositePerPixel(view, feed, target, s);
   }
+  snapTerminated(view, target.pixels);
   RgbaImage image(region.width(), region.height());
   image.pixels = std::move(target.pixels);
   return image;

@@ -52,6 +52,7 @@ RgbaImage plainCaster(const scenes::ReferenceScene& scene, const std::vector<flo
         const double alpha = 1 - std::pow(1 - static_cast<double>(c.a), step / h), k = (1 - a) * alpha;
         r += k * c.r, g += k * c.g, b += k * c.b, a += k;
       }
+      if (a >= 0.99) a = 1;  // a ray that terminates is opaque, as kiln defines early termination
       image.at(x, y) = {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b), static_cast<float>(a)};
     }
   return image;

@@ -60,9 +60,13 @@ TEST(HardCases, OpacityNearOneWithTinyStepsMatchesTheAnalyticTransmittance) {
   const View v = topDown(1.0 / 65536, 1.0);  // 65536 samples through the unit slab
   RenderStats stats;
   const PartialPlane p = createRenderer("raycast")->render(slab.brick, v, 0, {1, &stats});
+  // The transmittance left is about 1e-6: it must survive to float's
+  // spacing below 1 (6e-8), so alpha 1 (nothing left) fails.
   const double expected = latticeOpacity(v, slab.transfer.evaluate(0.5f).a, 65536);
-  EXPECT_NEAR(p.at(1, 1).a, expected, 2e-6);
-  EXPECT_NEAR(p.at(1, 1).r, expected, 2e-6);  // white, premultiplied
+  ASSERT_GT(1.0 - expected, 5e-7);
+  EXPECT_NEAR(1.0 - p.at(1, 1).a, 1.0 - expected, 1e-7);
+  // White, premultiplied: the colour sums 65,536 terms (compensated), 4 ulps.
+  EXPECT_NEAR(1.0 - p.at(1, 1).r, 1.0 - expected, 5e-7);
 }
 
 TEST(HardCases, OpacityNearZeroWithHugeStepsKeepsItsPrecision) {
@@ -106,7 +110,11 @@ TEST(HardCases, ThousandsOfStackedPartialsCompositeToTheAnalyticOpacity) {
 }
 
 // The star sampled into the bricks of `cuts`, rendered and finished.
-RgbaImage renderSplit(const View& view, const scenes::AxisCuts& cuts, int cells, const scenes::ScalarField& field) {
+// `stats` (optional) gathers what the renderer did, the kernels' own
+// non-finite pixels included (Renderer::render counts them before it makes
+// them transparent).
+RgbaImage renderSplit(const View& view, const scenes::AxisCuts& cuts, int cells, const scenes::ScalarField& field,
+                      RenderStats* stats = nullptr) {
   const TransferFunction transfer = scenes::StarField::transferFunction();
   const auto renderer = createRenderer("raycast");
   std::vector<PartialPlane> partials;
@@ -114,7 +122,7 @@ RgbaImage renderSplit(const View& view, const scenes::AxisCuts& cuts, int cells,
   for (std::size_t b = 0; b < extents.size(); ++b) {
     const scenes::SampledBrick s =
         scenes::sampleBrick(field, scenes::unitCubeGrid(cells), extents[b], 1, static_cast<std::uint32_t>(b), transfer);
-    partials.push_back(renderer->render(s.brick, view, 0, {1}));
+    partials.push_back(renderer->render(s.brick, view, 0, {1, stats}));
   }
   return finish::compositeView(view, finish::MemoryFeed(partials));
 }
@@ -196,12 +204,18 @@ TEST(HardCases, NanInfAndDenormalCellsNeverReachTheImage) {
     }
   };
   const View v = starView(Projection::Perspective, {1.2, -2.6, 1.4}, 24, 24);
-  const RgbaImage one = renderSplit(v, {{{0, 16}, {0, 16}, {0, 16}}}, 16, hostile);
-  const RgbaImage split = renderSplit(v, {{{0, 5, 16}, {0, 11, 16}, {0, 8, 16}}}, 16, hostile);
+  RenderStats stats;
+  const RgbaImage one = renderSplit(v, {{{0, 16}, {0, 16}, {0, 16}}}, 16, hostile, &stats);
+  const RgbaImage split = renderSplit(v, {{{0, 5, 16}, {0, 11, 16}, {0, 8, 16}}}, 16, hostile, &stats);
+  // The kernels themselves make no bad pixel: nothing was scrubbed.
+  EXPECT_EQ(stats.nonFinitePixels, 0u);
+  float brightest = 0;
   for (const PremultipliedRgba& p : one.pixels) {
     ASSERT_TRUE(isFinite(p));
     ASSERT_LE(p.r, p.a + 1e-6f);
+    brightest = std::max(brightest, p.a);
   }
+  EXPECT_GT(brightest, 0.2f) << "the valid cells must show";
   EXPECT_LE(maxDifference(one, split), 1.0f / 255);
 }
 

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/scenes/analytic_fields.h"
 #include "kiln/render/renderer.h"
@@ -83,6 +84,44 @@ RgbaImage renderAmr(const View& view, const ScalarField& field) {
     partials.push_back(renderer->render(b.brick, view));
   }
   return finish::finishView(view, partials);
+}
+
+// The partials of every brick of a split, composited without a background.
+RgbaImage compositeSplit(const View& view, const AxisCuts& cuts, const ScalarField& field,
+                         const render::TransferFunction& transfer) {
+  const auto renderer = render::createRenderer("raycast");
+  std::vector<PartialPlane> partials;
+  const std::vector<BrickExtent> extents = decompose(cuts);
+  for (std::size_t b = 0; b < extents.size(); ++b) {
+    const SampledBrick sampled = sampleBrick(field, unitCubeGrid(kGrid), extents[b], 1, static_cast<std::uint32_t>(b), transfer);
+    partials.push_back(renderer->render(sampled.brick, view));
+  }
+  return finish::compositeView(view, finish::MemoryFeed(partials));
+}
+
+TEST(EarlyTermination, AlphaIsTheSameForEverySplitAndColourStaysWithinTheThreshold) {
+  // The eye inside the star, rays ending at 0.99 opacity in one brick or
+  // another: a terminated ray is opaque whatever the split, and its colour
+  // differs by at most what the threshold leaves out.
+  View v = makeView("inside", Projection::Perspective, {0.05, -0.1, 0.02}, {0.5, 0.6, 0.3});
+  v.earlyTermination = 0.99;
+  v.opacityUnitLength = 0.5 * 2.0 / kGrid;  // thick enough that most rays terminate
+  const StarField field{1.3};
+  const render::TransferFunction dense({{0, 0.9f, 0.4f, 0.1f}, {1, 1, 1, 0.8f}}, {{0, 0.15f}, {1, 0.6f}});
+  const RgbaImage one = compositeSplit(v, {{{0, kGrid}, {0, kGrid}, {0, kGrid}}}, field, dense);
+  const RgbaImage split = compositeSplit(v, {evenCuts(kGrid, 3), evenCuts(kGrid, 2), evenCuts(kGrid, 5)}, field, dense);
+  ASSERT_EQ(one.pixels.size(), split.pixels.size());
+  std::size_t opaque = 0;
+  float alpha = 0, colour = 0;
+  for (std::size_t i = 0; i < one.pixels.size(); ++i) {
+    const PremultipliedRgba &p = one.pixels[i], &q = split.pixels[i];
+    opaque += p.a == 1.0f;
+    alpha = std::max(alpha, std::abs(p.a - q.a));
+    colour = std::max({colour, std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b)});
+  }
+  EXPECT_GT(opaque, one.pixels.size() / 4) << "too few rays terminate for the test to mean anything";
+  EXPECT_LE(alpha, 1e-5f) << "alpha must not depend on the split";
+  EXPECT_LE(colour, 0.01f + 1e-5f) << "colour within 1 - threshold";
 }
 
 class PartitionInvariance : public ::testing::TestWithParam<View> {};

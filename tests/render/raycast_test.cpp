@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "kiln/core/error.h"
+#include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::render {
@@ -81,6 +82,23 @@ TEST(Raycast, TinyOpacityKeepsRelativePrecision) {
 
 TEST(Raycast, FullyOpaqueTableGivesOpaquePixels) {
   for (double step : {1.0 / 1024, 0.5}) EXPECT_EQ(renderConstant(1.0f, step).pixels[0].a, 1.0f);
+}
+
+TEST(Raycast, ARayThatTerminatesIsOpaqueAndKeepsItsColour) {
+  // Alpha 0.5 per unit, samples 1/4 unit apart: 1 - 0.5^(k/4) after k
+  // samples. Terminating at 0.3, the ray stops at its third sample
+  // (0.405), opaque, with the red it gathered (red 1: r = 1 - 0.5^(3/4)).
+  ConstantBrick slab(0.5f);
+  const TransferFunction transfer({{0, 1.0f, 0.5f, 0.25f}}, {{0, 0.5f}});
+  std::get<Float32Cells>(slab.brick.cells).transfer = &transfer;
+  View view = headOnView(0.25 * 0.25);
+  view.earlyTermination = 0.3;
+  const auto check = [&](const PartialPlane& p, const char* kernel) {
+    EXPECT_EQ(p.pixels[5].a, 1.0f) << kernel;
+    EXPECT_NEAR(p.pixels[5].r, 1.0 - std::pow(0.5, 0.75), 1e-5) << kernel << ": the colour gathered up to the threshold";
+  };
+  check(createRaycastRenderer()->render(slab.brick, view), "packets");
+  check(createRaycastRenderer({.packets = false})->render(slab.brick, view), "scalar");
 }
 
 TEST(Raycast, ScaledByteCellsUseTheColorTable) {

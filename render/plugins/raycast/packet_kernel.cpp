@@ -231,6 +231,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       out[l] = {m, m, m, m};
     }
   } else {
+    a = hn::IfThenElse(hn::Ge(a, stop), one, a);  // a terminated ray is opaque (see terminated() in ray_march.h)
     hn::Store(r, df, rr), hn::Store(g, df, gg), hn::Store(b, df, bb), hn::Store(a, df, aa);
     for (std::size_t l = 0; l < n; ++l) out[l] = {rr[l], gg[l], bb[l], aa[l]};
   }

@@ -114,6 +114,15 @@ class EffectShader {
   std::vector<Vec3> planeNormals_;
 };
 
+// A ray that reached the view's early-termination opacity is opaque: so its
+// alpha does not depend on where brick faces cut it (finish snaps composites
+// the same way); its colour stays what it gathered, within 1 - threshold of
+// the full integral.
+inline PremultipliedRgba terminated(PremultipliedRgba acc, float stopAt) {
+  if (acc.a >= stopAt) acc.a = 1.0f;
+  return acc;
+}
+
 // The scalar march of one planned ray: empty blocks skipped, samples
 // classified and accumulated front to back until the ray is opaque enough.
 // WithEffects instantiates the optional effects (maximum intensity included);
@@ -164,7 +173,7 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
     }
   }
   if (mip) return brightest < 0 ? PremultipliedRgba{} : PremultipliedRgba{brightest, brightest, brightest, brightest};
-  return acc;
+  return terminated(acc, stopAt);
 }
 
 }  // namespace kiln::render::raycast

@@ -130,7 +130,9 @@ struct View {
   // Shell layers: radii r0 < r1 < ... around sphereClip.centre; layer i holds
   // the samples with r_i <= r < r_{i+1} and is a partial plane of its own.
   std::vector<double> shellRadii;
-  // A ray stops once its accumulated opacity reaches this; 1 disables it.
+  // A ray stops once its accumulated opacity reaches this, and is then
+  // opaque (alpha 1, for every split of the grid alike; its colour within
+  // 1 - earlyTermination of the full integral). 1 disables it.
   double earlyTermination = 0.999;
   // The finish job composites the image over this background.
   PremultipliedRgba background{0, 0, 0, 1};

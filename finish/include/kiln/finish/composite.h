@@ -88,8 +88,11 @@ struct CompositeStats {
 };
 
 // Composites the feed, in visibility order, into a transparent image of the
-// region (maximum-intensity views: the per-channel max, in any order). Where the bricks admit no global order, each pixel's partials are
-// sorted along its own ray (exact; holds all partials in memory).
+// region (maximum-intensity views: the per-channel max, in any order). Where
+// the bricks admit no global order, each pixel's partials are sorted along
+// its own ray (exact; holds all partials in memory). A pixel whose alpha
+// reaches the view's early-termination threshold is made opaque, as the
+// renderer makes a ray that terminates inside one brick.
 RgbaImage compositeView(const View& view, const PartialFeed& feed, const CompositeOptions& options = {},
                         CompositeStats* stats = nullptr);
 
