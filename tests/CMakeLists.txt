@@ -24,7 +24,7 @@ kiln_add_test(render_test SOURCES render/raycast_test.cpp render/packet_kernel_t
 kiln_add_test(hard_case_test SOURCES render/hard_cases_test.cpp LIBS kiln::render kiln::finish kiln::scenes LABEL hard)
 kiln_add_test(insitu_test SOURCES insitu/session_test.cpp LIBS kiln::insitu kiln::dump kiln::render kiln::scenes)
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
-  finish/composite_tree_test.cpp finish/sphere_assembly_test.cpp
+  finish/composite_tree_test.cpp finish/sphere_assembly_test.cpp finish/damage_sweep_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::scenes kiln::render)
 kiln_add_test(scenes_test SOURCES scenes/decomposition_test.cpp LIBS kiln::scenes)
 kiln_add_test(jobs_test SOURCES jobs/follow_test.cpp LIBS kiln::jobs kiln::finish kiln::scenes kiln::dump kiln::image_io)

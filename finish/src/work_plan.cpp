@@ -10,6 +10,7 @@
 #include "kiln/core/error.h"
 #include "kiln/finish/step_check.h"
 #include "kiln/formats/dump_folder.h"
+#include "kiln/formats/dump_reader.h"
 
 namespace kiln::finish {
 namespace {
@@ -97,9 +98,28 @@ std::vector<WorkItem> planSpan(const FinishOptions& options) {
       const std::vector<WorkItem> stepItems = itemsOfStep(options, OpenStep(dump, failed.files));
       items.insert(items.end(), stepItems.begin(), stepItems.end());
     } catch (const Error& e) {
-      failed.problem = e.what();
+      // The step cannot be finished: every view it was to give fails, named,
+      // as far as the step's readable files tell its views.
+      std::map<std::uint32_t, View> known;
+      for (const std::filesystem::path& path : failed.files) {
+        try {
+          const formats::DumpReader reader(path);
+          for (const View& v : reader.views())
+            if (selected(v, options.views)) known.emplace(v.id, v);
+        } catch (const Error&) {
+        }
+      }
       failed.cost = 1e-3;
-      items.push_back(std::move(failed));
+      if (known.empty()) {
+        failed.problem = fmt::format("dump {}: {}", dump, e.what());
+        items.push_back(std::move(failed));
+      }
+      for (const auto& [id, view] : known) {
+        WorkItem item = failed;
+        item.views = {view};
+        item.problem = fmt::format("dump {} view {} '{}': {}", dump, id, view.name, e.what());
+        items.push_back(std::move(item));
+      }
     }
   }
   return items;

@@ -15,7 +15,9 @@ for ranks in 2 3; do
   "$mpiexec" -np "$ranks" "$kiln" finish "$work/demo/dumps" --out "$work/mpi$ranks" -q > "$work/log$ranks"
   diff <(cd "$work/one" && ls) <(cd "$work/mpi$ranks" && ls) || { echo "$ranks ranks wrote other files"; exit 1; }
   for f in "$work/one"/*.png; do "$kiln" compare "$f" "$work/mpi$ranks/$(basename "$f")" --tolerance 0 >/dev/null; done
-  grep -q "written" "$work/log$ranks"
+  # Each image was written by one rank only: the job's count is the file count.
+  images=$(find "$work/one" -type f | wc -l)
+  grep -q " $images images written" "$work/log$ranks" || { echo "$ranks ranks did not split the work:"; cat "$work/log$ranks"; exit 1; }
 done
 ls "$work/one" | grep -q "sphere.000002.png" || { echo "no assembled sphere image"; exit 1; }
 # A flipped byte in one rank file of dump 1: its items fail, the rest is written.

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # kiln render under mpirun: each rank reads only its own hyperslab (plus
 # ghosts) of a WRF-layout file and writes its own dump; the finished image at
-# 3 and 4 ranks equals the one-process image within 1/255.
+# 3 and 4 ranks equals the one-process image within 1/255. Without --range the
+# value range comes from percentiles of every rank's sample together: the
+# image equals that of one process rendering the same bricks.
 # Usage: check_mpi_render.sh KILN MPIEXEC
 set -euo pipefail
 kiln=$1 mpiexec=$2
@@ -17,4 +19,10 @@ for ranks in 3 4; do
   [ "$files" -eq "$ranks" ] || { echo "$ranks ranks wrote $files dump files"; exit 1; }
   "$kiln" compare "$work/one.png" "$work/r$ranks.png" --tolerance 0.0039216
 done
-echo "kiln render under mpirun matches one process"
+# Automatic (percentile) ranges are global: 3 ranks split x in 3, as --bricks 3x1x1.
+auto=(--var QCLOUD+QRAIN --time 1 --size 200x150)
+"$kiln" render "$work/wrfout.nc" "${auto[@]}" --bricks 3x1x1 --image "$work/auto-one.png" > "$work/auto-one.log" 2>&1
+"$mpiexec" -np 3 "$kiln" render "$work/wrfout.nc" "${auto[@]}" --out "$work/auto" --image "$work/auto-mpi.png" > "$work/auto-mpi.log" 2>&1
+"$kiln" compare "$work/auto-one.png" "$work/auto-mpi.png" --tolerance 0 ||
+  { echo "the automatic range under mpirun is not the global one:"; grep range "$work/auto-one.log" "$work/auto-mpi.log"; exit 1; }
+echo "kiln render under mpirun matches one process, automatic ranges included"

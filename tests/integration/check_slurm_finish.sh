@@ -2,8 +2,9 @@
 # kiln finish as a Slurm job array against a real slurmctld + slurmd started
 # here on localhost (Debian's slurm-wlm and munge): `kiln jobs slurm` writes
 # the script, `sbatch --wait` runs 3 array tasks, and the tasks' images
-# together equal one process's images exactly. Exits 77 (skipped) when Slurm
-# is not installed or its daemons cannot start on this machine.
+# together equal one process's images exactly. Exits 77 (skipped) only where
+# Slurm or munge is not installed; daemons that are installed but do not
+# start are a failure.
 # Usage: check_slurm_finish.sh KILN
 set -uo pipefail
 kiln=$1
@@ -60,18 +61,18 @@ PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 if ! munge -n 2>/dev/null | unmunge >/dev/null 2>&1; then
   install -d -o munge -g munge -m 0755 /run/munge 2>/dev/null
-  runuser -u munge -- /usr/sbin/munged 2>/dev/null || { echo "skip: munged does not start here"; exit 77; }
+  runuser -u munge -- /usr/sbin/munged || { echo "FAIL: munged is installed but does not start"; exit 1; }
   started_munge=1
 fi
-/usr/sbin/slurmctld -f "$SLURM_CONF" || { echo "skip: slurmctld does not start here"; exit 77; }
-/usr/sbin/slurmd -f "$SLURM_CONF" || { echo "skip: slurmd does not start here"; exit 77; }
+/usr/sbin/slurmctld -f "$SLURM_CONF" || { echo "FAIL: slurmctld is installed but does not start"; tail -5 "$D/log/slurmctld.log"; exit 1; }
+/usr/sbin/slurmd -f "$SLURM_CONF" || { echo "FAIL: slurmd is installed but does not start"; tail -5 "$D/log/slurmd.log"; exit 1; }
 state=""
 for _ in $(seq 1 60); do
   state=$(sinfo -h -N -o '%T' 2>/dev/null || true)
   [ "$state" = idle ] && break
   sleep 0.5
 done
-[ "$state" = idle ] || { echo "skip: the Slurm node did not become idle ($state)"; tail -5 "$D/log/slurmd.log"; exit 77; }
+[ "$state" = idle ] || { echo "FAIL: the Slurm node did not become idle ($state)"; tail -5 "$D/log/slurmd.log"; exit 1; }
 
 set -e
 "$kiln" demo --out "$work/demo" --gallery --no-movie --dumps 2 --grid 24 --image 64x48 --bricks 2x1x1 >/dev/null 2>&1
