@@ -74,10 +74,14 @@ TEST(Dump, RoundTripIsExactAtF32) {
 }
 
 TEST(Dump, RoundTripIsWithinHalfAStepAtEveryPrecision) {
+  // Half a step: of 1/255 and 1/65535 for the integer precisions; of the
+  // value's own spacing for f16 (2^-10 relative, so half of it is 2^-11 |v|;
+  // below 2^-14 the subnormal spacing 2^-24, half of it 2^-25).
   const struct {
     PixelPrecision precision;
-    float tolerance;
-  } cases[] = {{PixelPrecision::U8, 0.5f / 255}, {PixelPrecision::U16, 0.5f / 65535}, {PixelPrecision::F16, 1.0f / 2048}};
+    float absolute, relative;
+  } cases[] = {{PixelPrecision::U8, 0.5f / 255, 0}, {PixelPrecision::U16, 0.5f / 65535, 0},
+               {PixelPrecision::F16, 0x1p-25f, 0x1p-11f}};
   for (const auto& k : cases) {
     const DumpContents c = sampleContents(k.precision);
     const std::vector<std::byte> bytes = encodeDump(c);
@@ -85,9 +89,10 @@ TEST(Dump, RoundTripIsWithinHalfAStepAtEveryPrecision) {
     ASSERT_EQ(back.partials.size(), 2u);
     const PartialPlane &p = c.partials[0], &q = back.partials[0];
     ASSERT_EQ(q.rect, p.rect);
+    const auto halfStep = [&](float v) { return std::max(k.absolute, k.relative * std::abs(v)) * 1.0001f; };
     for (std::size_t i = 0; i < p.pixels.size(); ++i) {
-      EXPECT_NEAR(q.pixels[i].r, p.pixels[i].r, k.tolerance * 1.0001f) << toString(k.precision);
-      EXPECT_NEAR(q.pixels[i].a, p.pixels[i].a, k.tolerance * 1.0001f) << toString(k.precision);
+      EXPECT_NEAR(q.pixels[i].r, p.pixels[i].r, halfStep(p.pixels[i].r)) << toString(k.precision);
+      EXPECT_NEAR(q.pixels[i].a, p.pixels[i].a, halfStep(p.pixels[i].a)) << toString(k.precision);
     }
     // Lossless at the stored precision: decoding and re-encoding gives the same bytes.
     EXPECT_EQ(encodeDump(back), bytes) << toString(k.precision);
