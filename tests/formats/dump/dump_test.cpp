@@ -6,6 +6,7 @@
 #include "kiln_test.h"
 
 #include <cstring>
+#include <cmath>
 #include <fstream>
 #include <limits>
 
@@ -75,21 +76,30 @@ TEST(Dump, RoundTripIsExactAtF32) {
 
 TEST(Dump, RoundTripIsWithinHalfAStepAtEveryPrecision) {
   // Half a step: of 1/255 and 1/65535 for the integer precisions; of the
-  // value's own spacing for f16 (2^-10 relative, so half of it is 2^-11 |v|;
-  // below 2^-14 the subnormal spacing 2^-24, half of it 2^-25).
+  // value's own spacing for f16 (2^(e - 10) for v in [2^e, 2^(e+1)), so half
+  // of it is 2^(e - 11); below 2^-14 the subnormal spacing 2^-24).
   const struct {
     PixelPrecision precision;
-    float absolute, relative;
-  } cases[] = {{PixelPrecision::U8, 0.5f / 255, 0}, {PixelPrecision::U16, 0.5f / 65535, 0},
-               {PixelPrecision::F16, 0x1p-25f, 0x1p-11f}};
+    float absolute;
+    bool floating;
+  } cases[] = {{PixelPrecision::U8, 0.5f / 255, false}, {PixelPrecision::U16, 0.5f / 65535, false},
+               {PixelPrecision::F16, 0x1p-25f, true}};
   for (const auto& k : cases) {
-    const DumpContents c = sampleContents(k.precision);
+    DumpContents c = sampleContents(k.precision);
+    // Values no precision holds exactly, from 1 down to 1e-6.
+    for (std::size_t i = 0; i < c.partials[0].pixels.size(); ++i) {
+      const float a = std::pow(10.0f, -6.0f * static_cast<float>(std::abs(std::sin(0.37 * static_cast<double>(i)))));
+      c.partials[0].pixels[i] = {a * 0.7310586f, a * 0.3f, a * 0.1234567f, a};
+    }
     const std::vector<std::byte> bytes = encodeDump(c);
     const DumpContents back = decodeDump(bytes, "memory");
     ASSERT_EQ(back.partials.size(), 2u);
     const PartialPlane &p = c.partials[0], &q = back.partials[0];
     ASSERT_EQ(q.rect, p.rect);
-    const auto halfStep = [&](float v) { return std::max(k.absolute, k.relative * std::abs(v)) * 1.0001f; };
+    const auto halfStep = [&](float v) {
+      if (!k.floating || std::abs(v) < 0x1p-14f) return k.absolute * 1.0001f;
+      return std::ldexp(1.0f, std::ilogb(v) - 11) * 1.0001f;
+    };
     for (std::size_t i = 0; i < p.pixels.size(); ++i) {
       EXPECT_NEAR(q.pixels[i].r, p.pixels[i].r, halfStep(p.pixels[i].r)) << toString(k.precision);
       EXPECT_NEAR(q.pixels[i].a, p.pixels[i].a, halfStep(p.pixels[i].a)) << toString(k.precision);
