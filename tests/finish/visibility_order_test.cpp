@@ -214,6 +214,35 @@ TEST(VisibilityOrder, ScalesToTheHundredThousandBricksOfTheSrendConfiguration) {
 // Three bricks that hide each other in a cycle seen from (-3, -3, -3): A is
 // in front of B (split along x), B of C (along y), C of A (along z). No
 // global order exists; finish orders each pixel along its own ray.
+// A pinwheel: four bricks around a centre one, so no axis plane separates
+// any of them from the rest (no free cut): the order must come from the
+// pairwise separating planes, and it exists for these eyes.
+TEST(VisibilityOrder, APinwheelWithoutAFreeCutIsOrderedPairwise) {
+  const auto box = [](double x0, double x1, double y0, double y1) { return Box3{{x0 - 1.5, y0 - 1.5, 0}, {x1 - 1.5, y1 - 1.5, 1}}; };
+  const std::vector<Box3> boxes{box(0, 2, 0, 1), box(2, 3, 0, 2), box(1, 3, 2, 3), box(0, 1, 1, 3), box(1, 2, 1, 2)};
+  // No plane x, y or z = c with c strictly inside the pinwheel's extent
+  // leaves every brick on one side of it.
+  for (int a = 0; a < 2; ++a)
+    for (double c = -1.4; c < 1.5; c += 0.1) {
+      bool cutsABrick = false;
+      for (const Box3& b : boxes) cutsABrick = cutsABrick || (b.lo[a] < c - 1e-9 && b.hi[a] > c + 1e-9);
+      EXPECT_TRUE(cutsABrick) << "axis " << a << " at " << c << " is a free cut";
+    }
+  int overlapping = 0;  // pixels where bricks hide one another: the order matters there
+  const std::vector<std::size_t> all{0, 1, 2, 3, 4};
+  for (const Vec3 eye : {Vec3{4, -3, 2.5}, Vec3{-3.5, 2, 3}, Vec3{0.3, -4, 1.2}, Vec3{-2.6, -2.9, 0.7}}) {
+    View v = viewFrom(Projection::Perspective, eye);
+    v.camera.verticalFovDegrees = 60;
+    expectPerPixelOrder(v, boxes);
+    const CameraRays rays(v);
+    for (int y = 0; y < v.height; ++y)
+      for (int x = 0; x < v.width; ++x) overlapping += boxesAlongRay(rays.throughPixel(x, y), boxes, all).size() >= 2;
+    v.camera.projection = Projection::Orthographic;
+    expectPerPixelOrder(v, boxes);
+  }
+  EXPECT_GT(overlapping, 400);
+}
+
 TEST(VisibilityOrder, CyclicBricksAreCompositedPerPixel) {
   const std::vector<Box3> boxes{{{0, 0, 1}, {1, 2, 2}}, {{1, 0, 0}, {2, 1, 2}}, {{0, 1, 0}, {2, 2, 1}}};
   View view;
