@@ -110,14 +110,16 @@ std::vector<WorkItem> planSpan(const FinishOptions& options) {
         }
       }
       failed.cost = 1e-3;
+      std::string why = e.what();
+      if (const std::string prefix = fmt::format("dump {}: ", dump); why.starts_with(prefix)) why.erase(0, prefix.size());
       if (known.empty()) {
-        failed.problem = fmt::format("dump {}: {}", dump, e.what());
+        failed.problem = fmt::format("dump {}: {}", dump, why);
         items.push_back(std::move(failed));
       }
       for (const auto& [id, view] : known) {
         WorkItem item = failed;
         item.views = {view};
-        item.problem = fmt::format("dump {} view {} '{}': {}", dump, id, view.name, e.what());
+        item.problem = fmt::format("dump {} view {} '{}': {}", dump, id, view.name, why);
         items.push_back(std::move(item));
       }
     }

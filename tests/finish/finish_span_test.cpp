@@ -95,9 +95,13 @@ TEST(FinishSpan, CorruptedDumpFailsItsStepOnlyAndNamesTheFile) {
     io.put('\x7f');
   }
   const FinishSummary s = finishSpan(f.options());
-  ASSERT_EQ(s.failures.size(), 1u);
-  EXPECT_THAT(s.failures[0], HasSubstr(bad.string()));
-  EXPECT_THAT(s.failures[0], HasSubstr("checksum mismatch"));
+  ASSERT_EQ(s.failures.size(), 2u);  // a view record: both views of the step fail, each named
+  for (const std::string& failure : s.failures) {
+    EXPECT_THAT(failure, HasSubstr(bad.string()));
+    EXPECT_THAT(failure, HasSubstr("checksum mismatch"));
+  }
+  EXPECT_THAT(s.failures[0], HasSubstr("dump 4 view 0 'star'"));
+  EXPECT_THAT(s.failures[1], HasSubstr("dump 4 view 1 'star-top'"));
   EXPECT_EQ(s.stepsFinished, 2);
   EXPECT_EQ(filesIn(f.images), (std::vector<std::string>{"star-top.000003.png", "star-top.000005.png",
                                                          "star.000003.png", "star.000005.png"}));
@@ -108,7 +112,7 @@ TEST(FinishSpan, TruncatedDumpIsReported) {
   const fs::path bad = formats::dumpFilePath(f.dumps, 3, 0);
   fs::resize_file(bad, fs::file_size(bad) / 2);
   const FinishSummary s = finishSpan(f.options());
-  ASSERT_EQ(s.failures.size(), 1u);
+  ASSERT_EQ(s.failures.size(), 2u);
   EXPECT_THAT(s.failures[0], HasSubstr(bad.string()));
   EXPECT_THAT(s.failures[0], HasSubstr("truncated"));
   EXPECT_FALSE(fs::exists(f.images / "star.000003.png"));
@@ -118,8 +122,8 @@ TEST(FinishSpan, MissingRankFileIsNamed) {
   Fixture f;
   fs::remove(formats::dumpFilePath(f.dumps, 5, 1));
   const FinishSummary s = finishSpan(f.options());
-  ASSERT_EQ(s.failures.size(), 1u);
-  EXPECT_THAT(s.failures[0], HasSubstr("dump 5: 1 of 4 writers' files are missing (writers 1)"));
+  ASSERT_EQ(s.failures.size(), 2u);
+  EXPECT_THAT(s.failures[0], HasSubstr("dump 5 view 0 'star': 1 of 4 writers' files are missing (writers 1)"));
   EXPECT_FALSE(fs::exists(f.images / "star.000005.png"));
 }
 
