@@ -159,10 +159,12 @@ int main(int argc, char** argv) {
       }
     } catch (const std::exception& e) {
       if (!mpi.active() || mpi.size() == 1) throw;
-      mine.failures.push_back(fmt::format("rank {}: {}", mpi.rank(), e.what()));
+      mine.failures.push_back(e.what());
       mine.itemsFailed++;
     }
     bar.close();
+    if (mpi.size() > 1)
+      for (std::string& failure : mine.failures) failure = fmt::format("rank {}: {}", mpi.rank(), failure);
     const finish::FinishSummary all = jobs::reduceSummary(mine, mpi);
     if (!root) return mine.ok() ? 0 : 1;
     const int status =

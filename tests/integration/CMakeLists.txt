@@ -21,13 +21,19 @@ set_tests_properties(SolverSide.LinksOnlyTheLightLibraries SolverSide.RendersAnd
 if(KILN_WITH_MPI)
   # Team writers at several rank counts (odd ones find bugs).
   add_executable(team_writer_test team_writer_test.cpp)
-  target_link_libraries(team_writer_test PRIVATE kiln::team kiln::insitu kiln_warnings fmt::fmt GTest::gtest)
+  target_link_libraries(team_writer_test PRIVATE kiln::team kiln::insitu kiln_warnings fmt::fmt GTest::gtest GTest::gmock)
   foreach(ranks 1 3 4)
     add_test(NAME TeamDumpWriter.Ranks${ranks}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
                      $<TARGET_FILE:team_writer_test> ${MPIEXEC_POSTFLAGS})
     set_tests_properties(TeamDumpWriter.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} ENVIRONMENT "${_root_env}")
   endforeach()
+  # One member's encode fails (fault injection): named in the file, no hang.
+  add_test(NAME TeamDumpWriter.InjectedMemberFailure
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 --oversubscribe -x KILN_FAULT ${MPIEXEC_PREFLAGS}
+                   $<TARGET_FILE:team_writer_test> --gtest_filter=*Injected* ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(TeamDumpWriter.InjectedMemberFailure PROPERTIES LABELS "mpi" PROCESSORS 3 TIMEOUT 60
+    ENVIRONMENT "${_root_env};KILN_FAULT=team-encode@1")
   add_test(NAME FinishJobs.UnderMpirunMatchOneProcess
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_finish.sh ${_kiln} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(FinishJobs.UnderMpirunMatchOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)

@@ -29,4 +29,16 @@ set -e
 [ "$status" -ne 0 ] || { echo "a corrupt dump did not fail the job"; exit 1; }
 grep -q "rank.000002.kiln" "$work/baderr" || { echo "the error does not name the file:"; cat "$work/baderr"; exit 1; }
 [ -f "$work/bad/star.000002.png" ] || { echo "the other dumps were not finished"; exit 1; }
-echo "kiln finish under mpirun matches one process; a corrupt dump fails only its items"
+# Fault injection: every item of rank 1 runs out of memory. The job ends (no
+# rank waits forever in the reduction), fails, and names the rank; rank 0's
+# items are written.
+set +e
+KILN_FAULT=finish-alloc@1 timeout 120 "$mpiexec" -np 2 -x KILN_FAULT "$kiln" finish "$work/demo/dumps" --out "$work/fault" -q \
+  > "$work/faultlog" 2> "$work/faulterr"
+status=$?
+set -e
+[ "$status" -ne 124 ] || { echo "kiln finish hung after a rank ran out of memory"; exit 1; }
+[ "$status" -ne 0 ] || { echo "an out-of-memory rank did not fail the job"; exit 1; }
+grep -q "rank 1: dump .*out of memory" "$work/faulterr" || { echo "the failure does not name the rank:"; cat "$work/faulterr"; exit 1; }
+[ -n "$(find "$work/fault" -name '*.png')" ] || { echo "rank 0 wrote nothing"; exit 1; }
+echo "kiln finish under mpirun matches one process; a corrupt dump fails only its items; a failing rank is named, no hang"

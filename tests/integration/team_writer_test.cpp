@@ -5,6 +5,7 @@
 // once, in its team's file, and the files say how many teams there are.
 #include <mpi.h>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -123,6 +124,57 @@ TEST(TeamDumpWriter, WriteFailureReachesEveryMember) {
   EXPECT_TRUE(writer.submit(stepOfRank(1)).ok());
   const WriteStatus s = writer.flush();
   EXPECT_NE(s.error.find("not written"), std::string::npos) << s.error;
+}
+
+// A member that cannot make its step (its render failed, or it skipped the
+// begin) still meets the team in the gather: the file names it and why,
+// every member hears of it, and the other members' partials are kept.
+TEST(TeamDumpWriter, AMemberThatFailsIsNamedInTheFileAndReachesEveryMember) {
+  if (worldSize() < 2) GTEST_SKIP() << "needs a team of two";
+  const auto root = sharedTempFolder();
+  DumpWriterOptions o;
+  o.root = root;
+  o.log = [](const std::string&) {};
+  TeamDumpWriter writer(MPI_COMM_WORLD, worldSize(), o);  // one team of every rank
+  const WriteStatus s = worldRank() == 1 ? writer.submitFailure(4, "rank 1's render failed") : writer.submit(stepOfRank(4));
+  EXPECT_THAT(s.error, ::testing::HasSubstr("member 1: rank 1's render failed")) << "rank " << worldRank();
+  EXPECT_TRUE(writer.close().ok());
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (worldRank() == 0) {
+    const DumpContents c = readDumpFile(dumpFilePath(root, 4, 0));
+    ASSERT_TRUE(c.team);
+    EXPECT_EQ(c.team->members, static_cast<std::uint32_t>(worldSize()));
+    ASSERT_EQ(c.team->missing.size(), 1u);
+    EXPECT_EQ(c.team->missing[0].member, 1u);
+    EXPECT_FALSE(c.team->missing[0].view) << "every view of the member is missing";
+    EXPECT_EQ(c.partials.size(), static_cast<std::size_t>(worldSize() - 1));
+    for (const PartialPlane& p : c.partials) EXPECT_NE(p.brickId, 1u);
+    std::filesystem::remove_all(root);
+  }
+}
+
+// KILN_FAULT=team-encode@1 (set by ctest for this run) makes rank 1's encode
+// throw: it still takes part, and the file names it.
+TEST(TeamDumpWriter, InjectedEncodeFailureIsNamedAndNeverHangs) {
+  if (!std::getenv("KILN_FAULT")) GTEST_SKIP() << "run with KILN_FAULT=team-encode@1";
+  if (worldSize() < 2) GTEST_SKIP() << "needs a team of two";
+  const auto root = sharedTempFolder();
+  DumpWriterOptions o;
+  o.root = root;
+  o.log = [](const std::string&) {};
+  TeamDumpWriter writer(MPI_COMM_WORLD, 2, o);
+  const WriteStatus s = writer.submit(stepOfRank(9));
+  if (worldRank() < 2) EXPECT_THAT(s.error, ::testing::HasSubstr("member 1: injected fault")) << "rank " << worldRank();
+  else EXPECT_TRUE(s.ok()) << s.error;
+  EXPECT_TRUE(writer.close().ok());
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (worldRank() == 0) {
+    const DumpContents c = readDumpFile(dumpFilePath(root, 9, 0));
+    ASSERT_TRUE(c.team);
+    ASSERT_EQ(c.team->missing.size(), 1u);
+    EXPECT_EQ(c.team->missing[0].member, 1u);
+    std::filesystem::remove_all(root);
+  }
 }
 
 }  // namespace
