@@ -9,6 +9,15 @@ add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
                  ${_kiln})
 set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit")
 
+# Crash safety: kiln finish and the dump writers killed (SIGKILL) at many
+# points leave only complete files; the rerun finishes the rest.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME Reliability.KilledRunsLeaveOnlyCompleteFiles
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_test.py ${_kiln})
+  set_tests_properties(Reliability.KilledRunsLeaveOnlyCompleteFiles PROPERTIES LABELS "reliability" TIMEOUT 300)
+endif()
+
 # The solver side stays light: an in-situ session and a dump writer only.
 add_executable(solver_loop solver_side/solver_loop.cpp)
 target_link_libraries(solver_loop PRIVATE kiln::insitu kiln::render kiln::dump kiln_warnings)
@@ -64,7 +73,6 @@ set_tests_properties(FinishJobs.SlurmArrayOnALocalClusterMatchesOneProcess PROPE
 
 if(KILN_WITH_EXPLORER)
   # The explorer page in headless chromium over WebDriver (skipped only without chromium).
-  find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
     add_test(NAME Explorer.InHeadlessChromiumMatchesTheRangeComposite
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py ${_kiln})
