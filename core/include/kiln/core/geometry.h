@@ -73,10 +73,15 @@ std::string toString(const Box3& box);
 struct PixelRect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 
-  constexpr int width() const { return x1 > x0 ? x1 - x0 : 0; }
-  constexpr int height() const { return y1 > y0 ? y1 - y0 : 0; }
+  // In 64 bits: a rectangle read from a damaged file may span more than int holds.
+  constexpr int width() const { return x1 > x0 ? clampedSpan(x0, x1) : 0; }
+  constexpr int height() const { return y1 > y0 ? clampedSpan(y0, y1) : 0; }
   constexpr bool empty() const { return width() == 0 || height() == 0; }
   constexpr long long area() const { return static_cast<long long>(width()) * height(); }
+  static constexpr int clampedSpan(int lo, int hi) {
+    const long long span = static_cast<long long>(hi) - lo;
+    return span > 0x7fffffffLL ? 0x7fffffff : static_cast<int>(span);
+  }
   constexpr bool overlaps(const PixelRect& o) const {
     return !empty() && !o.empty() && x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1;
   }
