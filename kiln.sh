@@ -2,7 +2,7 @@
 # kiln.sh: set up, build and run kiln on Debian 12.
 #   ./kiln.sh demo [kiln demo flags]   install what is missing, build, run the demo
 #   ./kiln.sh test                     install what is missing, build, run the test suite
-#   ./kiln.sh build | setup | bench | fuzz [SECONDS]
+#   ./kiln.sh build | setup | bench | fuzz [SECONDS] | packages (print the Debian package list)
 # Environment: KILN_BUILD_DIR (default build), KILN_LONG_TESTS=1 also runs tests labelled "long".
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -64,6 +64,7 @@ fuzz() {
 }
 
 cmd=${1:-demo}
+[ "$cmd" = packages ] && { printf '%s\n' "${PACKAGES[@]}"; exit 0; }
 [ $# -gt 0 ] && shift
 case "$cmd" in
   setup) setup ;;
@@ -74,6 +75,9 @@ case "$cmd" in
     ;;
   test)
     setup; build
+    # Every file the build takes from the system comes from a package this
+    # script installs (or one of their dependencies): what a fresh machine gets.
+    python3 scripts/check_packages.py "$BUILD_DIR"
     labels=(-LE long)
     [ "${KILN_LONG_TESTS:-0}" = 1 ] && labels=()
     # The solver side alone must build without OpenImageIO, HDF5, netCDF, FFmpeg and MPI.
