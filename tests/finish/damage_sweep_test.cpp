@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/core/output_names.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump.h"
@@ -160,6 +161,43 @@ TEST_F(DamageSweep, AFileCutAtAnyRecordBoundaryFailsTheStepAndNamesIt) {
       EXPECT_TRUE(viewsWritten(images).empty()) << where;
     }
   }
+}
+
+// An item is the unit of atomicity: all its layers (and tiles, windows and
+// the sphere it assembles) are published together, or none is.
+TEST(ItemAtomicity, ALayeredItemIsWrittenWholeOrNotAtAll) {
+  TempFolder tmp;
+  const fs::path root = tmp.path() / "dumps", images = tmp.path() / "images";
+  const std::vector<View> views = scenes::starViewGallery(16, 16);
+  scenes::renderStarStep(root, 0, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  const View& shells = views.at(8);
+  ASSERT_GT(layerCount(shells), 4u);
+  // Damage the partial of the shell view's layer 5 in one file.
+  const fs::path file = formats::listDumpFiles(root, 0).front();
+  std::uint64_t at = 0;
+  {
+    const formats::DumpReader reader(file);
+    for (const formats::IndexEntry& e : reader.index())
+      if (e.type == formats::RecordType::Partial && e.viewId == shells.id && e.layer == 5) at = e.offset + e.length / 2;
+  }
+  ASSERT_GT(at, 0u);
+  std::vector<char> content = readBytes(file);
+  content[at] = static_cast<char>(content[at] ^ 0x5a);
+  writeBytes(file, content);
+  FinishOptions o;
+  o.dumpRoot = root;
+  o.outputFolder = images;
+  o.tilesRight = 2, o.tilesDown = 1;
+  const FinishSummary s = finishSpan(o);
+  ASSERT_EQ(s.failures.size(), 1u);
+  EXPECT_THAT(s.failures[0], HasSubstr("layer 5"));
+  for (std::uint32_t layer = 0; layer < layerCount(shells); ++layer)
+    EXPECT_FALSE(fs::exists(images / (outputStem(shells, 0, layer) + ".png"))) << "layer " << layer << " was written";
+  EXPECT_TRUE(fs::exists(images / (outputStem(views[0], 0) + ".png"))) << "the other items are finished";
+  EXPECT_TRUE(fs::exists(images / (outputStem(views[0], 0) + ".tile1x0.png")));
+  // Nothing half-written is left either: no temporary of the failed item.
+  for (const auto& e : fs::recursive_directory_iterator(images))
+    EXPECT_FALSE(isAtomicTemporary(e.path())) << e.path();
 }
 
 }  // namespace
