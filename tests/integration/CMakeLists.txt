@@ -9,6 +9,11 @@ add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
                  ${_kiln})
 set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit")
 
+# The damaged partial that used to vanish, through the kiln tool.
+add_test(NAME Reliability.ADamagedPartialFailsItsItemByName
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_damaged_partial.sh ${_kiln})
+set_tests_properties(Reliability.ADamagedPartialFailsItsItemByName PROPERTIES LABELS "reliability")
+
 # Crash safety: kiln finish and the dump writers killed (SIGKILL) at many
 # points leave only complete files; the rerun finishes the rest.
 find_package(Python3 COMPONENTS Interpreter)
