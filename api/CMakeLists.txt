@@ -2,10 +2,10 @@
 # Fortran solver links; never HDF5, netCDF, OpenImageIO or FFmpeg.
 kiln_add_library(kiln_capi kiln::capi src/kiln_c.cpp)
 target_include_directories(kiln_capi PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(kiln_capi PRIVATE kiln::insitu kiln::render kiln::dump fmt::fmt)
+target_link_libraries(kiln_capi PRIVATE kiln::insitu kiln::render kiln::dump kiln::view_files fmt::fmt)
 target_compile_definitions(kiln_capi PRIVATE KILN_VERSION="${PROJECT_VERSION}")
 if(KILN_WITH_MPI)
-  target_link_libraries(kiln_capi PRIVATE kiln::team)
+  target_link_libraries(kiln_capi PRIVATE kiln::team kiln::insitu_mpi)
   target_compile_definitions(kiln_capi PRIVATE KILN_HAVE_MPI=1)
   # A static C++ library used from C or Fortran: its users' link step needs these.
   target_link_libraries(kiln_capi INTERFACE MPI::MPI_C)
@@ -15,7 +15,7 @@ target_link_libraries(kiln_capi INTERFACE stdc++ OpenMP::OpenMP_CXX)
 
 # kiln::fortran: `use kiln` (Fortran 2008, iso_c_binding) over the C API.
 if(KILN_BUILD_FORTRAN)
-  add_library(kiln_fortran fortran/kiln.f90)
+  add_library(kiln_fortran fortran/kiln.f90 fortran/kiln_namelist.f90)
   add_library(kiln::fortran ALIAS kiln_fortran)
   set_target_properties(kiln_fortran PROPERTIES Fortran_MODULE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/modules)
   target_include_directories(kiln_fortran PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/modules>)

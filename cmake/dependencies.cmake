@@ -6,12 +6,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)  # Debian ships no CMake config for it
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(hwy CONFIG REQUIRED)  # the renderer's packet kernels (Debian's libhwy-dev)
+find_package(tomlplusplus CONFIG REQUIRED)  # views files (header-only; solver side too)
 
 if(KILN_WITH_OIIO)
   find_package(OpenImageIO CONFIG REQUIRED)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)  # scene files
-  find_package(tomlplusplus CONFIG REQUIRED)   # view files
   # Debian 12 packaging bug: OpenImageIOTargets.cmake names /usr/include/opencv4,
   # which libopenimageio-dev does not install. Drop that path.
   foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)

@@ -1,10 +1,10 @@
 add_subdirectory(dump)
+add_subdirectory(views)  # solver side too: kiln_views_from_file
 if(KILN_WITH_MPI)
   add_subdirectory(team)
 endif()
 if(KILN_WITH_OIIO)
   add_subdirectory(image)
-  add_subdirectory(views)
 endif()
 if(KILN_WITH_FFMPEG)
   add_subdirectory(movie)

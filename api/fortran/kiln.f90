@@ -14,13 +14,21 @@
 !   end do
 !   call kiln_close(s, ierr)
 !
-! kiln_render accepts the arrays a solver already has, including ghost cells:
-! character(1) or integer(int8) cells with a color table real(4) ct(4, 0:255),
-! real(4) cells with a range and transfer-function points real(4) tf(5, n)
+! kiln_render accepts the arrays a solver already has: character(1) or
+! integer(int8) cells with a color table real(4) ct(4, 0:255), real(4) or
+! real(8) cells with a range and transfer-function points real(4) tf(5, n)
 ! (f, r, g, b, a), and kiln_render_color for 3- or 4-byte RGB/RGBA cells
 ! integer(int8) cells(3 or 4, :, :, :). Array extents must be
-! brick%size + 2 * brick%ghost_width. ierr is 0 on success; kiln_last_error()
+! brick%size + 2 * brick%ghost_width, or brick%size with
+! brick%ghost_exchange = 1 (kiln fills the ghosts from the neighbours; the
+! render calls are then collective). ierr is 0 on success; kiln_last_error()
 ! says what went wrong. Nothing here stops the program.
+!
+! The derived types mirror kiln.h's structs field for field; kiln_view_init
+! and kiln_brick_init record their size (struct_size), so a program built
+! with this module keeps working with a newer library (kiln.h's ABI policy).
+! Views can also come from a views file (kiln_views_from_file) or from
+! namelist groups (module kiln_namelist), without a rebuild.
 module kiln
   use, intrinsic :: iso_c_binding
   use, intrinsic :: iso_fortran_env, only: int8, int64
@@ -33,10 +41,17 @@ module kiln
   integer, parameter, public :: KILN_MAX_HALF_SPACES = 3, KILN_MAX_SHELL_RADII = 65
   integer(c_int32_t), parameter, public :: KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, &
                                            KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3
-  integer, parameter, public :: KILN_OK = 0, KILN_ERROR_INVALID_ARGUMENT = 1
+  integer(c_int32_t), parameter, public :: KILN_TRILINEAR = 0, KILN_NEAREST = 1, KILN_CUBIC_BSPLINE = 2
+  integer(c_int32_t), parameter, public :: KILN_CELL_CENTRED = 0, KILN_NODE_CENTRED = 1
+  integer, parameter, public :: KILN_OK = 0, KILN_ERROR_INVALID_ARGUMENT = 1, KILN_ERROR_IO = 2, &
+                                KILN_ERROR_FORMAT = 3, KILN_ERROR_OUT_OF_MEMORY = 4, &
+                                KILN_ERROR_UNSUPPORTED = 5, KILN_ERROR_INTERNAL = 6
+  ! kiln.h's KILN_API_VERSION when this module was built.
+  integer, parameter, public :: KILN_MODULE_API_VERSION = 2
 
   ! Mirrors struct kiln_view (kiln.h).
   type, bind(C), public :: kiln_view
+    integer(c_int32_t) :: struct_size     ! set by kiln_view_init
     integer(c_int32_t) :: id
     integer(c_int32_t) :: projection
     integer(c_int32_t) :: width, height
@@ -60,35 +75,56 @@ module kiln
     character(kind=c_char) :: name(64)
     character(kind=c_char) :: renderer(32)
     character(kind=c_char) :: output_pattern(128)
+    ! Accuracy and effects (API 2).
+    integer(c_int32_t) :: reconstruction      ! KILN_TRILINEAR (default), KILN_NEAREST, KILN_CUBIC_BSPLINE
+    integer(c_int32_t) :: opacity_correction  ! 1 (default): alphas corrected for the step
+    integer(c_int32_t) :: shading             ! 1: gradient (Blinn-Phong) shading
+    integer(c_int32_t) :: headlight           ! 1 (default): light along the ray; 0: from light_direction
+    real(c_double) :: light_direction(3)
+    real(c_float) :: ambient, diffuse, specular, shininess
+    real(c_float) :: depth_cue                ! 0 (off) .. 1
+    integer(c_int32_t) :: maximum_intensity   ! 1: the brightest value along each ray
+    real(c_double) :: cue_near, cue_far
+    real(c_double) :: highlight_width         ! > 0: half-space planes highlighted
+    real(c_float) :: highlight(4)
   end type
 
   ! Mirrors struct kiln_brick (kiln.h). size excludes ghosts.
   type, bind(C), public :: kiln_brick
+    integer(c_int32_t) :: struct_size      ! set by kiln_brick_init
     integer(c_int32_t) :: id
     integer(c_int32_t) :: size(3)
     integer(c_int32_t) :: ghost_width
     integer(c_int32_t) :: amr_factor
-    integer(c_int64_t) :: cell_origin(3)
+    integer(c_int64_t) :: cell_origin(3)   ! counted from 0 (the domain's first cell or node)
     real(c_double) :: grid_origin(3)
     real(c_double) :: cell_size(3)
+    ! API 2.
+    integer(c_int32_t) :: centering        ! KILN_CELL_CENTRED (default) or KILN_NODE_CENTRED
+    integer(c_int32_t) :: ghost_exchange   ! 1: the array holds owned cells only; kiln exchanges ghosts
+    integer(c_int64_t) :: domain_size(3)   ! cells (nodes) of the whole grid per axis; 0: unknown
+    type(c_ptr) :: coordinates(3)          ! kiln_brick_set_coordinates; c_null_ptr: uniform
   end type
 
   public :: kiln_view_init, kiln_view_set_name, kiln_view_set_output_pattern
-  public :: kiln_brick_init, kiln_open, kiln_open_team, kiln_begin_dump, kiln_end_dump, &
-            kiln_flush, kiln_close, kiln_render, kiln_render_color, kiln_last_error
+  public :: kiln_brick_init, kiln_brick_set_coordinates, kiln_open, kiln_open_team, kiln_begin_dump, &
+            kiln_end_dump, kiln_flush, kiln_close, kiln_end_run, kiln_render, kiln_render_color, &
+            kiln_views_from_file, kiln_last_error, kiln_version, kiln_api_version
 
   interface kiln_render
-    module procedure render_char, render_int8, render_real
+    module procedure render_char, render_int8, render_real, render_double
   end interface
 
   interface
-    subroutine c_view_defaults(view) bind(C, name="kiln_view_defaults")
-      import :: kiln_view
+    subroutine c_view_defaults(view, size) bind(C, name="kiln_view_defaults_sized")
+      import :: kiln_view, c_size_t
       type(kiln_view), intent(out) :: view
+      integer(c_size_t), value :: size
     end subroutine
-    subroutine c_brick_defaults(brick) bind(C, name="kiln_brick_defaults")
-      import :: kiln_brick
+    subroutine c_brick_defaults(brick, size) bind(C, name="kiln_brick_defaults_sized")
+      import :: kiln_brick, c_size_t
       type(kiln_brick), intent(out) :: brick
+      integer(c_size_t), value :: size
     end subroutine
     integer(c_int) function c_open(session, root, index, count, threads) bind(C, name="kiln_open")
       import :: c_ptr, c_char, c_int32_t, c_int
@@ -127,6 +163,17 @@ module kiln
       integer(c_int32_t), value :: n
       real(c_float), intent(in) :: points(*)
     end function
+    integer(c_int) function c_render_f64(session, view, brick, cells, vmin, vmax, n, points) &
+        bind(C, name="kiln_render_f64")
+      import :: c_ptr, c_int, c_int32_t, c_float, c_double, kiln_view, kiln_brick
+      type(c_ptr), value :: session
+      type(kiln_view), intent(in) :: view
+      type(kiln_brick), intent(in) :: brick
+      type(c_ptr), value :: cells
+      real(c_double), value :: vmin, vmax
+      integer(c_int32_t), value :: n
+      real(c_float), intent(in) :: points(*)
+    end function
     integer(c_int) function c_render_rgb8(session, view, brick, cells, opacity) bind(C, name="kiln_render_rgb8")
       import :: c_ptr, c_int, c_float, kiln_view, kiln_brick
       type(c_ptr), value :: session
@@ -154,6 +201,28 @@ module kiln
       import :: c_ptr, c_int
       type(c_ptr), value :: session
     end function
+    integer(c_int) function c_end_run(root, last_dump) bind(C, name="kiln_end_run")
+      import :: c_char, c_int64_t, c_int
+      character(kind=c_char), intent(in) :: root(*)
+      integer(c_int64_t), value :: last_dump
+    end function
+    integer(c_int) function c_views_from_file(path, lo, hi, cell, views, view_size, capacity, count) &
+        bind(C, name="kiln_views_from_file_sized")
+      import :: c_char, c_double, c_size_t, c_int32_t, c_int, kiln_view
+      character(kind=c_char), intent(in) :: path(*)
+      real(c_double), intent(in) :: lo(3), hi(3)
+      real(c_double), value :: cell
+      type(kiln_view), intent(inout) :: views(*)
+      integer(c_size_t), value :: view_size
+      integer(c_int32_t), value :: capacity
+      integer(c_int32_t), intent(out) :: count
+    end function
+    type(c_ptr) function c_version() bind(C, name="kiln_version")
+      import :: c_ptr
+    end function
+    integer(c_int32_t) function c_api_version() bind(C, name="kiln_api_version")
+      import :: c_int32_t
+    end function
     type(c_ptr) function c_last_error() bind(C, name="kiln_last_error")
       import :: c_ptr
     end function
@@ -173,7 +242,7 @@ contains
   subroutine kiln_view_init(view, name)
     type(kiln_view), intent(out) :: view
     character(*), intent(in), optional :: name
-    call c_view_defaults(view)
+    call c_view_defaults(view, c_sizeof(view))
     if (present(name)) call kiln_view_set_name(view, name)
   end subroutine
 
@@ -204,7 +273,18 @@ contains
 
   subroutine kiln_brick_init(brick)
     type(kiln_brick), intent(out) :: brick
-    call c_brick_defaults(brick)
+    call c_brick_defaults(brick, c_sizeof(brick))
+  end subroutine
+
+  ! A stretched axis: the positions of the array's cell faces (size + 2 *
+  ! ghost_width + 1 values; node-centred: the nodes, size + 2 * ghost_width;
+  ! with ghost_exchange the owned ones only: size + 1, or size). kiln keeps a
+  ! pointer: `values` must be a target that lives as long as the render calls.
+  subroutine kiln_brick_set_coordinates(brick, axis, values)
+    type(kiln_brick), intent(inout) :: brick
+    integer, intent(in) :: axis
+    real(c_double), intent(in), target, contiguous :: values(:)
+    brick%coordinates(axis) = c_loc(values)
   end subroutine
 
   function c_string(text) result(s)
@@ -236,10 +316,21 @@ contains
     integer, intent(in) :: extents(3)
     integer, intent(out), optional :: ierr
     character(160) :: message
-    wrong_shape = any(extents /= brick%size + 2 * brick%ghost_width)
+    integer :: expected(3)
+    if (brick%ghost_exchange == 1) then
+      expected = brick%size
+    else
+      expected = brick%size + 2 * brick%ghost_width
+    end if
+    wrong_shape = any(extents /= expected)
     if (.not. wrong_shape) return
-    write (message, '(a,i0,a,3(i0,1x),a,3(i0,1x),a)') 'kiln_render: brick ', brick%id, ': cell array is ', &
-      extents, 'cells; expected size + 2 * ghost_width = ', brick%size + 2 * brick%ghost_width, 'per axis'
+    if (brick%ghost_exchange == 1) then
+      write (message, '(a,i0,a,3(i0,1x),a,3(i0,1x),a)') 'kiln_render: brick ', brick%id, ': cell array is ', &
+        extents, 'cells; expected size (ghost_exchange: owned cells only) = ', expected, 'per axis'
+    else
+      write (message, '(a,i0,a,3(i0,1x),a,3(i0,1x),a)') 'kiln_render: brick ', brick%id, ': cell array is ', &
+        extents, 'cells; expected size + 2 * ghost_width = ', expected, 'per axis'
+    end if
     call fail(ierr, trim(message))
   end function
 
@@ -308,6 +399,23 @@ contains
                                 int(size(points, 2), c_int32_t), points))
   end subroutine
 
+  subroutine render_double(session, view, brick, cells, value_min, value_max, points, ierr)
+    type(c_ptr), intent(in) :: session
+    type(kiln_view), intent(in) :: view
+    type(kiln_brick), intent(in) :: brick
+    real(c_double), intent(in), target, contiguous :: cells(:, :, :)
+    real(c_double), intent(in) :: value_min, value_max
+    real(c_float), intent(in) :: points(:, :)  ! (5, n): f, r, g, b, a
+    integer, intent(out), optional :: ierr
+    if (wrong_shape(brick, shape(cells), ierr)) return
+    if (size(points, 1) /= 5) then
+      call fail(ierr, 'kiln_render: transfer-function points must be real(4) points(5, n): f, r, g, b, a')
+      return
+    end if
+    call set(ierr, c_render_f64(session, view, brick, c_loc(cells), value_min, value_max, &
+                                int(size(points, 2), c_int32_t), points))
+  end subroutine
+
   ! cells(3, ...) straight RGB with one opacity (default 1: opaque), or cells(4, ...) straight RGBA.
   subroutine kiln_render_color(session, view, brick, cells, ierr, opacity)
     type(c_ptr), intent(in) :: session
@@ -351,13 +459,52 @@ contains
     session = c_null_ptr
   end subroutine
 
+  ! Writes DUMP_ROOT/run.end holding last_dump, so `kiln finish --follow`
+  ! stops once every step up to it is finished. Once, after every session is closed.
+  subroutine kiln_end_run(dump_root, last_dump, ierr)
+    character(*), intent(in) :: dump_root
+    integer, intent(in) :: last_dump
+    integer, intent(out), optional :: ierr
+    call set(ierr, c_end_run(c_string(dump_root), int(last_dump, c_int64_t)))
+  end subroutine
+
+  ! Views from a views file (TOML; README "Views file"): positions are
+  ! fractions of the domain box [domain_lo, domain_hi], steps in units of
+  ! cell. Fills views(1:count); an error when the file holds more than size(views).
+  subroutine kiln_views_from_file(path, domain_lo, domain_hi, cell, views, count, ierr)
+    character(*), intent(in) :: path
+    real(c_double), intent(in) :: domain_lo(3), domain_hi(3), cell
+    type(kiln_view), intent(inout) :: views(:)
+    integer, intent(out) :: count
+    integer, intent(out), optional :: ierr
+    integer(c_int32_t) :: n
+    type(kiln_view) :: probe
+    call set(ierr, c_views_from_file(c_string(path), domain_lo, domain_hi, cell, views, c_sizeof(probe), &
+                                     int(size(views), c_int32_t), n))
+    count = int(n)
+  end subroutine
+
+  ! The library's version ("0.1.0") and kiln.h API version (KILN_MODULE_API_VERSION or newer).
+  function kiln_version() result(version)
+    character(:), allocatable :: version
+    version = from_c(c_version())
+  end function
+
+  integer function kiln_api_version()
+    kiln_api_version = int(c_api_version())
+  end function
+
   ! The message of the last failed call on this thread.
   function kiln_last_error() result(message)
     character(:), allocatable :: message
+    message = from_c(c_last_error())
+  end function
+
+  function from_c(p) result(message)
+    type(c_ptr), intent(in) :: p
+    character(:), allocatable :: message
     character(kind=c_char), pointer :: chars(:)
-    type(c_ptr) :: p
     integer :: i, n
-    p = c_last_error()
     n = int(c_strlen(p))
     call c_f_pointer(p, chars, [n])
     allocate (character(n) :: message)

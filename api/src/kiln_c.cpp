@@ -4,6 +4,8 @@
 // a kiln_status and a thread-local message; nothing escapes to the caller.
 #include "kiln.h"
 
+#include <cstddef>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -14,9 +16,11 @@
 #include "kiln/core/error.h"
 #include "kiln/formats/dump_folder.h"
 #include "kiln/formats/dump_writer.h"
+#include "kiln/formats/views_file.h"
 #include "kiln/insitu/session.h"
 #if KILN_HAVE_MPI
 #include "kiln/formats/team_writer.h"
+#include "kiln/insitu/mpi_ghost_exchange.h"
 #endif
 
 namespace {
@@ -33,33 +37,63 @@ class Unsupported : public kiln::Error {
 
 std::string fixedString(const char* text, std::size_t capacity) { return std::string(text, strnlen(text, capacity)); }
 
-View toView(const kiln_view& v) {
+// The smallest structs a caller may hand over: API 2's first fields (a
+// caller built against a kiln.h of that age); anything after them takes
+// the defaults. Larger than this library's: built against a newer kiln.h.
+constexpr std::size_t kSmallestView = offsetof(kiln_view, reconstruction);
+constexpr std::size_t kSmallestBrick = offsetof(kiln_brick, centering);
+
+template <class T>
+T completed(const T& given, std::size_t smallest, const char* what, void (*defaults)(T*, std::size_t)) {
+  const std::size_t size = given.struct_size;
+  if (size > sizeof(T))
+    throw Unsupported(fmt::format("{} of {} bytes, from a kiln.h newer than this library's (API {}, {} bytes); "
+                                  "link the kiln the program was compiled against",
+                                  what, size, KILN_API_VERSION, sizeof(T)));
+  if (size < smallest)
+    throw InvalidArgument(fmt::format("{} struct_size is {}; expected {}..{} (set by {}_defaults())", what, size,
+                                      smallest, sizeof(T), what));
+  T full;
+  defaults(&full, sizeof full);
+  std::memcpy(&full, &given, size);
+  return full;
+}
+
+bool flag(std::int32_t value, const char* field, std::uint32_t id, const std::string& name) {
+  if (value != 0 && value != 1)
+    throw InvalidArgument(fmt::format("view {} '{}': {} is {}; expected 0 or 1", id, name, field, value));
+  return value == 1;
+}
+
+Vec3 vec(const double (&v)[3]) { return {v[0], v[1], v[2]}; }
+void put(double (&out)[3], Vec3 v) { out[0] = v.x, out[1] = v.y, out[2] = v.z; }
+
+View toView(const kiln_view& given) {
+  const kiln_view v = completed(given, kSmallestView, "kiln_view", kiln_view_defaults_sized);
   View view;
   view.id = v.id;
   view.name = fixedString(v.name, sizeof v.name);
   view.renderer = fixedString(v.renderer, sizeof v.renderer);
   view.outputPattern = fixedString(v.output_pattern, sizeof v.output_pattern);
-  if (v.projection < KILN_PERSPECTIVE || v.projection > KILN_SPHERE)
-    throw InvalidArgument(fmt::format("view {} '{}': projection {}; expected KILN_PERSPECTIVE .. KILN_SPHERE (0..5)",
-                                      v.id, view.name, v.projection));
-  if (v.half_space_count < 0 || v.half_space_count > KILN_MAX_HALF_SPACES)
-    throw InvalidArgument(fmt::format("view {} '{}': half_space_count {}; expected 0..{}", v.id, view.name,
-                                      v.half_space_count, static_cast<int>(KILN_MAX_HALF_SPACES)));
-  if (v.shell_count < 0 || v.shell_count > KILN_MAX_SHELL_RADII)
-    throw InvalidArgument(fmt::format("view {} '{}': shell_count {}; expected 0..{}", v.id, view.name, v.shell_count,
-                                      static_cast<int>(KILN_MAX_SHELL_RADII)));
+  const auto range = [&](std::int32_t value, const char* field, int lo, int hi, const char* names) {
+    if (value < lo || value > hi)
+      throw InvalidArgument(fmt::format("view {} '{}': {} {}; expected {} ({}..{})", v.id, view.name, field, value,
+                                        names, lo, hi));
+    return value;
+  };
+  range(v.projection, "projection", KILN_PERSPECTIVE, KILN_SPHERE, "KILN_PERSPECTIVE .. KILN_SPHERE");
+  range(v.half_space_count, "half_space_count", 0, KILN_MAX_HALF_SPACES, "a count");
+  range(v.shell_count, "shell_count", 0, KILN_MAX_SHELL_RADII, "a count");
+  range(v.precision, "precision", KILN_PRECISION_U8, KILN_PRECISION_F32, "KILN_PRECISION_U8 .. F32");
+  range(v.reconstruction, "reconstruction", KILN_TRILINEAR, KILN_CUBIC_BSPLINE, "KILN_TRILINEAR .. KILN_CUBIC_BSPLINE");
   for (int i = 0; i < v.half_space_count; ++i)
-    view.halfSpaces.push_back({{v.half_space_normal[i][0], v.half_space_normal[i][1], v.half_space_normal[i][2]},
-                               {v.half_space_point[i][0], v.half_space_point[i][1], v.half_space_point[i][2]}});
-  view.sphereClip = {{v.sphere_centre[0], v.sphere_centre[1], v.sphere_centre[2]}, v.sphere_inner, v.sphere_outer};
+    view.halfSpaces.push_back({vec(v.half_space_normal[i]), vec(v.half_space_point[i])});
+  view.sphereClip = {vec(v.sphere_centre), v.sphere_inner, v.sphere_outer};
   view.shellRadii.assign(v.shell_radii, v.shell_radii + v.shell_count);
-  if (v.precision < KILN_PRECISION_U8 || v.precision > KILN_PRECISION_F32)
-    throw InvalidArgument(fmt::format("view {} '{}': precision {}; expected KILN_PRECISION_U8..F32 (0..3)", v.id,
-                                      view.name, v.precision));
   view.camera.projection = static_cast<Projection>(v.projection);
-  view.camera.eye = {v.eye[0], v.eye[1], v.eye[2]};
-  view.camera.lookAt = {v.look_at[0], v.look_at[1], v.look_at[2]};
-  view.camera.up = {v.up[0], v.up[1], v.up[2]};
+  view.camera.eye = vec(v.eye);
+  view.camera.lookAt = vec(v.look_at);
+  view.camera.up = vec(v.up);
   view.camera.verticalFovDegrees = v.vertical_fov_degrees;
   view.camera.orthoHeight = v.ortho_height;
   view.width = v.width;
@@ -69,22 +103,125 @@ View toView(const kiln_view& v) {
   view.opacityUnitLength = v.opacity_unit_length;
   view.nearDistance = v.near_distance;
   view.farDistance = v.far_distance;
-  view.clipBox = {{v.clip_lo[0], v.clip_lo[1], v.clip_lo[2]}, {v.clip_hi[0], v.clip_hi[1], v.clip_hi[2]}};
+  view.clipBox = {vec(v.clip_lo), vec(v.clip_hi)};
   view.earlyTermination = v.early_termination;
   view.background = {v.background[0], v.background[1], v.background[2], v.background[3]};
+  view.reconstruction = static_cast<Reconstruction>(v.reconstruction);
+  view.opacityCorrection = flag(v.opacity_correction, "opacity_correction", v.id, view.name);
+  Effects& fx = view.effects;
+  fx.shading = flag(v.shading, "shading", v.id, view.name);
+  fx.headlight = flag(v.headlight, "headlight", v.id, view.name);
+  fx.lightDirection = vec(v.light_direction);
+  fx.ambient = v.ambient, fx.diffuse = v.diffuse, fx.specular = v.specular, fx.shininess = v.shininess;
+  fx.depthCue = v.depth_cue;
+  fx.cueNear = v.cue_near, fx.cueFar = v.cue_far;
+  fx.maximumIntensity = flag(v.maximum_intensity, "maximum_intensity", v.id, view.name);
+  fx.highlightWidth = v.highlight_width;
+  fx.highlight = {v.highlight[0], v.highlight[1], v.highlight[2], v.highlight[3]};
   validate(view);
   return view;
 }
 
-render::Brick toBrick(const kiln_brick& b) {
+// The inverse of toView, for the defaults and views read from files.
+kiln_view fromView(const View& view) {
+  kiln_view v;
+  std::memset(&v, 0, sizeof v);
+  v.struct_size = sizeof v;
+  const auto fits = [&](std::size_t count, std::size_t capacity, const char* what) {
+    if (count > capacity)
+      throw InvalidArgument(fmt::format("view {} '{}' has {} {}; a kiln_view holds at most {}", view.id, view.name,
+                                        count, what, capacity));
+  };
+  fits(view.halfSpaces.size(), KILN_MAX_HALF_SPACES, "half-spaces");
+  fits(view.shellRadii.size(), KILN_MAX_SHELL_RADII, "shell radii");
+  fits(view.name.size(), sizeof v.name - 1, "name characters");
+  fits(view.renderer.size(), sizeof v.renderer - 1, "renderer-name characters");
+  fits(view.outputPattern.size(), sizeof v.output_pattern - 1, "output-pattern characters");
+  v.id = view.id;
+  v.projection = static_cast<std::int32_t>(view.camera.projection);
+  v.width = view.width;
+  v.height = view.height;
+  v.precision = static_cast<std::int32_t>(view.precision);
+  put(v.eye, view.camera.eye);
+  put(v.look_at, view.camera.lookAt);
+  put(v.up, view.camera.up);
+  put(v.clip_lo, view.clipBox.lo);
+  put(v.clip_hi, view.clipBox.hi);
+  v.vertical_fov_degrees = view.camera.verticalFovDegrees;
+  v.ortho_height = view.camera.orthoHeight;
+  v.step = view.step;
+  v.opacity_unit_length = view.opacityUnitLength;
+  v.near_distance = view.nearDistance;
+  v.far_distance = view.farDistance;
+  v.early_termination = view.earlyTermination;
+  v.background[0] = view.background.r, v.background[1] = view.background.g;
+  v.background[2] = view.background.b, v.background[3] = view.background.a;
+  v.half_space_count = static_cast<std::int32_t>(view.halfSpaces.size());
+  for (std::size_t i = 0; i < view.halfSpaces.size(); ++i) {
+    put(v.half_space_normal[i], view.halfSpaces[i].normal);
+    put(v.half_space_point[i], view.halfSpaces[i].point);
+  }
+  put(v.sphere_centre, view.sphereClip.centre);
+  v.sphere_inner = view.sphereClip.innerRadius;
+  v.sphere_outer = view.sphereClip.outerRadius;
+  v.shell_count = static_cast<std::int32_t>(view.shellRadii.size());
+  std::copy(view.shellRadii.begin(), view.shellRadii.end(), v.shell_radii);
+  std::memcpy(v.name, view.name.data(), view.name.size());
+  std::memcpy(v.renderer, view.renderer.data(), view.renderer.size());
+  std::memcpy(v.output_pattern, view.outputPattern.data(), view.outputPattern.size());
+  v.reconstruction = static_cast<std::int32_t>(view.reconstruction);
+  v.opacity_correction = view.opacityCorrection;
+  const Effects& fx = view.effects;
+  v.shading = fx.shading;
+  v.headlight = fx.headlight;
+  put(v.light_direction, fx.lightDirection);
+  v.ambient = fx.ambient, v.diffuse = fx.diffuse, v.specular = fx.specular, v.shininess = fx.shininess;
+  v.depth_cue = fx.depthCue;
+  v.cue_near = fx.cueNear, v.cue_far = fx.cueFar;
+  v.maximum_intensity = fx.maximumIntensity;
+  v.highlight_width = fx.highlightWidth;
+  v.highlight[0] = fx.highlight.r, v.highlight[1] = fx.highlight.g;
+  v.highlight[2] = fx.highlight.b, v.highlight[3] = fx.highlight.a;
+  return v;
+}
+
+// Copies `full` into a caller's struct of `size` bytes (a prefix of ours).
+template <class T>
+void deliver(const T& full, T* out, std::size_t size) {
+  const std::size_t n = std::min(size, sizeof(T));
+  std::memcpy(out, &full, n);
+  if (n >= sizeof(std::uint32_t)) out->struct_size = static_cast<std::uint32_t>(n);
+}
+
+render::Brick toBrick(const kiln_brick& given) {
+  const kiln_brick b = completed(given, kSmallestBrick, "kiln_brick", kiln_brick_defaults_sized);
   render::Brick brick;
   brick.id = b.id;
   brick.size = {b.size[0], b.size[1], b.size[2]};
-  brick.ghostWidth = b.ghost_width;
+  brick.ghostWidth = b.ghost_exchange == 1 ? 0 : b.ghost_width;  // the array holds owned cells only
   brick.amrFactor = b.amr_factor;
   brick.cellOrigin = {b.cell_origin[0], b.cell_origin[1], b.cell_origin[2]};
-  brick.grid = {{b.grid_origin[0], b.grid_origin[1], b.grid_origin[2]}, {b.cell_size[0], b.cell_size[1], b.cell_size[2]}};
+  brick.grid = {vec(b.grid_origin), vec(b.cell_size)};
+  if (b.centering != KILN_CELL_CENTRED && b.centering != KILN_NODE_CENTRED)
+    throw InvalidArgument(fmt::format("brick {}: centering {}; expected KILN_CELL_CENTRED or KILN_NODE_CENTRED (0, 1)",
+                                      b.id, b.centering));
+  if (b.ghost_exchange != 0 && b.ghost_exchange != 1)
+    throw InvalidArgument(fmt::format("brick {}: ghost_exchange {}; expected 0 or 1", b.id, b.ghost_exchange));
+  brick.centering = static_cast<render::Centering>(b.centering);
+  for (int a = 0; a < 3; ++a) {
+    brick.domainCells[a] = b.domain_size[a];
+    brick.coordinates[a] = b.coordinates[a];
+  }
   return brick;
+}
+
+// The ghost width a render call exchanges, 0 when it does not; readable
+// from any struct that holds the field, so a refused call still takes part.
+int exchangedGhostWidth(const kiln_brick* b) {
+  if (!b || b->struct_size < offsetof(kiln_brick, ghost_exchange) + sizeof b->ghost_exchange ||
+      b->struct_size > sizeof *b || b->ghost_exchange != 1)
+    return 0;
+  return b->ghost_width;
 }
 
 template <class F>
@@ -121,63 +258,59 @@ kiln_status guarded(const char* function, F&& body) {
 
 }  // namespace
 
-// The C handle is the C++ session, nothing more.
+// The C handle is the C++ session and whether its ghost exchange reaches
+// the other bricks (a team session's communicator, or a single writer).
 struct kiln_session {
-  explicit kiln_session(std::unique_ptr<formats::DumpSink> sink, int threads)
-      : session(std::move(sink), insitu::SessionOptions{threads, {}}) {}
+  kiln_session(std::unique_ptr<formats::DumpSink> sink, int threads, std::shared_ptr<insitu::GhostExchange> ghosts,
+               bool reachesEveryBrick)
+      : session(std::move(sink), insitu::SessionOptions{.threads = threads, .ghosts = std::move(ghosts)}),
+        exchangeReachesEveryBrick(reachesEveryBrick) {}
   insitu::Session session;
+  bool exchangeReachesEveryBrick;
 
   void render(const kiln_view* v, const kiln_brick* b, render::BrickCells cells) {
-    if (!session.inDump()) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
-    if (!v || !b) throw InvalidArgument("view and brick must not be NULL");
-    render::Brick brick = toBrick(*b);
-    brick.cells = cells;
-    session.render(toView(*v), brick);
+    const int exchange = exchangedGhostWidth(b);
+    bool handed = false;
+    try {
+      if (!session.inDump()) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
+      if (!v || !b) throw InvalidArgument("view and brick must not be NULL");
+      const View view = toView(*v);
+      render::Brick brick = toBrick(*b);
+      brick.cells = cells;
+      if (exchange > 0 && !exchangeReachesEveryBrick)
+        throw InvalidArgument(fmt::format("brick {}: ghost exchange in a session of several writers opened with "
+                                          "kiln_open; expected kiln_open_team (the neighbours' cells come over MPI)",
+                                          brick.id));
+      handed = true;
+      if (exchange > 0)
+        session.renderExchangingGhosts(view, brick, exchange);
+      else
+        session.render(view, brick);
+    } catch (const std::exception& e) {
+      // Refused before the session saw it: record the loss (and meet the
+      // other bricks in the exchange) as the session does for its own refusals.
+      if (!handed) session.refuse(v ? v->id : 0, e.what(), exchange);
+      throw;
+    }
   }
 };
 
 extern "C" {
 
-void kiln_view_defaults(kiln_view* view) {
-  if (!view) return;
-  const View d;
-  std::memset(view, 0, sizeof *view);
-  view->id = d.id;
-  view->projection = static_cast<int32_t>(d.camera.projection);
-  view->width = d.width;
-  view->height = d.height;
-  view->precision = static_cast<int32_t>(d.precision);
-  const Vec3 eye = d.camera.eye, at = d.camera.lookAt, up = d.camera.up;
-  for (int a = 0; a < 3; ++a) {
-    view->eye[a] = eye[a];
-    view->look_at[a] = at[a];
-    view->up[a] = up[a];
-    view->clip_lo[a] = d.clipBox.lo[a];
-    view->clip_hi[a] = d.clipBox.hi[a];
-  }
-  view->vertical_fov_degrees = d.camera.verticalFovDegrees;
-  view->ortho_height = d.camera.orthoHeight;
-  view->step = d.step;
-  view->opacity_unit_length = d.opacityUnitLength;
-  view->near_distance = d.nearDistance;
-  view->far_distance = d.farDistance;
-  view->early_termination = d.earlyTermination;
-  view->sphere_inner = d.sphereClip.innerRadius;
-  view->sphere_outer = d.sphereClip.outerRadius;
-  view->background[0] = d.background.r;
-  view->background[1] = d.background.g;
-  view->background[2] = d.background.b;
-  view->background[3] = d.background.a;
-  std::snprintf(view->name, sizeof view->name, "%s", d.name.c_str());
-  std::snprintf(view->renderer, sizeof view->renderer, "%s", d.renderer.c_str());
+void kiln_view_defaults_sized(kiln_view* view, size_t size) {
+  if (view) deliver(fromView(View{}), view, size);
 }
 
-void kiln_brick_defaults(kiln_brick* brick) {
+void kiln_brick_defaults_sized(kiln_brick* brick, size_t size) {
   if (!brick) return;
-  std::memset(brick, 0, sizeof *brick);
-  brick->amr_factor = 1;
-  brick->ghost_width = 1;
-  for (int a = 0; a < 3; ++a) brick->cell_size[a] = 1.0;
+  kiln_brick b;
+  std::memset(&b, 0, sizeof b);
+  b.struct_size = sizeof b;
+  b.amr_factor = 1;
+  b.ghost_width = 1;
+  for (int a = 0; a < 3; ++a) b.cell_size[a] = 1.0;
+  b.centering = KILN_CELL_CENTRED;
+  deliver(b, brick, size);
 }
 
 kiln_status kiln_open(kiln_session** session, const char* dump_root, uint32_t writer_index, uint32_t writer_count,
@@ -192,7 +325,7 @@ kiln_status kiln_open(kiln_session** session, const char* dump_root, uint32_t wr
     o.root = dump_root;
     o.writerIndex = writer_index;
     o.writerCount = writer_count;
-    *session = new kiln_session(std::make_unique<formats::DumpWriter>(std::move(o)), threads);
+    *session = new kiln_session(std::make_unique<formats::DumpWriter>(std::move(o)), threads, nullptr, writer_count == 1);
   });
 }
 
@@ -205,9 +338,9 @@ kiln_status kiln_open_team(kiln_session** session, const char* dump_root, int64_
     if (threads < 0) throw InvalidArgument(fmt::format("threads {}; expected >= 0", threads));
     formats::DumpWriterOptions o;
     o.root = dump_root;
-    *session = new kiln_session(
-        std::make_unique<formats::TeamDumpWriter>(MPI_Comm_f2c(static_cast<MPI_Fint>(comm)), team_size, std::move(o)),
-        threads);
+    const MPI_Comm c = MPI_Comm_f2c(static_cast<MPI_Fint>(comm));
+    *session = new kiln_session(std::make_unique<formats::TeamDumpWriter>(c, team_size, std::move(o)), threads,
+                                insitu::mpiGhostExchange(c), true);
 #else
     (void)comm, (void)team_size, (void)threads;
     throw Unsupported("this kiln was built without MPI (KILN_WITH_MPI=OFF); use kiln_open");
@@ -236,20 +369,34 @@ kiln_status kiln_render_u8(kiln_session* s, const kiln_view* view, const kiln_br
   });
 }
 
+// n_points points of f, r, g, b, a: the piecewise-linear transfer function.
+render::TransferFunction transferFunction(std::int32_t n_points, const float* points) {
+  if (n_points < 1) throw InvalidArgument(fmt::format("{} transfer-function points; expected at least 1", n_points));
+  std::vector<render::TransferFunction::ColorPoint> color;
+  std::vector<render::TransferFunction::OpacityPoint> opacity;
+  for (int i = 0; i < n_points; ++i) {
+    const float* p = points + 5 * i;
+    color.push_back({p[0], p[1], p[2], p[3]});
+    opacity.push_back({p[0], p[4]});
+  }
+  return render::TransferFunction(std::move(color), std::move(opacity));
+}
+
 kiln_status kiln_render_f32(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const float* cells,
                             float value_min, float value_max, int32_t n_points, const float* points) {
   return guarded("kiln_render_f32", [&] {
     if (!s || !cells || !points) throw InvalidArgument("session, cells and points must not be NULL");
-    if (n_points < 1) throw InvalidArgument(fmt::format("{} transfer-function points; expected at least 1", n_points));
-    std::vector<render::TransferFunction::ColorPoint> color;
-    std::vector<render::TransferFunction::OpacityPoint> opacity;
-    for (int i = 0; i < n_points; ++i) {
-      const float* p = points + 5 * i;
-      color.push_back({p[0], p[1], p[2], p[3]});
-      opacity.push_back({p[0], p[4]});
-    }
-    const render::TransferFunction transfer(std::move(color), std::move(opacity));
+    const render::TransferFunction transfer = transferFunction(n_points, points);
     s->render(view, brick, render::Float32Cells{cells, value_min, value_max, &transfer});
+  });
+}
+
+kiln_status kiln_render_f64(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const double* cells,
+                            double value_min, double value_max, int32_t n_points, const float* points) {
+  return guarded("kiln_render_f64", [&] {
+    if (!s || !cells || !points) throw InvalidArgument("session, cells and points must not be NULL");
+    const render::TransferFunction transfer = transferFunction(n_points, points);
+    s->render(view, brick, render::Float64Cells{cells, value_min, value_max, &transfer});
   });
 }
 
@@ -302,6 +449,29 @@ kiln_status kiln_end_run(const char* dump_root, uint64_t last_dump) {
   });
 }
 
+kiln_status kiln_views_from_file_sized(const char* path, const double domain_lo[3], const double domain_hi[3],
+                                       double cell, kiln_view* views, size_t view_size, int32_t capacity,
+                                       int32_t* count) {
+  return guarded("kiln_views_from_file", [&] {
+    if (!path || !domain_lo || !domain_hi || !count || (capacity > 0 && !views))
+      throw InvalidArgument("path, domain_lo, domain_hi, views and count must not be NULL");
+    *count = 0;
+    if (view_size < kSmallestView || view_size > sizeof(kiln_view))
+      throw InvalidArgument(fmt::format("view size {}; expected {}..{} (sizeof(kiln_view))", view_size, kSmallestView,
+                                        sizeof(kiln_view)));
+    const Box3 domain{{domain_lo[0], domain_lo[1], domain_lo[2]}, {domain_hi[0], domain_hi[1], domain_hi[2]}};
+    const std::vector<View> loaded = formats::loadViews(path, domain, cell, 512, 512, [&](const std::string& warning) {
+      std::fprintf(stderr, "kiln: %s: %s\n", path, warning.c_str());
+    });
+    if (static_cast<std::int64_t>(loaded.size()) > capacity)
+      throw InvalidArgument(fmt::format("{}: {} views; the array holds {}", path, loaded.size(), capacity));
+    auto* out = reinterpret_cast<unsigned char*>(views);
+    for (std::size_t i = 0; i < loaded.size(); ++i)
+      deliver(fromView(loaded[i]), reinterpret_cast<kiln_view*>(out + i * view_size), view_size);
+    *count = static_cast<std::int32_t>(loaded.size());
+  });
+}
+
 const char* kiln_last_error(void) { return lastError.c_str(); }
 
 // Not in kiln.h: lets the Fortran module report the checks it makes itself
@@ -309,5 +479,7 @@ const char* kiln_last_error(void) { return lastError.c_str(); }
 void kiln_fortran_report(const char* message) { lastError = message ? message : ""; }
 
 const char* kiln_version(void) { return KILN_VERSION; }
+
+int32_t kiln_api_version(void) { return KILN_API_VERSION; }
 
 }  // extern "C"

@@ -24,6 +24,7 @@ Session::Session(std::unique_ptr<formats::DumpSink> sink, SessionOptions options
   if (options_.threads < 0) throw InvalidArgument(fmt::format("session: threads {}; expected >= 0", options_.threads));
   if (!options_.log) options_.log = [](const std::string& line) { std::fprintf(stderr, "kiln: %s\n", line.c_str()); };
   threads_ = options_.threads > 0 ? options_.threads : availableCores();
+  if (!options_.ghosts) options_.ghosts = singleBrickGhostExchange();
 }
 
 Session::~Session() {
@@ -82,6 +83,30 @@ void Session::render(const View& view, const render::Brick& brick) {
     failedViews_.emplace(view.id, fmt::format("brick {}: {}", brick.id, e.what()));
     throw;
   }
+}
+
+void Session::renderExchangingGhosts(const View& view, const render::Brick& owned, int ghostWidth) {
+  std::optional<GhostedBrick> ghosted;
+  try {
+    // Take part even when refusing, so the other members do not wait.
+    ghosted = options_.ghosts->exchange(inDump_ ? &owned : nullptr, ghostWidth);
+    if (!inDump_) throw InvalidArgument("no dump step is open; begin one first");
+  } catch (const std::exception& e) {
+    if (inDump_) failedViews_.emplace(view.id, fmt::format("brick {}: {}", owned.id, e.what()));
+    throw;
+  }
+  render(view, ghosted->brick);
+}
+
+void Session::refuse(std::uint32_t viewId, const std::string& reason, int ghostWidth) {
+  if (ghostWidth > 0) {
+    try {
+      options_.ghosts->exchange(nullptr, ghostWidth);
+    } catch (const std::exception&) {
+      // The members' bricks did not fit together; this call is refused anyway.
+    }
+  }
+  if (inDump_) failedViews_.emplace(viewId, reason);
 }
 
 formats::WriteStatus Session::endDump() {

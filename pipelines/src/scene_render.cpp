@@ -108,7 +108,7 @@ SceneRenderSummary renderScene(const SceneRenderOptions& o) {
       writer.root = o.dumpRoot;
       writer.writerIndex = static_cast<std::uint32_t>(b);
       writer.writerCount = static_cast<std::uint32_t>(bricks.size());
-      insitu::Session session(std::make_unique<formats::DumpWriter>(writer), {o.threads, {}});
+      insitu::Session session(std::make_unique<formats::DumpWriter>(writer), {.threads = o.threads});
       session.beginDump(0);
       session.render(scene.view, bricks[b].brick);
       for (const formats::WriteStatus& status : {session.endDump(), session.close()})

@@ -211,7 +211,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
     writer.writerIndex = static_cast<std::uint32_t>(b);
     writer.writerCount = static_cast<std::uint32_t>(extents.size());
     sessions.push_back(std::make_unique<insitu::Session>(std::make_unique<formats::DumpWriter>(writer),
-                                                         insitu::SessionOptions{o.threads, {}}));
+                                                         insitu::SessionOptions{.threads = o.threads}));
   }
   const auto check = [](const formats::WriteStatus& status) {
     if (!status.ok()) throw IoError(status.error);

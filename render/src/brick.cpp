@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/render/brick.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -16,13 +17,23 @@ Vec3 Brick::cellSize() const {
 }
 
 Box3 Brick::worldBox() const {
-  // Faces come from integer cell indices, so two bricks sharing a face compute
-  // the same double for it and the half-open ownership test splits exactly.
+  // Faces come from integer cell indices (or the shared coordinate values),
+  // so two bricks sharing a face compute the same double for it and the
+  // half-open ownership test splits exactly.
   const double scale = amrFactor > 0 ? 1.0 / amrFactor : static_cast<double>(-amrFactor);
   Box3 box;
   for (int a = 0; a < 3; ++a) {
-    box.lo[a] = grid.origin[a] + static_cast<double>(cellOrigin[a]) * scale * grid.cellSize[a];
-    box.hi[a] = grid.origin[a] + static_cast<double>(cellOrigin[a] + size[a]) * scale * grid.cellSize[a];
+    // The owned span in this brick's own cells (nodes): [first, last).
+    std::int64_t first = cellOrigin[a], last = cellOrigin[a] + size[a];
+    if (centering == Centering::Node && domainCells[a] > 0) last = std::min(last, domainCells[a] - 1);
+    if (const double* c = coordinates[a]) {
+      // Array index of the owned span's ends: ghosts come first.
+      box.lo[a] = c[ghostWidth];
+      box.hi[a] = c[ghostWidth + (last - first)];
+    } else {
+      box.lo[a] = grid.origin[a] + static_cast<double>(first) * scale * grid.cellSize[a];
+      box.hi[a] = grid.origin[a] + static_cast<double>(last) * scale * grid.cellSize[a];
+    }
   }
   return box;
 }
@@ -39,6 +50,27 @@ void validate(const Brick& brick) {
   for (int a = 0; a < 3; ++a)
     if (!(brick.grid.cellSize[a] > 0) || !std::isfinite(brick.grid.cellSize[a]) || !std::isfinite(brick.grid.origin[a]))
       fail("grid frame must have a finite origin and positive finite cell size");
+  if (brick.centering == Centering::Node && brick.amrFactor != 1)
+    fail(fmt::format("node-centred with AMR factor {}; expected 1", brick.amrFactor));
+  for (int a = 0; a < 3; ++a) {
+    // A node-centred box ends at the next brick's first node (which the
+    // array must hold, as a ghost), or at the domain's last node.
+    if (brick.centering == Centering::Node && brick.domainCells[a] <= 0)
+      fail(fmt::format("node-centred with domain size {} along axis {}; expected the grid's node count", brick.domainCells[a], a));
+    if (brick.centering == Centering::Node && brick.ghostWidth == 0 && brick.cellOrigin[a] + brick.size[a] < brick.domainCells[a])
+      fail(fmt::format("node-centred without ghosts, and along axis {} nodes {}..{} stop before the domain's last ({}); "
+                       "expected a ghost layer holding the next brick's first node, or kiln's ghost exchange",
+                       a, brick.cellOrigin[a], brick.cellOrigin[a] + brick.size[a] - 1, brick.domainCells[a] - 1));
+    if (brick.domainCells[a] < 0) fail(fmt::format("domain size {} along axis {}; expected >= 0 (0: unknown)", brick.domainCells[a], a));
+    const double* c = brick.coordinates[a];
+    if (!c) continue;
+    if (brick.amrFactor != 1) fail(fmt::format("stretched axis {} with AMR factor {}; expected 1", a, brick.amrFactor));
+    const std::int64_t n = brick.allocatedSize()[a] + (brick.centering == Centering::Cell ? 1 : 0);
+    for (std::int64_t i = 0; i < n; ++i)
+      if (!std::isfinite(c[i]) || (i > 0 && !(c[i] > c[i - 1])))
+        fail(fmt::format("axis {} coordinate {} is {}; expected {} finite ascending {} positions (ghosts included)", a, i,
+                         c[i], n, brick.centering == Centering::Cell ? "cell-face" : "node"));
+  }
   std::visit(
       [&](const auto& cells) {
         using T = std::decay_t<decltype(cells)>;
@@ -49,6 +81,10 @@ void validate(const Brick& brick) {
           if (!(cells.opacity >= 0 && cells.opacity <= 1))
             fail(fmt::format("RGB cells have opacity {}; expected 0 <= opacity <= 1", cells.opacity));
         } else if constexpr (std::is_same_v<T, Rgba8Cells>) {
+        } else if constexpr (std::is_same_v<T, Float64Cells>) {
+          if (cells.transfer == nullptr) fail("float64 cells need a transfer function");
+          if (!(cells.valueMax > cells.valueMin) || !std::isfinite(cells.valueMin) || !std::isfinite(cells.valueMax))
+            fail(fmt::format("value range [{}, {}]; expected finite min < max", cells.valueMin, cells.valueMax));
         } else {
           if (cells.transfer == nullptr) fail("float32 cells need a transfer function");
           if (!(cells.valueMax > cells.valueMin) || !std::isfinite(cells.valueMin) || !std::isfinite(cells.valueMax))

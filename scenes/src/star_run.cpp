@@ -99,7 +99,7 @@ void renderStarStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int grid
     writer.writerIndex = static_cast<std::uint32_t>(b);
     writer.writerCount = static_cast<std::uint32_t>(extents.size());
     ranks.push_back(std::make_unique<insitu::Session>(std::make_unique<formats::DumpWriter>(writer),
-                                                      insitu::SessionOptions{threads, {}}));
+                                                      insitu::SessionOptions{.threads = threads}));
     insitu::Session& session = *ranks.back();
     const SampledBrick sampled = sampleBrick(field, grid, extents[b], kGhost, static_cast<std::uint32_t>(b), transfer);
     session.beginDump(dumpNumber);

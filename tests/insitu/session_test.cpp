@@ -46,7 +46,7 @@ struct Star {
 TEST(Session, AStepsCallsLandInOneDumpWithEveryLayer) {
   TempFolder tmp;
   const Star star;
-  Session s(fileSink(tmp.path()), {1, {}});
+  Session s(fileSink(tmp.path()), {.threads = 1});
   s.beginDump(3);
   EXPECT_EQ(s.dumpNumber(), 3u);
   View plain;
@@ -67,7 +67,7 @@ TEST(Session, AStepsCallsLandInOneDumpWithEveryLayer) {
 TEST(Session, ARefusedCallGoesOnAndTheStepRecordsTheViewsLoss) {
   TempFolder tmp;
   const Star star;
-  Session s(fileSink(tmp.path(), false), {1, {}});
+  Session s(fileSink(tmp.path(), false), {.threads = 1});
   s.beginDump(5);
   s.render(shellView(), star.sampled.brick);
   View changed = shellView();
@@ -89,7 +89,7 @@ TEST(Session, ARefusedCallGoesOnAndTheStepRecordsTheViewsLoss) {
 
 TEST(Session, AnEndWithoutABeginStillHandsAStepOver) {
   TempFolder tmp;
-  Session s(fileSink(tmp.path(), false), {1, {}});
+  Session s(fileSink(tmp.path(), false), {.threads = 1});
   s.beginDump(1);
   ASSERT_TRUE(s.endDump().ok());
   EXPECT_THAT(s.endDump().error, HasSubstr("dump 2: the step was ended without being begun"));
@@ -127,7 +127,7 @@ TEST(Session, APluginsNonFinitePixelsAreTransparentCountedAndReportedOnce) {
   render::registerRenderer("broken", [] { return std::make_unique<BrokenRenderer>(); });
   const Star star;
   std::vector<std::string> lines;
-  Session s(fileSink(tmp.path(), false), {1, [&](const std::string& l) { lines.push_back(l); }});
+  Session s(fileSink(tmp.path(), false), {.threads = 1, .log = [&](const std::string& l) { lines.push_back(l); }});
   View v;
   v.renderer = "broken";
   v.width = v.height = 16;

@@ -176,4 +176,47 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
   return terminated(acc, stopAt);
 }
 
+// The march along a ray through a brick with stretched axes: positions are
+// taken in world space on the same lattice as every brick's (so splits still
+// agree) and mapped to the array's local coordinates per sample, the ray
+// following each axis's intervals with a cursor. Empty blocks are looked up
+// per sample (their samples are not classified).
+template <bool WithEffects, class Classifier>
+PremultipliedRgba marchStretched(const Ray& ray, const SampleRuns& runs, double step, const Classifier& classify,
+                                 const MacrocellGrid* empty, float stopAt, const EffectShader<Classifier>& shader,
+                                 bool maximumIntensity, std::uint64_t& taken) {
+  constexpr bool kScalarCells = EffectShader<Classifier>::kScalarCells;
+  PremultipliedRgba acc;
+  float transmittance = 1;
+  Compensation compensation;
+  float brightest = -1;
+  const bool mip = WithEffects && kScalarCells && maximumIntensity;
+  RayPlan plan;
+  plan.origin = ray.origin, plan.direction = ray.direction;
+  std::int64_t cursor[3] = {-1, -1, -1};
+  for (int piece = 0; piece < runs.count && acc.a < stopAt; ++piece)
+    for (std::int64_t k = runs.first[piece]; k <= runs.last[piece]; ++k) {
+      const Vec3 p = ray.origin + (static_cast<double>(k) * step) * ray.direction;
+      float u[3];
+      for (int a = 0; a < 3; ++a) u[a] = static_cast<float>(classify.sampler().localAlong(a, p[a], cursor[a]));
+      std::int64_t block[3];
+      if (empty && !mip && empty->emptyAt(u, block)) continue;
+      ++taken;
+      PremultipliedRgba sample;
+      if constexpr (WithEffects && kScalarCells) {
+        if (mip) {
+          const float v = classify.value(u);
+          if (!std::isnan(v)) brightest = std::max(brightest, classify.normalized(v));
+          continue;
+        }
+      }
+      if (!classify(u, sample)) continue;
+      if constexpr (WithEffects) shader.apply(u, plan, k, sample);
+      accumulate(acc, transmittance, compensation, sample);
+      if (acc.a >= stopAt) break;
+    }
+  if (mip) return brightest < 0 ? PremultipliedRgba{} : PremultipliedRgba{brightest, brightest, brightest, brightest};
+  return terminated(acc, stopAt);
+}
+
 }  // namespace kiln::render::raycast

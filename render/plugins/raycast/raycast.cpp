@@ -34,7 +34,25 @@ namespace {
 using AnyClassifier =
     std::variant<ScalarClassifier<std::uint8_t>, ScalarClassifier<float>, ColorClassifier<3>, ColorClassifier<4>>;
 
-AnyClassifier makeClassifier(const Brick& brick, const View& view) {
+// Float64 cells are rendered as float32 cells of their normalized values
+// (v - min) / (max - min): converted once per prepare, so the packets run
+// them, and values far from zero (pressures, temperatures) keep the
+// precision of their range rather than of their magnitude.
+std::vector<float> normalizedFloats(const Brick& brick) {
+  const auto* cells = std::get_if<Float64Cells>(&brick.cells);
+  if (!cells) return {};
+  const auto alloc = brick.allocatedSize();
+  const auto n = static_cast<std::size_t>(alloc[0] * alloc[1] * alloc[2]);
+  std::vector<float> out(n);
+  const double lo = cells->valueMin, scale = 1.0 / (cells->valueMax - cells->valueMin);
+  const double* in = cells->values;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i)
+    out[static_cast<std::size_t>(i)] = static_cast<float>((in[i] - lo) * scale);
+  return out;
+}
+
+AnyClassifier makeClassifier(const Brick& brick, const View& view, const std::vector<float>& normalized) {
   // Without opacity correction each sample uses the table alpha as is.
   const double exponent = view.opacityCorrection ? view.step / view.opacityUnitLength : 1.0;
   const Reconstruction mode = view.reconstruction;
@@ -45,14 +63,17 @@ AnyClassifier makeClassifier(const Brick& brick, const View& view) {
           CorrectedTable table;
           for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent);
           return ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8), mode);
-        } else if constexpr (std::is_same_v<T, Float32Cells>) {
+        } else if constexpr (std::is_same_v<T, Float32Cells> || std::is_same_v<T, Float64Cells>) {
           // 1024 exact evaluations (expm1/log1p each), refined 8x by interpolation:
           // a render call of a small brick must not pay for 8192 of them.
           constexpr int kEntries = 1024;
           CorrectedTable table;
           for (int i = 0; i < kEntries; ++i)
             table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
-          return ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8), mode);
+          if constexpr (std::is_same_v<T, Float64Cells>)
+            return ScalarClassifier<float>(normalized.data(), brick, 0.0f, 1.0f, table.refined(8), mode);
+          else
+            return ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8), mode);
         } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
           return ColorClassifier<3>(cells.values, brick, cells.opacity, exponent, mode);
         } else {
@@ -65,7 +86,9 @@ AnyClassifier makeClassifier(const Brick& brick, const View& view) {
 // What every layer of one brick and view shares.
 class PreparedRaycast final : public PreparedBrick {
  public:
-  PreparedRaycast(const Brick& brick, const View& view) : PreparedBrick(brick, view), classifier(makeClassifier(brick, view)) {}
+  PreparedRaycast(const Brick& brick, const View& view)
+      : PreparedBrick(brick, view), normalized(normalizedFloats(brick)), classifier(makeClassifier(brick, view, normalized)) {}
+  std::vector<float> normalized;  // float64 cells only
   AnyClassifier classifier;
 };
 
@@ -136,6 +159,25 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
       return marchScalar<KILN_RAYCAST_EFFECTS != 0>(plan, classify, empty, stopAt, shader, fx.maximumIntensity, taken);
     return marchScalar<false>(plan, classify, empty, stopAt, shader, false, taken);
   };
+
+  if (classify.sampler().stretched()) {
+    // Stretched axes map each sample's world position to the array (no packets).
+    if (options.stats) options.stats->kernel = "scalar stretched";
+    std::uint64_t taken = 0;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
+    for (int y = rect.y0; y < rect.y1; ++y)
+      for (int x = rect.x0; x < rect.x1; ++x) {
+        const Ray ray = rays.throughPixel(x, y);
+        const SampleRuns runs = ownedSampleRuns(ray, owned, view, layer);
+        if (runs.count == 0) continue;
+        partial.at(x, y) =
+            withEffects ? marchStretched<KILN_RAYCAST_EFFECTS != 0>(ray, runs, view.step, classify, empty, stopAt, shader,
+                                                                   fx.maximumIntensity, taken)
+                        : marchStretched<false>(ray, runs, view.step, classify, empty, stopAt, shader, false, taken);
+      }
+    if (options.stats) options.stats->samplesTaken += taken;
+    return;
+  }
 
   std::optional<PacketContext> context;
   int width = 0;

@@ -4,10 +4,12 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <vector>
 
 #include "kiln/core/view.h"
 #include "kiln/render/brick.h"
@@ -16,8 +18,10 @@ namespace kiln::render::raycast {
 
 // Trilinear reconstruction over one brick's cells (ghosts included), for
 // cells of `Channels` interleaved values of type T. Positions are given in
-// local coordinates u = (p - lo) / h - 0.5 + ghost, where cell centres sit on
-// integers, so a ray can step through them by adding a constant.
+// local coordinates where the array's values sit on integers: u = (p - lo) /
+// h - 0.5 + ghost for cell centres, (p - lo) / h + ghost for nodes, so a ray
+// can step through them by adding a constant. Along a stretched axis the
+// local coordinate is found from the sample positions instead (localAlong).
 template <class T, int Channels>
 class TrilinearSampler {
  public:
@@ -26,11 +30,23 @@ class TrilinearSampler {
     const auto alloc = brick.allocatedSize();
     const Box3 box = brick.worldBox();
     const Vec3 h = brick.cellSize();
+    const bool nodes = brick.centering == Centering::Node;
     for (int a = 0; a < 3; ++a) {
       last_[a] = alloc[a] - 1;
       invCell_[a] = 1.0 / h[a];
-      shift_[a] = brick.ghostWidth - 0.5;
+      shift_[a] = nodes ? brick.ghostWidth : brick.ghostWidth - 0.5;
       lo_[a] = box.lo[a];
+      if (const double* c = brick.coordinates[a]) {
+        // Where the array's values sit: cell centres between faces, or the nodes.
+        // (A single value gets a second one cell on, so there is an interval to map.)
+        std::vector<double> x(static_cast<std::size_t>(std::max<std::int64_t>(alloc[a], 2)));
+        for (std::int64_t j = 0; j < alloc[a]; ++j)
+          x[static_cast<std::size_t>(j)] = nodes ? c[j] : 0.5 * (c[j] + c[j + 1]);
+        if (alloc[a] == 1) x[1] = x[0] + (nodes ? 1.0 : c[1] - c[0]);
+        positions_[a] = std::move(x);
+        // Gradients along a stretched axis use its mean spacing.
+        invCell_[a] = static_cast<double>(positions_[a].size() - 1) / (positions_[a].back() - positions_[a].front());
+      }
     }
     strideY_ = alloc[0];
     strideZ_ = alloc[0] * alloc[1];
@@ -44,7 +60,23 @@ class TrilinearSampler {
   void toLocal(Vec3 p, double (&u)[3]) const {
     for (int a = 0; a < 3; ++a) u[a] = (p[a] - lo_[a]) * invCell_[a] + shift_[a];
   }
-  double cellScale(int axis) const { return invCell_[axis]; }  // local units per world unit
+  double cellScale(int axis) const { return invCell_[axis]; }  // local units per world unit (uniform axes)
+
+  bool stretched() const { return !positions_[0].empty() || !positions_[1].empty() || !positions_[2].empty(); }
+  // The local coordinate along axis a of world coordinate p. `cursor` is the
+  // interval the previous call on this ray found (-1: none yet); a ray moves
+  // monotonically along each axis, so finding the next is amortized O(1).
+  double localAlong(int a, double p, std::int64_t& cursor) const {
+    const std::vector<double>& x = positions_[a];
+    if (x.empty()) return (p - lo_[a]) * invCell_[a] + shift_[a];
+    const auto n = static_cast<std::int64_t>(x.size());
+    if (cursor < 0 || cursor >= n - 1)
+      cursor = std::clamp<std::int64_t>(std::upper_bound(x.begin(), x.end(), p) - x.begin() - 1, 0, n - 2);
+    while (cursor > 0 && p < x[static_cast<std::size_t>(cursor)]) --cursor;
+    while (cursor < n - 2 && p >= x[static_cast<std::size_t>(cursor + 1)]) ++cursor;
+    const double x0 = x[static_cast<std::size_t>(cursor)], x1 = x[static_cast<std::size_t>(cursor + 1)];
+    return static_cast<double>(cursor) + (p - x0) / (x1 - x0);  // beyond the ends: extrapolated, then clamped
+  }
   void localStep(Vec3 direction, double step, double (&du)[3]) const {
     for (int a = 0; a < 3; ++a) du[a] = direction[a] * step * invCell_[a];
   }
@@ -149,6 +181,7 @@ class TrilinearSampler {
   }
 
   const T* values_;
+  std::array<std::vector<double>, 3> positions_;  // stretched axes only
   float lowest_, highest_;
   std::int64_t last_[3];
   double invCell_[3], shift_[3], lo_[3];

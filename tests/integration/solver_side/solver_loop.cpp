@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
     dump.partials = {kiln::render::createRenderer("raycast")->render(brick, view, 0, {1})};
     kiln::formats::DumpWriterOptions writer;
     writer.root = argv[1];
-    kiln::insitu::Session session(std::make_unique<kiln::formats::DumpWriter>(writer), {1, {}});
+    kiln::insitu::Session session(std::make_unique<kiln::formats::DumpWriter>(writer), {.threads = 1});
     session.beginDump(7);
     session.render(view, brick);
     for (const auto& status : {session.endDump(), session.close()})

@@ -23,6 +23,7 @@
 
 #include "kiln/core/view.h"
 #include "kiln/formats/dump_sink.h"
+#include "kiln/insitu/ghost_exchange.h"
 #include "kiln/render/renderer.h"
 
 namespace kiln::insitu {
@@ -32,7 +33,10 @@ struct SessionOptions {
   // affinity), so ranks bound to cores by mpirun or srun do not oversubscribe.
   int threads = 0;
   // Where notices go (non-finite pixels, once per session); default: stderr.
-  std::function<void(const std::string&)> log;
+  std::function<void(const std::string&)> log = {};
+  // Fills the ghost layers of renderExchangingGhosts(); default: one brick
+  // alone (clamped at its faces). A team's is mpiGhostExchange(comm).
+  std::shared_ptr<GhostExchange> ghosts = {};
 };
 
 class Session {
@@ -49,6 +53,15 @@ class Session {
   // InvalidArgument naming the view or brick; the view is then recorded as
   // missing this writer's partials in the step's file.
   void render(const View& view, const render::Brick& brick);
+  // As render(), for a brick whose array holds only its owned cells (ghost
+  // width 0): its `ghostWidth` ghost layers come first from the options'
+  // ghost exchange. Collective over the exchange's members: every member
+  // makes the same calls in the same order, refused ones included.
+  void renderExchangingGhosts(const View& view, const render::Brick& owned, int ghostWidth);
+  // A render call refused before it reached the session (its view or brick
+  // could not be read): recorded as the view's loss, like the session's own
+  // refusals; with ghostWidth > 0 it also takes part in the exchange.
+  void refuse(std::uint32_t viewId, const std::string& reason, int ghostWidth = 0);
   // Hands the step to the sink (a team: collective) and returns the sink's
   // status. An end without a begin hands over a failed step and returns why.
   formats::WriteStatus endDump();

@@ -26,6 +26,15 @@ struct Float32Cells {
   const TransferFunction* transfer = nullptr;
 };
 
+// float64 values (solvers' real(8) fields), as Float32Cells: the renderer
+// converts a brick to float once per prepare and renders that.
+struct Float64Cells {
+  const double* values = nullptr;
+  double valueMin = 0;
+  double valueMax = 1;
+  const TransferFunction* transfer = nullptr;
+};
+
 // 3 bytes per cell: straight RGB (imagery, embedded solids), one opacity for
 // all cells (per opacityUnitLength; 1 makes an opaque solid).
 struct Rgb8Cells {
@@ -38,7 +47,12 @@ struct Rgba8Cells {
   const std::uint8_t* values = nullptr;  // r, g, b, a interleaved
 };
 
-using BrickCells = std::variant<ScaledByteCells, Float32Cells, Rgb8Cells, Rgba8Cells>;
+using BrickCells = std::variant<ScaledByteCells, Float32Cells, Float64Cells, Rgb8Cells, Rgba8Cells>;
+
+// Where the values sit: at cell centres (the brick's box is its cells'
+// faces), or at grid nodes (the box spans its first owned node to the first
+// node of the next brick, or to the domain's last node).
+enum class Centering : std::uint8_t { Cell = 0, Node = 1 };
 
 // Where the global level-0 grid sits in world space: cell (i, j, k) of level
 // 0 covers origin + [i, i+1) * cellSize.x, and so on.
@@ -60,6 +74,17 @@ struct Brick {
   // level-0 cells wide. 0 is invalid.
   int amrFactor = 1;
   GridFrame grid;
+  Centering centering = Centering::Cell;
+  // Level-0 cells (nodes) of the whole grid per axis; 0: unknown. A
+  // node-centred brick's box stops at the domain's last node.
+  std::array<std::int64_t, 3> domainCells{0, 0, 0};
+  // Stretched axes: per axis null (uniform, grid.cellSize), or the positions
+  // of the array's cell faces (cell-centred: allocated + 1 values) or nodes
+  // (node-centred: allocated values), ascending, ghosts included; every brick
+  // must hold the same global values. Needs amrFactor 1.
+  std::array<const double*, 3> coordinates{nullptr, nullptr, nullptr};
+
+  bool stretched() const { return coordinates[0] || coordinates[1] || coordinates[2]; }
 
   // World edge length of this brick's cells.
   Vec3 cellSize() const;
