@@ -20,7 +20,8 @@ kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half
   core/atomic_file_test.cpp core/output_names_test.cpp LIBS kiln::core)
 kiln_add_test(dump_test SOURCES formats/dump/dump_test.cpp formats/dump/dump_writer_test.cpp LIBS kiln::dump)
 kiln_add_test(render_test SOURCES render/raycast_test.cpp render/packet_kernel_test.cpp render/effects_test.cpp
-  render/accuracy_test.cpp render/partition_invariance_test.cpp LIBS kiln::render kiln::finish kiln::scenes kiln::dump)
+  render/accuracy_test.cpp render/partition_invariance_test.cpp render/grids_test.cpp
+  LIBS kiln::render kiln::finish kiln::scenes kiln::dump)
 kiln_add_test(hard_case_test SOURCES render/hard_cases_test.cpp LIBS kiln::render kiln::finish kiln::scenes LABEL hard)
 kiln_add_test(insitu_test SOURCES insitu/session_test.cpp LIBS kiln::insitu kiln::dump kiln::render kiln::scenes)
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
@@ -62,6 +63,7 @@ set_target_properties(capi_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
 if(KILN_WITH_MPI)
   target_compile_definitions(capi_test PRIVATE KILN_TEST_HAVE_MPI=1)
 endif()
+kiln_add_test(capi_render_test SOURCES api/capi_render_test.cpp LIBS kiln::capi kiln::dump)
 add_test(NAME CApi.FromC COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:capi_test>)
 set_tests_properties(CApi.FromC PROPERTIES LABELS "unit")
 if(KILN_BUILD_FORTRAN)

@@ -92,8 +92,8 @@ contains
         call report(KILN_ERROR_INVALID_ARGUMENT, message)
         exit
       end if
-      if (.not. into_view(v, message)) then
-        write (message, '(a,a,i0,a,a)') trim(path), ': &kiln_view group ', count + 1, ': ', trim(message)
+      if (.not. into_view(v, why)) then
+        write (message, '(a,a,i0,a,a)') trim(path), ': &kiln_view group ', count + 1, ': ', trim(why)
         call report(KILN_ERROR_INVALID_ARGUMENT, message)
         exit
       end if

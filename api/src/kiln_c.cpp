@@ -478,6 +478,10 @@ const char* kiln_last_error(void) { return lastError.c_str(); }
 // (array extents) through kiln_last_error() like every other failure.
 void kiln_fortran_report(const char* message) { lastError = message ? message : ""; }
 
+// Not in kiln.h: the struct sizes this library was built with (0: kiln_view,
+// 1: kiln_brick), so the Fortran test can check its mirrors field for field.
+size_t kiln_fortran_struct_size(int32_t which) { return which == 0 ? sizeof(kiln_view) : sizeof(kiln_brick); }
+
 const char* kiln_version(void) { return KILN_VERSION; }
 
 int32_t kiln_api_version(void) { return KILN_API_VERSION; }

@@ -42,6 +42,16 @@ if(KILN_WITH_MPI)
                      $<TARGET_FILE:team_writer_test> ${MPIEXEC_POSTFLAGS})
     set_tests_properties(TeamDumpWriter.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} ENVIRONMENT "${_root_env}")
   endforeach()
+  # The ghost exchange: slab, pencil and block splits at 1-4 ranks against one brick.
+  add_executable(ghost_exchange_test ghost_exchange_test.cpp)
+  target_link_libraries(ghost_exchange_test PRIVATE kiln::insitu_mpi kiln_warnings fmt::fmt GTest::gtest GTest::gmock)
+  foreach(ranks 1 2 3 4)
+    add_test(NAME GhostExchange.Ranks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:ghost_exchange_test> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(GhostExchange.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} TIMEOUT 60
+      ENVIRONMENT "${_root_env}")
+  endforeach()
   # One member's encode fails (fault injection): named in the file, no hang.
   add_test(NAME TeamDumpWriter.InjectedMemberFailure
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 --oversubscribe -x KILN_FAULT ${MPIEXEC_PREFLAGS}
