@@ -38,8 +38,10 @@ if(KILN_WITH_OIIO)
   add_subdirectory(cli)
 endif()
 
-if(KILN_BUILD_EXAMPLES AND KILN_WITH_MPI)
-  add_subdirectory(examples)
+# Install rules, kilnConfig.cmake, pkg-config files, Debian packages.
+if(KILN_INSTALL)
+  include(cmake/install.cmake)
+  include(packaging/cpack.cmake)
 endif()
 if(KILN_BUILD_TESTS)
   enable_testing()

@@ -2,6 +2,9 @@
 # kiln.sh: set up, build and run kiln on Debian 12.
 #   ./kiln.sh demo [kiln demo flags]   install what is missing, build, run the demo
 #   ./kiln.sh test                     install what is missing, build, run the test suite
+#   ./kiln.sh deb                      build the Debian packages (kiln, kiln-solver) with CPack
+#   ./kiln.sh deb-test                 build them, apt-get install them, build the example solvers
+#                                      against /usr and check their images (changes /usr: for CI)
 #   ./kiln.sh build | setup | bench | fuzz [SECONDS] | packages (print the Debian package list)
 # Environment: KILN_BUILD_DIR (default build), KILN_LONG_TESTS=1 also runs tests labelled "long".
 set -euo pipefail
@@ -54,7 +57,7 @@ fuzz() {
     LDFLAGS="-fsanitize=address,undefined" \
     cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKILN_BUILD_FUZZERS=ON -DKILN_WITH_OIIO=OFF \
       -DKILN_WITH_MPI=OFF -DKILN_WITH_HDF5=OFF -DKILN_WITH_NETCDF=OFF -DKILN_WITH_FFMPEG=OFF -DKILN_WITH_EXPLORER=OFF -DKILN_BUILD_FORTRAN=OFF \
-      -DKILN_BUILD_EXAMPLES=OFF >"$dir.log" 2>&1 &&
+      >"$dir.log" 2>&1 &&
     cmake --build "$dir" --target dump_reader_fuzz dump_fuzz_seeds >>"$dir.log" 2>&1 || { cat "$dir.log"; exit 1; }
   rm -rf "$dir/corpus" && mkdir -p "$dir/corpus"
   "$dir/tests/fuzz/dump_fuzz_seeds" "$dir/corpus"
@@ -93,9 +96,22 @@ case "$cmd" in
     setup
     fuzz "${1:-60}"
     ;;
+  deb)
+    setup; build
+    (cd "$BUILD_DIR" && cpack -G DEB >/dev/null)
+    say "packages: $(cd "$BUILD_DIR" && ls kiln_*.deb kiln-solver_*.deb | tr '\n' ' ')"
+    ;;
+  deb-test)
+    setup; build
+    (cd "$BUILD_DIR" && rm -f ./*.deb && cpack -G DEB >/dev/null)
+    say "installing $(cd "$BUILD_DIR" && ls ./*.deb | tr '\n' ' ')with apt-get"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+      "./$BUILD_DIR"/kiln_*.deb "./$BUILD_DIR"/kiln-solver_*.deb >/dev/null
+    tests/integration/check_installed.sh "$PWD" /usr /usr/bin/kiln mpirun
+    ;;
   bench)
     setup; build
     "$BUILD_DIR/bench/bench_pipeline" "$@"
     ;;
-  *) say "unknown command '$cmd'; expected demo, test, build, setup or bench"; exit 2 ;;
+  *) say "unknown command '$cmd'; expected demo, test, build, setup, bench, fuzz, deb, deb-test or packages"; exit 2 ;;
 esac

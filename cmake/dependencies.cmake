@@ -5,6 +5,7 @@ find_package(zstd CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)  # Debian ships no CMake config for it
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
 find_package(hwy CONFIG REQUIRED)  # the renderer's packet kernels (Debian's libhwy-dev)
 find_package(tomlplusplus CONFIG REQUIRED)  # views files (header-only; solver side too)
 

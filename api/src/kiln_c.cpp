@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The C API: converts C structs to kiln types and back, and is the exception
-// firewall. Every entry point runs inside guarded(), which maps exceptions to
-// a kiln_status and a thread-local message; nothing escapes to the caller.
+// firewall. Every entry point runs inside guarded() (c_session.h), which
+// maps exceptions to a kiln_status and a thread-local message; nothing
+// escapes to the caller. Team sessions are in kiln_team_c.cpp (kiln::mpi).
 #include "kiln.h"
 
 #include <cstddef>
@@ -18,22 +19,15 @@
 #include "kiln/formats/dump_writer.h"
 #include "kiln/formats/views_file.h"
 #include "kiln/insitu/session.h"
-#if KILN_HAVE_MPI
-#include "kiln/formats/team_writer.h"
-#include "kiln/insitu/mpi_ghost_exchange.h"
-#endif
+#include "c_session.h"
 
 namespace {
 
 using namespace kiln;
+using kiln::capi::guarded;
+using kiln::capi::lastError;
+using kiln::capi::Unsupported;
 
-thread_local std::string lastError;
-
-// A feature this build lacks (e.g. MPI teams without KILN_WITH_MPI).
-class Unsupported : public kiln::Error {
- public:
-  using kiln::Error::Error;
-};
 
 std::string fixedString(const char* text, std::size_t capacity) { return std::string(text, strnlen(text, capacity)); }
 
@@ -224,76 +218,38 @@ int exchangedGhostWidth(const kiln_brick* b) {
   return b->ghost_width;
 }
 
-template <class F>
-kiln_status guarded(const char* function, F&& body) {
-  try {
-    body();
-    lastError.clear();
-    return KILN_OK;
-  } catch (const InvalidArgument& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
-    return KILN_ERROR_INVALID_ARGUMENT;
-  } catch (const IoError& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
-    return KILN_ERROR_IO;
-  } catch (const FormatError& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
-    return KILN_ERROR_FORMAT;
-  } catch (const Unsupported& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
-    return KILN_ERROR_UNSUPPORTED;
-  } catch (const std::bad_alloc&) {
-    lastError = fmt::format("{}: out of memory", function);
-    return KILN_ERROR_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    lastError = fmt::format("{}: internal error: {}", function, e.what());
-    return KILN_ERROR_INTERNAL;
-  } catch (...) {
-    lastError = fmt::format("{}: internal error (unknown exception)", function);
-    return KILN_ERROR_INTERNAL;
-  }
-}
-
 [[noreturn]] void failWrite(const formats::WriteStatus& s) { throw IoError(s.error); }
 
 }  // namespace
 
-// The C handle is the C++ session and whether its ghost exchange reaches
-// the other bricks (a team session's communicator, or a single writer).
-struct kiln_session {
-  kiln_session(std::unique_ptr<formats::DumpSink> sink, int threads, std::shared_ptr<insitu::GhostExchange> ghosts,
-               bool reachesEveryBrick)
-      : session(std::move(sink), insitu::SessionOptions{.threads = threads, .ghosts = std::move(ghosts)}),
-        exchangeReachesEveryBrick(reachesEveryBrick) {}
-  insitu::Session session;
-  bool exchangeReachesEveryBrick;
+thread_local std::string kiln::capi::lastError;
 
-  void render(const kiln_view* v, const kiln_brick* b, render::BrickCells cells) {
-    const int exchange = exchangedGhostWidth(b);
-    bool handed = false;
-    try {
-      if (!session.inDump()) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
-      if (!v || !b) throw InvalidArgument("view and brick must not be NULL");
-      const View view = toView(*v);
-      render::Brick brick = toBrick(*b);
-      brick.cells = cells;
-      if (exchange > 0 && !exchangeReachesEveryBrick)
-        throw InvalidArgument(fmt::format("brick {}: ghost exchange in a session of several writers opened with "
-                                          "kiln_open; expected kiln_open_team (the neighbours' cells come over MPI)",
-                                          brick.id));
-      handed = true;
-      if (exchange > 0)
-        session.renderExchangingGhosts(view, brick, exchange);
-      else
-        session.render(view, brick);
-    } catch (const std::exception& e) {
-      // Refused before the session saw it: record the loss (and meet the
-      // other bricks in the exchange) as the session does for its own refusals.
-      if (!handed) session.refuse(v ? v->id : 0, e.what(), exchange);
-      throw;
-    }
+void kiln_session::render(const kiln_view* v, const kiln_brick* b, kiln::render::BrickCells cells) {
+  using namespace kiln;
+  const int exchange = exchangedGhostWidth(b);
+  bool handed = false;
+  try {
+    if (!session.inDump()) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
+    if (!v || !b) throw InvalidArgument("view and brick must not be NULL");
+    const View view = toView(*v);
+    render::Brick brick = toBrick(*b);
+    brick.cells = cells;
+    if (exchange > 0 && !exchangeReachesEveryBrick)
+      throw InvalidArgument(fmt::format("brick {}: ghost exchange in a session of several writers opened with "
+                                        "kiln_open; expected kiln_open_team (the neighbours' cells come over MPI)",
+                                        brick.id));
+    handed = true;
+    if (exchange > 0)
+      session.renderExchangingGhosts(view, brick, exchange);
+    else
+      session.render(view, brick);
+  } catch (const std::exception& e) {
+    // Refused before the session saw it: record the loss (and meet the
+    // other bricks in the exchange) as the session does for its own refusals.
+    if (!handed) session.refuse(v ? v->id : 0, e.what(), exchange);
+    throw;
   }
-};
+}
 
 extern "C" {
 
@@ -329,24 +285,17 @@ kiln_status kiln_open(kiln_session** session, const char* dump_root, uint32_t wr
   });
 }
 
+#if !KILN_HAVE_MPI
 kiln_status kiln_open_team(kiln_session** session, const char* dump_root, int64_t comm, int32_t team_size,
                            int32_t threads) {
   return guarded("kiln_open_team", [&] {
     if (!session || !dump_root) throw InvalidArgument("session and dump_root must not be NULL");
     *session = nullptr;
-#if KILN_HAVE_MPI
-    if (threads < 0) throw InvalidArgument(fmt::format("threads {}; expected >= 0", threads));
-    formats::DumpWriterOptions o;
-    o.root = dump_root;
-    const MPI_Comm c = MPI_Comm_f2c(static_cast<MPI_Fint>(comm));
-    *session = new kiln_session(std::make_unique<formats::TeamDumpWriter>(c, team_size, std::move(o)), threads,
-                                insitu::mpiGhostExchange(c), true);
-#else
     (void)comm, (void)team_size, (void)threads;
     throw Unsupported("this kiln was built without MPI (KILN_WITH_MPI=OFF); use kiln_open");
-#endif
   });
 }
+#endif  // with MPI: kiln_team_c.cpp (kiln::capi_mpi)
 
 kiln_status kiln_begin_dump(kiln_session* s, uint64_t dump_number) {
   return guarded("kiln_begin_dump", [&] {

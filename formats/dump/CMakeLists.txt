@@ -4,5 +4,4 @@ kiln_add_library(kiln_dump kiln::dump
   src/record_framing.cpp src/view_record.cpp src/partial_record.cpp src/pixel_codec.cpp
   src/dump_file.cpp src/dump_reader.cpp src/dump_folder.cpp src/dump_writer.cpp)
 target_link_libraries(kiln_dump PUBLIC kiln::core PRIVATE fmt::fmt zstd::libzstd_shared PkgConfig::XXHASH)
-find_package(Threads REQUIRED)
 target_link_libraries(kiln_dump PRIVATE Threads::Threads)

@@ -61,16 +61,14 @@ if(KILN_WITH_MPI)
   add_test(NAME FinishJobs.UnderMpirunMatchOneProcess
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_finish.sh ${_kiln} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(FinishJobs.UnderMpirunMatchOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)
-  if(KILN_BUILD_EXAMPLES)
-    if(KILN_BUILD_FORTRAN)
-      set(_fortran_solver $<TARGET_FILE:fortran_solver>)
-    else()
-      set(_fortran_solver none)
-    endif()
-    add_test(NAME Examples.SolversUnderMpirunMatchTheDemo
-             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_examples.sh ${_kiln} $<TARGET_FILE:c_solver> ${_fortran_solver}
-                     ${MPIEXEC_EXECUTABLE})
-    set_tests_properties(Examples.SolversUnderMpirunMatchTheDemo PROPERTIES LABELS "mpi" PROCESSORS 2)
+  if(KILN_INSTALL AND KILN_BUILD_FORTRAN)
+    # The example solvers build against the installed kiln only (CMake, and
+    # a Makefile with pkg-config), run under mpirun and match the demo.
+    add_test(NAME Install.SolversBuiltAgainstTheInstalledKilnMatchTheDemo
+             COMMAND sh -c "p=$(mktemp -d) && cmake --install \"$0\" --prefix \"$p\" >/dev/null && \"$1\" \"$2\" \"$p\" \"$p/bin/kiln\" \"$3\"; rc=$?; rm -rf \"$p\"; exit $rc"
+                     ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/check_installed.sh ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(Install.SolversBuiltAgainstTheInstalledKilnMatchTheDemo PROPERTIES LABELS "install;mpi"
+      PROCESSORS 2 TIMEOUT 300)
   endif()
   if(KILN_WITH_NETCDF AND KILN_WITH_HDF5)
     add_test(NAME SolverRender.UnderMpirunMatchesOneProcess

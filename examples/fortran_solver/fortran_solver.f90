@@ -1,9 +1,12 @@
 ! SPDX-License-Identifier: Apache-2.0
-! A small MPI "solver" in Fortran that uses kiln as a real one would: a
-! brick per rank with ghost cells in the arrays the solver already has, a time
-! loop over the demo's moving star, a kiln_render call per view per step, one
-! dump file per team per step. `kiln finish DUMPDIR --out IMAGES` turns the
-! dumps into the same images as the C example and `kiln demo`.
+! A small MPI "solver" in Fortran that uses kiln as a CFD code would: a 2-D
+! pencil decomposition (x whole, y and z split), double-precision fields of
+! the owned cells only (no ghost cells: kiln exchanges the layer it needs),
+! a time loop over the demo's moving star, a kiln_render call per view per
+! step, one dump file per team per step, and the end-of-run marker.
+! `kiln finish DUMPDIR --out IMAGES` turns the dumps into the same images as
+! the C example and `kiln demo`. Built against an installed kiln, by CMake
+! or by the Makefile beside this file (pkg-config).
 !
 !   mpirun -np 4 fortran_solver DUMPDIR [GRID] [WIDTH] [HEIGHT] [DUMPS] [TEAM]
 program fortran_solver
@@ -11,9 +14,9 @@ program fortran_solver
   use kiln
   use, intrinsic :: iso_c_binding, only: c_ptr, c_float
   implicit none
-  integer :: ierr, rank, nranks, dims(3), coord(3), n, width, height, dumps, team, step, a, i, j, k, g, kerr
+  integer :: ierr, rank, nranks, dims(3), coord(3), n, width, height, dumps, team, step, a, i, j, k, kerr
   character(len=512) :: root, arg
-  real(c_float), allocatable :: cells(:, :, :)
+  real(8), allocatable :: density(:, :, :)
   real(c_float) :: transfer(5, 9)
   type(kiln_view) :: views(2)
   type(kiln_brick) :: brick
@@ -39,21 +42,21 @@ program fortran_solver
                       0.75, 1.00, 0.88, 0.45, 0.280, 0.85, 1.00, 0.93, 0.65, 0.400, &
                       1.00, 1.00, 1.00, 0.95, 0.800], [5, 9])
 
-  ! This rank's brick of the n^3 grid on [-1,1]^3.
-  dims = 0
+  ! This rank's pencil of the n^3 grid on [-1,1]^3: x whole, y and z split.
+  dims = [1, 0, 0]
   call MPI_Dims_create(nranks, 3, dims, ierr)
   coord = [mod(rank, dims(1)), mod(rank / dims(1), dims(2)), rank / (dims(1) * dims(2))]
   call kiln_brick_init(brick)
   brick%id = rank
-  brick%ghost_width = 1
+  brick%ghost_width = 1     ! the layer kiln needs around the owned cells ...
+  brick%ghost_exchange = 1  ! ... which it exchanges with the neighbours (the arrays hold none)
   do a = 1, 3
     brick%cell_origin(a) = coord(a) * n / dims(a)
     brick%size(a) = (coord(a) + 1) * n / dims(a) - coord(a) * n / dims(a)
     brick%grid_origin(a) = -1d0
     brick%cell_size(a) = 2d0 / n
   end do
-  g = brick%ghost_width
-  allocate (cells(brick%size(1) + 2 * g, brick%size(2) + 2 * g, brick%size(3) + 2 * g))
+  allocate (density(brick%size(1), brick%size(2), brick%size(3)))
 
   ! The demo's views.
   call kiln_view_init(views(1), 'star')
@@ -77,26 +80,31 @@ program fortran_solver
   call kiln_open_team(session, trim(root), MPI_COMM_WORLD, team, 0, kerr)
   call report(kerr)
   do step = 0, dumps - 1
-    ! "Solve": the field at this time, ghosts included.
+    ! "Solve": the field at this time, owned cells only.
     time = 0.4d0 * step
-    do k = 1, size(cells, 3)
-      do j = 1, size(cells, 2)
-        do i = 1, size(cells, 1)
-          x = -1d0 + (brick%cell_origin(1) + i - 1 - g + 0.5d0) * brick%cell_size(1)
-          y = -1d0 + (brick%cell_origin(2) + j - 1 - g + 0.5d0) * brick%cell_size(2)
-          z = -1d0 + (brick%cell_origin(3) + k - 1 - g + 0.5d0) * brick%cell_size(3)
-          cells(i, j, k) = star_value(x, y, z, time)
+    do k = 1, size(density, 3)
+      do j = 1, size(density, 2)
+        do i = 1, size(density, 1)
+          x = -1d0 + (brick%cell_origin(1) + i - 1 + 0.5d0) * brick%cell_size(1)
+          y = -1d0 + (brick%cell_origin(2) + j - 1 + 0.5d0) * brick%cell_size(2)
+          z = -1d0 + (brick%cell_origin(3) + k - 1 + 0.5d0) * brick%cell_size(3)
+          density(i, j, k) = star_value(x, y, z, time)
         end do
       end do
     end do
     ! Visualize.
     call kiln_begin_dump(session, step, kerr); call report(kerr)
     do a = 1, 2
-      call kiln_render(session, views(a), brick, cells, 0.0, 1.0, transfer, kerr); call report(kerr)
+      call kiln_render(session, views(a), brick, density, 0d0, 1d0, transfer, kerr); call report(kerr)
     end do
     call kiln_end_dump(session, kerr); call report(kerr)
   end do
   call kiln_close(session, kerr); call report(kerr)
+  ! Every rank's last dump is published: `kiln finish --follow` may stop.
+  call MPI_Barrier(MPI_COMM_WORLD, ierr)
+  if (rank == 0) then
+    call kiln_end_run(trim(root), dumps - 1, kerr); call report(kerr)
+  end if
   if (rank == 0) print '(a,i0,a,i0,a,a)', 'fortran_solver: ', nranks, ' ranks, ', dumps, ' dump steps written to ', trim(root)
   call MPI_Finalize(ierr)
 
@@ -118,13 +126,13 @@ contains
   end subroutine
 
   ! The star: the formula of kiln's jobs/src/star_field.cpp.
-  real(c_float) function star_value(x, y, z, time)
+  real(8) function star_value(x, y, z, time)
     double precision, intent(in) :: x, y, z, time
     double precision, parameter :: pi = 3.14159265358979323846d0
     double precision :: r, c, theta, phi, core, shells, s2, cellular, envelope, value
     r = sqrt(x * x + y * y + z * z)
     if (r >= 1d0) then
-      star_value = 0.0
+      star_value = 0d0
       return
     end if
     c = 1d0
@@ -140,7 +148,7 @@ contains
     cellular = max(0d0, min(1d0, cellular))
     envelope = sin(pi * min(r / 0.95d0, 1d0))**0.6d0
     value = 0.85d0 * core + 0.6d0 * envelope * shells * cellular
-    star_value = real(max(0d0, min(1d0, value)), c_float)
+    star_value = max(0d0, min(1d0, value))
   end function
 
 end program fortran_solver
