@@ -17,7 +17,9 @@ int main(int argc, char** argv) {
   std::string folder, span, pattern;
   app.add_option("IMAGEDIR", folder, "Folder of finished images (names from the view's output pattern)");
   app.add_option("-o,--output", movie.output, "Movie file: .webm (VP9), .mp4 (H.264), .mkv (FFV1)");
-  app.add_option("--span", span, "Dump numbers A:B (inclusive)");
+  std::uint64_t every = 0;
+  app.add_option("--span", span, "Dump numbers A:B or A:B:STEP (inclusive; STEP: a frame every STEP dump numbers)");
+  app.add_option("--every", every, "A frame every N dump numbers (default: the images' own cadence)");
   app.add_option("--pattern", pattern, "The views' output pattern, if not the default {view}.{dump}");
   cli::addMovieFlags(&app, movie);
   std::vector<std::string> segments;
@@ -43,8 +45,10 @@ int main(int argc, char** argv) {
     o.columns = movie.columns;
     o.pattern = pattern;
     const finish::DumpSpan dumps = finish::parseDumpSpan(span);
-    if (dumps.step != 1) throw InvalidArgument(fmt::format("--span '{}': a movie takes every dump; expected A:B", span));
+    if (dumps.step != 1 && every != 0 && every != dumps.step)
+      throw InvalidArgument(fmt::format("--span '{}' and --every {} disagree; give one", span, every));
     o.firstDump = dumps.first, o.lastDump = dumps.last;
+    o.every = dumps.step != 1 ? dumps.step : every;
     o.missing = pipelines::parseMissingFrames(movie.missing);
     o.output = movie.output;
     o.poster = movie.poster;

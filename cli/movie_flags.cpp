@@ -62,8 +62,11 @@ void printMovieSummary(const pipelines::MovieSummary& s, const std::string& path
              s.durationSeconds > 0 ? s.frames / s.durationSeconds : 0.0, s.bytes,
              s.durationSeconds > 0 ? static_cast<double>(s.bytes) * 8e-3 / s.durationSeconds : 0.0,
              s.frames / std::max(s.seconds, 1e-9));
-  if (s.held > 0) fmt::print("  {} frames held (repeat the previous frame)\n", s.held);
-  if (!s.missing.empty()) fmt::print("  missing: {}\n", fmt::join(s.missing, ", "));
-  if (!s.skipped.empty()) fmt::print("  dump steps left out: {}\n", fmt::join(s.skipped, ", "));
+  if (s.cadence > 1) fmt::print("  a frame every {} dump numbers (the dumps' cadence)\n", s.cadence);
+  // Each missing frame once: held (repeats the previous) or left out.
+  if (!s.missing.empty())
+    fmt::print("  {} missing frames, {}: {}\n", s.missing.size(),
+               s.held > 0 ? fmt::format("{} held", s.held) : fmt::format("{} dump steps left out", s.skipped.size()),
+               pipelines::describeMissing(s.missing));
 }
 }  // namespace kiln::cli

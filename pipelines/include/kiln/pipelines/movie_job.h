@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // `kiln movie`: finished frames to a movie, from an image folder or straight
 // from a finish run (frames composited in memory, never written as files).
-// Several views tile into one frame (two side by side: a stereo pair).
+// Several views tile into one frame (two side by side: a stereo pair); views
+// of different sizes are each fitted into a cell of the largest's size.
+// Frames follow the solver's cadence: the dumps that exist, every N-th dump
+// number (N from the dumps, their common spacing, or given).
 #pragma once
 
 #include <cstdint>
@@ -23,11 +26,26 @@ enum class MissingFrames { Error, Skip, Hold };
 // Parses "error", "skip" or "hold"; throws InvalidArgument otherwise.
 MissingFrames parseMissingFrames(const std::string& text);
 
+// A frame's view that has no image.
+struct MissingFrame {
+  std::string view;
+  std::uint64_t dump = 0;
+};
+
+// "view star: dumps 000040, 000060 and 3 more; view top: dump 000080": each
+// view once, at most `shown` dump numbers each.
+std::string describeMissing(const std::vector<MissingFrame>& missing, std::size_t shown = 8);
+
+// The common spacing of the dump numbers (their differences' greatest
+// common divisor); 1 for fewer than two.
+std::uint64_t dumpCadence(const std::vector<std::uint64_t>& sortedDumps);
+
 struct MovieSummary {
   int frames = 0;
   int held = 0;                        // frames that repeat an earlier one
-  std::vector<std::string> missing;    // "view star dump 000007", in dump order
+  std::vector<MissingFrame> missing;   // in dump order
   std::vector<std::uint64_t> skipped;  // dump steps with no frame in the movie
+  std::uint64_t cadence = 1;           // dump numbers between frames
   int width = 0, height = 0;
   std::string codec;
   std::uint64_t bytes = 0;
@@ -72,13 +90,17 @@ struct MovieFolderOptions {
   std::vector<std::string> views;     // empty: the folder's only view
   int columns = 0;
   std::optional<std::uint64_t> firstDump, lastDump;
+  // A frame every `every` dump numbers from the first; 0: the images' own
+  // cadence. Gaps in it are the missing frames.
+  std::uint64_t every = 0;
   MissingFrames missing = MissingFrames::Error;
   std::filesystem::path output, poster;
   formats::MovieOptions movie;
   std::function<void(const std::string&)> progress;
 };
 
-// With MissingFrames::Error every missing frame is listed before anything is encoded.
+// With MissingFrames::Error the missing frames are reported (once, each
+// view summarized) before anything is encoded.
 MovieSummary makeMovieFromFolder(const MovieFolderOptions& options);
 
 }  // namespace kiln::pipelines
