@@ -73,6 +73,19 @@ std::array<int, 3> bricksForRanks(int ranks, const std::array<std::int64_t, 3>& 
   return dims;
 }
 
+// The faces of cells [origin - ghost, origin + size + ghost] of an axis,
+// extrapolated with the edge cells' widths beyond the grid.
+std::vector<double> facesOfBrick(const std::vector<double>& faces, std::int64_t origin, int size, int ghost) {
+  const auto n = static_cast<std::int64_t>(faces.size());
+  std::vector<double> out;
+  for (std::int64_t i = origin - ghost; i <= origin + size + ghost; ++i) {
+    if (i < 0) out.push_back(faces[0] - static_cast<double>(-i) * (faces[1] - faces[0]));
+    else if (i >= n) out.push_back(faces[static_cast<std::size_t>(n - 1)] + static_cast<double>(i - n + 1) * (faces[static_cast<std::size_t>(n - 1)] - faces[static_cast<std::size_t>(n - 2)]));
+    else out.push_back(faces[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
+
 }  // namespace
 
 SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
@@ -89,9 +102,22 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   std::array<double, 3> h = o.spacing.value_or(s.grid.spacing);
   h[2] *= o.verticalScale;
   const render::GridFrame grid{{0, 0, 0}, {h[0], h[1], h[2]}};
-  const Box3 domain{{0, 0, 0},
-                    {h[0] * static_cast<double>(s.grid.cells[0]), h[1] * static_cast<double>(s.grid.cells[1]),
-                     h[2] * static_cast<double>(s.grid.cells[2])}};
+  // Stretched axes keep their faces (from 0, like the uniform ones), unless --spacing says otherwise.
+  std::array<std::vector<double>, 3> faces;
+  if (o.spacing) {
+    if (!s.grid.faces[0].empty() || !s.grid.faces[1].empty() || !s.grid.faces[2].empty())
+      say(fmt::format("{}: --spacing given: stretched axes rendered as uniform cells", o.input));
+  } else {
+    for (int a = 0; a < 3; ++a)
+      for (double f : s.grid.faces[static_cast<std::size_t>(a)])
+        faces[static_cast<std::size_t>(a)].push_back((f - s.grid.faces[static_cast<std::size_t>(a)].front()) *
+                                                    (a == 2 ? o.verticalScale : 1.0));
+  }
+  Box3 domain{{0, 0, 0}, {}};
+  for (int a = 0; a < 3; ++a)
+    domain.hi[a] = faces[static_cast<std::size_t>(a)].empty() ? h[a] * static_cast<double>(s.grid.cells[a])
+                                                             : faces[static_cast<std::size_t>(a)].back();
+  // Steps follow the mean spacing (a stretched axis's thinnest cells may be much thinner).
   const double cell = std::min({h[0], h[1], h[2]});
   s.views = o.viewsFile.empty() ? std::vector<View>{formats::obliqueView(domain, cell, o.width, o.height)}
                                 : formats::loadViews(o.viewsFile, domain, cell, o.width, o.height, say);
@@ -217,6 +243,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
     if (!status.ok()) throw IoError(status.error);
   };
   std::vector<float> cells;
+  std::array<std::vector<double>, 3> coordinates;
   for (std::size_t ti = 0; ti < s.times.size(); ++ti) {
     const int t = s.times[ti];
     for (std::size_t i = 0; i < mine.size(); ++i) {
@@ -230,6 +257,12 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
       brick.ghostWidth = 1;
       brick.cellOrigin = extents[b].origin;
       brick.grid = grid;
+      for (int a = 0; a < 3; ++a)
+        if (!faces[static_cast<std::size_t>(a)].empty()) {
+          coordinates[static_cast<std::size_t>(a)] = facesOfBrick(faces[static_cast<std::size_t>(a)], extents[b].origin[a],
+                                                                  extents[b].size[a], 1);
+          brick.coordinates[a] = coordinates[static_cast<std::size_t>(a)].data();
+        }
       insitu::Session& session = *sessions[i];
       session.beginDump(static_cast<std::uint64_t>(t));
       for (const View& v : s.views) session.render(v, brick);

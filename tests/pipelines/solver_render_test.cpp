@@ -77,6 +77,50 @@ TEST(SolverRender, Cm1BrightCellLandsOnItsPixel) {
   expectBrightCellAtItsPixel(writeWrf(tmp.path(), true).string(), "qc", tmp);
 }
 
+// An orthographic view from -y covering the domain's x-z face.
+fs::path sideViews(const fs::path& dir, double heightFraction, int width, int height) {
+  const fs::path path = dir / "side.toml";
+  std::ofstream(path) << "[[view]]\nname = \"side\"\nprojection = \"orthographic\"\n"
+                         "eye = [0.5, -3.0, 0.5]\nlook_at = [0.5, 0.5, 0.5]\nup = [0, 0, 1]\n"
+                         "height_fraction = " << heightFraction << "\nwidth = " << width << "\nheight = " << height
+                      << "\nstep = 0.25\nprecision = \"f32\"\n";
+  return path;
+}
+
+TEST(SolverRender, Cm1StretchedLevelsPutTheCellAtItsHeight) {
+  // zh grows 10% per level: the bright cell (level BK) sits at zh[BK] above
+  // the lowest face, not at (BK + 1/2) / NZ of the height as uniform cells put it.
+  TempFolder tmp;
+  SolverRenderOptions o;
+  o.input = writeWrf(tmp.path(), true).string();
+  o.variable = "qc";
+  o.times = "1";
+  const formats::GridDescription g = formats::SolverFile::open(o.input)->describe("qc");
+  const double bottom = g.faces[2].front(), top = g.faces[2].back();
+  const double width = 500.0 * NX, depth = top - bottom;
+  const int pxWidth = 12 * NX, pxHeight = static_cast<int>(std::lround(pxWidth * depth / width));
+  o.viewsFile = sideViews(tmp.path(), depth / width, pxWidth, pxHeight);
+  o.scaling.mode = Scaling::Mode::Range;
+  o.scaling.low = 0.0, o.scaling.high = 1.0;
+  o.colormap = "grey";
+  o.opacity = 1.0;
+  RgbaImage images[2];
+  for (int split = 0; split < 2; ++split) {
+    o.bricks = split ? std::array<int, 3>{3, 2, 3} : std::array<int, 3>{1, 1, 1};
+    o.image = tmp.path() / fmt::format("side{}.png", split);
+    const SolverRenderSummary s = renderSolverOutput(o);
+    ASSERT_EQ(s.images.size(), 1u);
+    images[split] = formats::readImage(s.images[0]);
+  }
+  const auto [x, y] = brightest(images[0]);
+  const double expectedRow = (1 - (cm1CentreHeight(BK) - bottom) / depth) * pxHeight;
+  const double uniformRow = (1 - (BK + 0.5) / NZ) * pxHeight;
+  EXPECT_NEAR(x, 12 * BI + 5.5, 3.0);
+  EXPECT_NEAR(y, expectedRow, 3.0);
+  EXPECT_GT(std::abs(expectedRow - uniformRow), 8.0) << "the test must tell stretched from uniform";
+  EXPECT_LE(maxDifference(images[0], images[1]), 1.0f / 255) << "a split of a stretched grid shows";
+}
+
 TEST(SolverRender, Hdf5InCAndFortranOrder) {
   TempFolder tmp;
   expectBrightCellAtItsPixel(writeHdf5(tmp.path(), false).string() + ":/fields/density", "density", tmp);

@@ -20,16 +20,29 @@ void ok(int rc) {
 // U (west_east_stag) is i at face i; a 2-D variable; a _FillValue'd QRAIN.
 }  // namespace
 
-fs::path writeWrf(const fs::path& dir, bool cm1) {
+double levelHeight(int k) {
+  double z = 0;
+  for (int i = 0; i < k; ++i) z += 500.0 * (1 + 0.1 * i);
+  return z;
+}
+
+double cm1CentreHeight(int k) { return 500.0 * (k + 0.5) * (1 + 0.1 * k); }
+
+fs::path writeWrf(const fs::path& dir, bool cm1, WrfLevels levels) {
   const fs::path path = dir / (cm1 ? "cm1out.nc" : "wrfout.nc");
-  int id, t, z, y, x, xs, qc, u, hgt, qr, xh, yh, zh;
+  int id, t, z, y, x, xs, zs, qc, u, hgt, qr, xh, yh, zh, ph = -1, phb = -1;
   ok(nc_create(path.c_str(), NC_CLOBBER | NC_NETCDF4, &id));
   ok(nc_def_dim(id, cm1 ? "time" : "Time", NC_UNLIMITED, &t));
   ok(nc_def_dim(id, cm1 ? "nk" : "bottom_top", NZ, &z));
   ok(nc_def_dim(id, cm1 ? "nj" : "south_north", NY, &y));
   ok(nc_def_dim(id, cm1 ? "ni" : "west_east", NX, &x));
   ok(nc_def_dim(id, cm1 ? "nip1" : "west_east_stag", NX + 1, &xs));
-  const int d4[4] = {t, z, y, x}, d4s[4] = {t, z, y, xs}, d3[3] = {t, y, x};
+  ok(nc_def_dim(id, cm1 ? "nkp1" : "bottom_top_stag", NZ + 1, &zs));
+  const int d4[4] = {t, z, y, x}, d4s[4] = {t, z, y, xs}, d3[3] = {t, y, x}, d4w[4] = {t, zs, y, x};
+  if (!cm1 && levels != WrfLevels::None) {
+    ok(nc_def_var(id, "PH", NC_FLOAT, 4, d4w, &ph));
+    ok(nc_def_var(id, "PHB", NC_FLOAT, 4, d4w, &phb));
+  }
   ok(nc_def_var(id, cm1 ? "qc" : "QCLOUD", NC_FLOAT, 4, d4, &qc));
   ok(nc_def_var(id, cm1 ? "u" : "U", NC_FLOAT, 4, d4s, &u));
   ok(nc_def_var(id, cm1 ? "qr" : "QRAIN", NC_FLOAT, 4, d4, &qr));
@@ -58,11 +71,27 @@ fs::path writeWrf(const fs::path& dir, bool cm1) {
     ok(nc_put_vara_float(id, u, start, countS, uu.data()));
     ok(nc_put_vara_float(id, qr, start, count, r.data()));
   }
+  if (ph >= 0) {
+    // Geopotential = g z: PHB the levels, PH a perturbation (terrain: a hill in x).
+    std::vector<float> base((NZ + 1) * NY * NX), perturbation((NZ + 1) * NY * NX);
+    for (int k = 0; k <= NZ; ++k)
+      for (int j = 0; j < NY; ++j)
+        for (int i = 0; i < NX; ++i) {
+          const auto at = static_cast<std::size_t>(i + NX * (j + NY * k));
+          base[at] = static_cast<float>(9.81 * levelHeight(k));
+          perturbation[at] = levels == WrfLevels::Terrain ? static_cast<float>(9.81 * 40.0 * i * (NZ - k) / NZ) : 0.0f;
+        }
+    for (int time = 0; time < NT; ++time) {
+      const size_t start[4] = {static_cast<size_t>(time), 0, 0, 0}, count[4] = {1, NZ + 1, NY, NX};
+      ok(nc_put_vara_float(id, phb, start, count, base.data()));
+      ok(nc_put_vara_float(id, ph, start, count, perturbation.data()));
+    }
+  }
   if (cm1) {
     std::vector<float> cx(NX), cy(NY), cz(NZ);
     for (int i = 0; i < NX; ++i) cx[static_cast<std::size_t>(i)] = 0.5f * (static_cast<float>(i) + 0.5f);
     for (int j = 0; j < NY; ++j) cy[static_cast<std::size_t>(j)] = 0.5f * (static_cast<float>(j) + 0.5f);
-    for (int k = 0; k < NZ; ++k) cz[static_cast<std::size_t>(k)] = 0.5f * (static_cast<float>(k) + 0.5f) * (1 + 0.1f * static_cast<float>(k));
+    for (int k = 0; k < NZ; ++k) cz[static_cast<std::size_t>(k)] = static_cast<float>(cm1CentreHeight(k) / 1000);
     ok(nc_put_var_float(id, xh, cx.data()));
     ok(nc_put_var_float(id, yh, cy.data()));
     ok(nc_put_var_float(id, zh, cz.data()));

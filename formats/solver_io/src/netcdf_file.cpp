@@ -199,32 +199,106 @@ class NetcdfFile final : public SolverFile {
       if (nc_get_att_float(id_, NC_GLOBAL, "DX", &dx) != NC_NOERR || nc_get_att_float(id_, NC_GLOBAL, "DY", &dy) != NC_NOERR)
         g.notes.push_back("no DX/DY global attributes: cells of 1 m");
       g.spacing = {dx, dy, dx};
-      g.notes.push_back(fmt::format("vertical levels rendered as uniform cells of DX = {:g} m (as Srend did)", dx));
+      wrfLevels(g);
     } else if (conventions_ == "CM1") {
-      const char* axes[3] = {"xh", "yh", "zh"};
+      const char* centres[3] = {"xh", "yh", "zh"};
+      const char* faces[3] = {"xf", "yf", "zf"};
       for (int a = 0; a < 3; ++a) {
         std::vector<double> c(static_cast<std::size_t>(mass_[a]));
         int v = -1;
-        if (mass_[a] < 2 || nc_inq_varid(id_, axes[a], &v) != NC_NOERR || nc_get_var_double(id_, v, c.data()) != NC_NOERR) {
-          g.notes.push_back(fmt::format("no {} coordinate: cells of 1 along {}", axes[a], "xyz"[a]));
+        if (mass_[a] < 2 || nc_inq_varid(id_, centres[a], &v) != NC_NOERR || nc_get_var_double(id_, v, c.data()) != NC_NOERR) {
+          g.notes.push_back(fmt::format("no {} coordinate: cells of 1 along {}", centres[a], "xyz"[a]));
           continue;
         }
-        char units[64] = {};
-        nc_get_att_text(id_, v, "units", units);
-        const double scale = std::string(units).rfind("km", 0) == 0 ? 1000.0 : 1.0;
+        const double scale = unitsScale(v);
+        for (double& x : c) x *= scale;
+        g.spacing[static_cast<std::size_t>(a)] = (c.back() - c.front()) / static_cast<double>(c.size() - 1);
         double smallest = 1e300, largest = 0;
         for (std::size_t i = 1; i < c.size(); ++i) {
           smallest = std::min(smallest, c[i] - c[i - 1]);
           largest = std::max(largest, c[i] - c[i - 1]);
         }
-        g.spacing[static_cast<std::size_t>(a)] = (c.back() - c.front()) / static_cast<double>(c.size() - 1) * scale;
-        if (largest > smallest * 1.01)
-          g.notes.push_back(fmt::format("{} is stretched ({:g} to {:g}); rendered as uniform cells of the mean spacing",
-                                        axes[a], smallest * scale, largest * scale));
+        if (!(largest > smallest * 1.01)) continue;
+        // Stretched: on its own faces (xf/yf/zf), or midway between the centres.
+        std::vector<double> f(c.size() + 1);
+        int fv = -1;
+        const bool stored = nc_inq_varid(id_, faces[a], &fv) == NC_NOERR && nc_get_var_double(id_, fv, f.data()) == NC_NOERR;
+        if (stored) {
+          const double fscale = unitsScale(fv);
+          for (double& x : f) x *= fscale;
+        } else {
+          for (std::size_t i = 1; i < c.size(); ++i) f[i] = 0.5 * (c[i - 1] + c[i]);
+          f.front() = c.front() - (f[1] - c.front());
+          f.back() = c.back() + (c.back() - f[c.size() - 1]);
+        }
+        g.faces[static_cast<std::size_t>(a)] = f;
+        g.notes.push_back(fmt::format("{} is stretched ({:g} to {:g} m): rendered on its cells' faces ({})", centres[a],
+                                      smallest, largest, stored ? faces[a] : fmt::format("midway between {}", centres[a])));
       }
     } else {
       g.notes.push_back("no grid conventions found: cells of 1 (set --spacing DX,DY,DZ)");
     }
+  }
+
+  // 1000 for coordinates in km, else 1 (m).
+  double unitsScale(int var) const {
+    char units[64] = {};
+    nc_get_att_text(id_, var, "units", units);
+    return std::string(units).rfind("km", 0) == 0 ? 1000.0 : 1.0;
+  }
+
+  // WRF's vertical levels: heights of the w levels from the geopotential
+  // (PH + PHB) / g of the first time. Used as a stretched z when every column
+  // has the same levels (no terrain-following variation); otherwise the
+  // cells are uniform, as Srend drew them.
+  void wrfLevels(GridDescription& g) const {
+    int ph = -1, phb = -1;
+    const std::int64_t nx = mass_[0], ny = mass_[1], nz = mass_[2];
+    if (nc_inq_varid(id_, "PH", &ph) != NC_NOERR || nc_inq_varid(id_, "PHB", &phb) != NC_NOERR) {
+      g.notes.push_back(fmt::format("no PH/PHB: vertical levels rendered as uniform cells of DX = {:g} m", g.spacing[2]));
+      return;
+    }
+    const std::size_t n = static_cast<std::size_t>(nx * ny * (nz + 1));
+    std::vector<float> a(n), b(n);
+    const size_t start[4] = {0, 0, 0, 0};
+    const size_t count[4] = {1, static_cast<size_t>(nz + 1), static_cast<size_t>(ny), static_cast<size_t>(nx)};
+    if (nc_get_vara_float(id_, ph, start, count, a.data()) != NC_NOERR ||
+        nc_get_vara_float(id_, phb, start, count, b.data()) != NC_NOERR) {
+      g.notes.push_back("PH/PHB not on the w levels: vertical levels rendered as uniform cells");
+      return;
+    }
+    constexpr double kGravity = 9.81;
+    std::vector<double> mean(static_cast<std::size_t>(nz + 1), 0.0);
+    const auto column = static_cast<double>(nx * ny);
+    for (std::int64_t k = 0; k <= nz; ++k)
+      for (std::int64_t c = 0; c < nx * ny; ++c)
+        mean[static_cast<std::size_t>(k)] += (a[static_cast<std::size_t>(k * nx * ny + c)] + b[static_cast<std::size_t>(k * nx * ny + c)]) / kGravity / column;
+    double spread = 0, thinnest = 1e300;
+    for (std::int64_t k = 0; k <= nz; ++k) {
+      if (k > 0) thinnest = std::min(thinnest, mean[static_cast<std::size_t>(k)] - mean[static_cast<std::size_t>(k - 1)]);
+      for (std::int64_t c = 0; c < nx * ny; ++c) {
+        const double z = (a[static_cast<std::size_t>(k * nx * ny + c)] + b[static_cast<std::size_t>(k * nx * ny + c)]) / kGravity;
+        spread = std::max(spread, std::abs(z - mean[static_cast<std::size_t>(k)]));
+      }
+    }
+    if (!(thinnest > 0) || spread > 0.01 * thinnest) {
+      g.notes.push_back(fmt::format("WRF levels differ between columns by up to {:.0f} m (terrain): rendered as uniform "
+                                    "cells of DX = {:g} m",
+                                    spread, g.spacing[2]));
+      return;
+    }
+    const double base = mean.front();
+    for (double& z : mean) z -= base;  // heights above the lowest level
+    g.spacing[2] = mean.back() / static_cast<double>(nz);
+    g.faces[2] = mean;
+    g.notes.push_back(fmt::format("WRF levels (PH + PHB) are the same in every column: rendered on them ({:g} to {:g} m "
+                                  "thick)",
+                                  thinnest, [&] {
+                                    double thickest = 0;
+                                    for (std::int64_t k = 1; k <= nz; ++k)
+                                      thickest = std::max(thickest, mean[static_cast<std::size_t>(k)] - mean[static_cast<std::size_t>(k - 1)]);
+                                    return thickest;
+                                  }()));
   }
 
   int id_ = -1;

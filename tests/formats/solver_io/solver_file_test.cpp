@@ -15,6 +15,7 @@ namespace {
 using kiln::testing::TempFolder;
 using namespace kiln::testing;
 using ::testing::HasSubstr;
+namespace fs = std::filesystem;
 
 TEST(SolverFile, StaggeredVariablesAverageToCellCentres) {
   TempFolder tmp;
@@ -45,6 +46,29 @@ TEST(SolverFile, Cm1SpacingComesFromTheCoordinatesAndStretchingIsNoted) {
   EXPECT_EQ(g.conventions, "CM1");
   EXPECT_NEAR(g.spacing[0], 500.0, 1e-3);
   EXPECT_THAT(g.notes, ::testing::Contains(HasSubstr("zh is stretched")));
+  // No zf in the file: faces midway between the centres, the ends extrapolated.
+  ASSERT_EQ(g.faces[2].size(), static_cast<std::size_t>(NZ + 1));
+  EXPECT_TRUE(g.faces[0].empty() && g.faces[1].empty());
+  for (int k = 1; k < NZ; ++k)
+    EXPECT_NEAR(g.faces[2][static_cast<std::size_t>(k)], 0.5 * (cm1CentreHeight(k - 1) + cm1CentreHeight(k)), 1e-2);
+  EXPECT_NEAR(g.faces[2][0], cm1CentreHeight(0) - (g.faces[2][1] - cm1CentreHeight(0)), 1e-2);
+}
+
+TEST(SolverFile, WrfLevelsAreUsedWhenEveryColumnHasTheSame) {
+  TempFolder tmp;
+  const auto describe = [&](WrfLevels levels) {
+    const fs::path dir = tmp.path() / std::to_string(static_cast<int>(levels));
+    fs::create_directories(dir);
+    return formats::SolverFile::open(writeWrf(dir, false, levels).string())->describe("QCLOUD");
+  };
+  const formats::GridDescription flat = describe(WrfLevels::Flat);
+  ASSERT_EQ(flat.faces[2].size(), static_cast<std::size_t>(NZ + 1));
+  for (int k = 0; k <= NZ; ++k) EXPECT_NEAR(flat.faces[2][static_cast<std::size_t>(k)], levelHeight(k), 0.05);
+  EXPECT_THAT(flat.notes, ::testing::Contains(HasSubstr("the same in every column")));
+  const formats::GridDescription terrain = describe(WrfLevels::Terrain);
+  EXPECT_TRUE(terrain.faces[2].empty());
+  EXPECT_THAT(terrain.notes, ::testing::Contains(HasSubstr("differ between columns")));
+  EXPECT_THAT(describe(WrfLevels::None).notes, ::testing::Contains(HasSubstr("no PH/PHB")));
 }
 
 }  // namespace

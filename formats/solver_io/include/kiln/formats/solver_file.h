@@ -21,7 +21,11 @@ struct GridDescription {
   std::array<std::int64_t, 3> cells{};  // cell-centred nx, ny, nz
   std::array<double, 3> spacing{1, 1, 1};  // world size of a cell (m for WRF/CM1)
   int times = 1;
-  std::vector<std::string> notes;       // e.g. "vertical levels rendered as uniform cells"
+  // Stretched axes: the positions of the cells' faces (cells + 1 values,
+  // metres; CM1 xf/yf/zf, or midway between xh/yh/zh; WRF's levels when
+  // they are the same in every column); empty for a uniform axis.
+  std::array<std::vector<double>, 3> faces;
+  std::vector<std::string> notes;       // what was assumed, e.g. "zh is stretched ..."
 };
 
 class SolverFile {
