@@ -22,3 +22,8 @@ target_compile_definitions(bench_effects PRIVATE KILN_RAYCAST_EFFECTS=0 KILN_RAY
   KILN_RAYCAST_REGISTER=registerRaycastPlain)
 target_include_directories(bench_effects PRIVATE ${PROJECT_SOURCE_DIR}/render)
 target_link_libraries(bench_effects PRIVATE kiln::scenes kiln::render kiln_warnings fmt::fmt OpenMP::OpenMP_CXX)
+if(KILN_WITH_MPI)
+  # What double cells and the ghost exchange cost a solver per step (mpirun).
+  add_executable(bench_solver_side bench_solver_side.cpp)
+  target_link_libraries(bench_solver_side PRIVATE kiln::insitu_mpi kiln::scenes kiln::render kiln_warnings fmt::fmt)
+endif()
