@@ -5,6 +5,8 @@
 // non-finite pixels are made transparent, counted and reported once.
 #include "kiln_test.h"
 
+#include <sched.h>
+
 #include <limits>
 
 #include "kiln/core/error.h"
@@ -100,10 +102,22 @@ TEST(Session, AnEndWithoutABeginStillHandsAStepOver) {
 }
 
 TEST(Session, ThreadsZeroMeansTheCoresThisProcessMayUse) {
+  // Bound to one core (as mpirun --bind-to core does), threads = 0 is 1
+  // however many cores the machine has.
+  cpu_set_t all, one;
+  ASSERT_EQ(sched_getaffinity(0, sizeof all, &all), 0);
+  CPU_ZERO(&one);
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &all)) {
+      CPU_SET(c, &one);
+      break;
+    }
+  ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
   TempFolder tmp;
-  Session s(fileSink(tmp.path()));
-  EXPECT_EQ(s.threads(), availableCores());
-  EXPECT_GE(availableCores(), 1);
+  const int bound = Session(fileSink(tmp.path())).threads();
+  ASSERT_EQ(sched_setaffinity(0, sizeof all, &all), 0);
+  EXPECT_EQ(bound, 1);
+  EXPECT_EQ(Session(fileSink(tmp.path())).threads(), CPU_COUNT(&all));
 }
 
 // A plugin that emits a NaN and an out-of-range pixel in every partial.
