@@ -22,6 +22,7 @@ PACKAGES=(
   slurm-wlm munge  # the Slurm job-array test starts a one-node cluster on localhost
   libcpp-httplib-dev  # kiln explore serve
   libhwy-dev openimageio-tools  # the packet kernels; OpenImageIOConfig.cmake names the tools
+  libspng-dev  # PNG writing and reading
   chromium chromium-driver python3  # the explorer's headless-browser test
 )
 

@@ -10,7 +10,8 @@ find_package(hwy CONFIG REQUIRED)  # the renderer's packet kernels (Debian's lib
 find_package(tomlplusplus CONFIG REQUIRED)  # views files (header-only; solver side too)
 
 if(KILN_WITH_OIIO)
-  find_package(OpenImageIO CONFIG REQUIRED)
+  find_package(OpenImageIO CONFIG REQUIRED)  # EXR, in a module loaded on demand
+  pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)  # PNG (Debian's libspng-dev)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)  # scene files
   # Debian 12 packaging bug: OpenImageIOTargets.cmake names /usr/include/opencv4,

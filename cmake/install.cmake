@@ -132,4 +132,6 @@ if(TARGET kiln)
   install(TARGETS kiln RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
   get_property(_commands GLOBAL PROPERTY KILN_COMMANDS)
   install(TARGETS ${_commands} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/kiln COMPONENT tools)
+  # The OpenImageIO module, beside the programs that load it.
+  install(TARGETS kiln_image_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/kiln COMPONENT tools)
 endif()

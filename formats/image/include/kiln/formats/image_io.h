@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
-// Finished images on disk, through OpenImageIO. The format follows the file
-// extension: .png (8 or 16 bits; RGB when opaque, straight-alpha RGBA
-// otherwise), .ppm (8-bit RGB, the image over black) and .exr (float,
-// premultiplied RGBA, as EXR stores it). Pixels stay float until here and are
+// Finished images on disk. The format follows the file extension: .png
+// (libspng; 8 or 16 bits; RGB when opaque, straight-alpha RGBA otherwise),
+// .ppm (8-bit RGB, the image over black) and .exr (float, premultiplied
+// RGBA, as EXR stores it; through OpenImageIO in a module loaded on first
+// use, so programs that never touch EXR never load its ~260 libraries). Pixels stay float until here and are
 // rounded once, to nearest. PNG's straight colour is divided out in float
 // before rounding, so low alpha keeps full colour precision; fully
 // transparent pixels are stored as 0,0,0,0 (premultiplied, they hold nothing).
@@ -17,7 +18,7 @@
 
 namespace kiln::formats {
 
-// "OpenImageIO X.Y.Z", for `kiln features`.
+// "libspng X.Y.Z; EXR: OpenImageIO X.Y.Z (loaded on demand)", for `kiln features`.
 std::string imageLibraryVersion();
 
 // Extensions writeImage accepts, without the dot.
@@ -25,6 +26,9 @@ const std::vector<std::string>& imageExtensions();
 
 struct ImageWriteOptions {
   int pngBits = 8;       // 8 or 16
+  // zlib level 0..9. 1 (with the SUB/UP filters) is ~5x faster to write
+  // than zlib's default 6 for ~10-20 % larger files (bench_finish prints both).
+  int pngCompression = 1;
   bool exrHalf = false;  // EXR channels as half instead of float
 };
 
@@ -62,7 +66,10 @@ std::unique_ptr<ImageRowWriter> writeImageUncommitted(const std::filesystem::pat
                                                       const ImageWriteOptions& options = {});
 
 // Reads an image back as premultiplied float RGBA (alpha 1 when the file has
-// none). Used by tests and by `kiln diff`-style tools.
+// none): PNG and PPM here, any other format through the OpenImageIO module.
 RgbaImage readImage(const std::filesystem::path& path);
+// The same through OpenImageIO whatever the format: a second, independent
+// decoder for tests of kiln's own PNG and PPM codecs.
+RgbaImage readImageWithOpenImageIO(const std::filesystem::path& path);
 
 }  // namespace kiln::formats

@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: Apache-2.0
+// The image codecs behind image_io.h, one per format: PNG through libspng
+// (light, and its zlib level is ours to choose), PPM written and read here
+// (a header and bytes), EXR and any other format through OpenImageIO in a
+// module loaded on first use (it pulls some 260 shared libraries, so the
+// programs that never write EXR never load it).
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kiln/core/partial_plane.h"
+#include "kiln/formats/image_io.h"
+
+namespace kiln::formats::detail {
+
+// Rows of an image in the stored layout, top to bottom.
+class RowEncoder {
+ public:
+  virtual ~RowEncoder() = default;
+  // `rows` are premultiplied float; the encoder stores them its way.
+  virtual void write(const RgbaImage& rows) = 0;
+  // Finishes the file (all rows written). Throws IoError.
+  virtual void close() = 0;
+};
+
+struct EncoderSpec {
+  std::filesystem::path path;  // the temporary to write
+  std::string shownPath;       // the name errors give
+  int width = 0, height = 0;
+  bool alpha = true;           // PNG: RGBA (straight) or RGB
+  ImageWriteOptions options;
+};
+
+std::unique_ptr<RowEncoder> pngEncoder(const EncoderSpec& spec);
+std::unique_ptr<RowEncoder> ppmEncoder(const EncoderSpec& spec);
+std::unique_ptr<RowEncoder> moduleEncoder(const EncoderSpec& spec, const std::string& extension);
+
+RgbaImage readPng(const std::filesystem::path& path);
+RgbaImage readPpm(const std::filesystem::path& path);
+RgbaImage readWithModule(const std::filesystem::path& path);
+
+std::string spngVersion();
+// "OpenImageIO X.Y.Z", loading the module; or why it cannot be loaded.
+std::string moduleVersion();
+
+// Rounds to nearest of [0, top] (PNG, PPM).
+inline std::uint16_t quantize(float v, float top) {
+  const float c = v > 0 ? (v < 1 ? v : 1.0f) : 0.0f;  // NaN: 0
+  return static_cast<std::uint16_t>(c * top + 0.5f);
+}
+
+}  // namespace kiln::formats::detail

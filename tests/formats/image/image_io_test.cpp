@@ -1,0 +1,119 @@
+// SPDX-License-Identifier: Apache-2.0
+// kiln's own PNG (libspng) and PPM codecs, checked against a second decoder
+// (OpenImageIO, through the module) and by round trips: 8- and 16-bit PNG,
+// RGB when opaque, straight alpha, every compression level, banded writes,
+// errors that name the file; EXR through the module.
+#include "kiln_test.h"
+
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "kiln/core/error.h"
+#include "kiln/formats/image_io.h"
+
+namespace kiln::formats {
+namespace {
+
+using kiln::testing::maxDifference;
+using kiln::testing::TempFolder;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+// A gradient with every alpha from 0 to 1 and colour below it (premultiplied).
+RgbaImage gradient(int w, int h, bool opaque) {
+  RgbaImage img(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float a = opaque ? 1.0f : static_cast<float>(x) / static_cast<float>(w - 1);
+      const float r = static_cast<float>(y) / static_cast<float>(h - 1);
+      img.at(x, y) = {r * a, (1 - r) * a, 0.5f * a, a};
+    }
+  return img;
+}
+
+TEST(ImageIo, PngDecodesTheSameWithOpenImageIO) {
+  TempFolder tmp;
+  for (int bits : {8, 16})
+    for (bool opaque : {true, false}) {
+      const RgbaImage image = gradient(37, 23, opaque);
+      const fs::path path = tmp.path() / fmt::format("g{}{}.png", bits, opaque ? "rgb" : "rgba");
+      ImageWriteOptions o;
+      o.pngBits = bits;
+      writeImage(path, image, o);
+      const RgbaImage ours = readImage(path), theirs = readImageWithOpenImageIO(path);
+      const float step = bits == 8 ? 1.0f / 255 : 1.0f / 65535;
+      EXPECT_LE(maxDifference(ours, theirs), 1e-6f) << path;
+      EXPECT_LE(maxDifference(ours, image), step) << path;  // one rounding of straight colour, then x alpha
+    }
+}
+
+TEST(ImageIo, EveryPngCompressionLevelHoldsTheSamePixels) {
+  TempFolder tmp;
+  const RgbaImage image = gradient(64, 48, false);
+  std::vector<std::uintmax_t> sizes;
+  for (int level = 0; level <= 9; level += 3) {
+    ImageWriteOptions o;
+    o.pngCompression = level;
+    const fs::path path = tmp.path() / fmt::format("c{}.png", level);
+    writeImage(path, image, o);
+    EXPECT_LE(maxDifference(readImageWithOpenImageIO(path), image), 1.0f / 255);
+    sizes.push_back(fs::file_size(path));
+  }
+  EXPECT_GT(sizes.front(), sizes.back());  // 0 stores, 9 compresses
+  ImageWriteOptions bad;
+  bad.pngCompression = 10;
+  KILN_EXPECT_THROW_WITH(writeImage(tmp.path() / "x.png", image, bad), InvalidArgument, HasSubstr("x.png"),
+                         HasSubstr("compression 10"));
+}
+
+TEST(ImageIo, PpmIsTheImageOverBlackAndReadsBack) {
+  TempFolder tmp;
+  const RgbaImage image = gradient(19, 11, false);
+  writeImage(tmp.path() / "g.ppm", image);
+  const RgbaImage ours = readImage(tmp.path() / "g.ppm"), theirs = readImageWithOpenImageIO(tmp.path() / "g.ppm");
+  EXPECT_LE(maxDifference(ours, theirs), 1e-6f);
+  for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+    EXPECT_NEAR(ours.pixels[i].r, image.pixels[i].r, 0.5f / 255 + 1e-6f);
+    EXPECT_EQ(ours.pixels[i].a, 1.0f);
+  }
+  std::ofstream(tmp.path() / "bad.ppm") << "P6\n4 4\n255\nshort";
+  KILN_EXPECT_THROW_WITH(readImage(tmp.path() / "bad.ppm"), FormatError, HasSubstr("bad.ppm"), HasSubstr("truncated"));
+}
+
+TEST(ImageIo, BandsOfRowsMakeTheWholeImage) {
+  TempFolder tmp;
+  const RgbaImage image = gradient(32, 30, false);
+  for (const char* ext : {"png", "ppm", "exr"}) {
+    const fs::path path = tmp.path() / fmt::format("bands.{}", ext);
+    ImageRowWriter writer(path, 32, 30, true);
+    for (int y = 0; y < 30; y += 7) {
+      RgbaImage rows(32, std::min(7, 30 - y));
+      for (int r = 0; r < rows.height; ++r)
+        for (int x = 0; x < 32; ++x) rows.at(x, r) = image.at(x, y + r);
+      writer.write(rows);
+    }
+    EXPECT_FALSE(fs::exists(path)) << "not published before commit";
+    writer.commit();
+    const RgbaImage back = readImage(path);
+    if (std::string(ext) == "exr") {
+      EXPECT_EQ(maxDifference(back, image), 0.0f);  // float, premultiplied
+    } else if (std::string(ext) == "png") {
+      EXPECT_LE(maxDifference(back, image), 1.0f / 255);
+    }
+  }
+}
+
+TEST(ImageIo, ErrorsNameTheFile) {
+  TempFolder tmp;
+  KILN_EXPECT_THROW_WITH(readImage(tmp.path() / "none.png"), IoError, HasSubstr("none.png"));
+  std::ofstream(tmp.path() / "junk.png") << "not a png";
+  KILN_EXPECT_THROW_WITH(readImage(tmp.path() / "junk.png"), IoError, HasSubstr("junk.png"));
+  KILN_EXPECT_THROW_WITH(writeImage(tmp.path() / "junk.png" / "x.png", gradient(4, 4, true)), Error,
+                         HasSubstr("junk.png"), HasSubstr("cannot create folder"));
+  EXPECT_THAT(imageLibraryVersion(), HasSubstr("libspng"));
+  EXPECT_THAT(imageLibraryVersion(), HasSubstr("OpenImageIO"));
+}
+
+}  // namespace
+}  // namespace kiln::formats
