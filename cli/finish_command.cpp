@@ -37,11 +37,14 @@ struct FinishFlags {
 };
 
 int report(const finish::FinishSummary& s, const std::filesystem::path& folder, double seconds) {
-  const double mib = static_cast<double>(s.pixelBytes) / (1 << 20);
+  // The rate in float bytes (16 per pixel, what is composited), the unit
+  // of the paper's finish figures and of bench/bench_finish_files.py.
+  const double floatMiB = static_cast<double>(s.partialPixels) * 16 / (1 << 20);
   fmt::print("finished {} of {} (dump, view) items in {:.2f} s: {} images written, {} skipped (up to date), {} failed; "
-             "{} partials, {:.1f} MiB of partial pixels ({:.1f} MiB/s){}\n",
+             "{} partials, {:.2f} M partial pixels ({:.1f} MiB as floats, {:.1f} MiB/s){}\n",
              s.itemsFinished + s.itemsSkipped, s.items, seconds, s.imagesWritten, s.imagesKept, s.itemsFailed,
-             s.partials, mib, seconds > 0 ? mib / seconds : 0.0, folder.empty() ? "" : ", in " + folder.string());
+             s.partials, static_cast<double>(s.partialPixels) / 1e6, floatMiB, seconds > 0 ? floatMiB / seconds : 0.0,
+             folder.empty() ? "" : ", in " + folder.string());
   if (s.nonFinitePixels > 0) fmt::print("warning: {} non-finite pixels replaced\n", s.nonFinitePixels);
   if (!s.ok()) {
     fmt::print(stderr, "kiln finish: {} items failed (no image of a failed item was written; the others were):\n",
@@ -65,6 +68,8 @@ int main(int argc, char** argv) {
   app.add_option("--views", flags.views, "Views to finish, names or ids, comma-separated (default: all)");
   app.add_option("--format", flags.formats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
   app.add_option("--png-bits", finish.pngBits, "PNG depth: 8 or 16")->capture_default_str();
+  app.add_option("--png-compression", finish.pngCompression, "PNG zlib level: 0 (none) .. 9 (smallest); 1 is fast")
+      ->capture_default_str();
   app.add_option("--tiles", flags.tiles, "Also write every image cut into RIGHTxDOWN tiles");
   app.add_option("--windows", finish.windowDegrees, "Also write lon/lat and sphere images as DEG x DEG windows");
   app.add_flag("--no-sphere", flags.noSphere, "Do not assemble lon/lat band + polar caps into a full sphere image");

@@ -80,6 +80,7 @@ class TreeCompositor {
     accumulateInto(into, partial);
     stats_.partials++;
     stats_.pixelBytes += feed_.pixelBytes(i);
+    stats_.partialPixels += static_cast<std::uint64_t>(feed_.rect(i).area());
     feed_.release(i);
   }
 
@@ -103,6 +104,7 @@ void compositePerPixel(const View& view, const PartialFeed& feed, PartialPlane& 
     boxes[i] = feed.box(i);
     stats.partials++;
     stats.pixelBytes += feed.pixelBytes(i);
+    stats.partialPixels += static_cast<std::uint64_t>(feed.rect(i).area());
     feed.release(i);
   }
   const CameraRays rays(view);
@@ -156,7 +158,7 @@ void accumulateBehind(PremultipliedRgba* dst, const PremultipliedRgba* src, std:
 }
 
 const PartialPlane& DumpFeed::fetch(std::size_t i, PartialPlane& scratch) const {
-  scratch = sources_[i].reader->readPartial(sources_[i].entry);
+  sources_[i].reader->readPartialInto(sources_[i].entry, scratch);
   return scratch;
 }
 
@@ -189,6 +191,7 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
         }
       s.partials++;
       s.pixelBytes += feed.pixelBytes(i);
+      s.partialPixels += static_cast<std::uint64_t>(feed.rect(i).area());
       feed.release(i);
     }
     RgbaImage image(region.width(), region.height());

@@ -49,7 +49,7 @@ void FinishSummary::add(const FinishSummary& o) {
   items += o.items, itemsFinished += o.itemsFinished, itemsSkipped += o.itemsSkipped, itemsFailed += o.itemsFailed;
   stepsFinished += o.stepsFinished, imagesWritten += o.imagesWritten, imagesKept += o.imagesKept;
   nonFinitePixels += o.nonFinitePixels, partials += o.partials, pixelBytes += o.pixelBytes;
-  storedBytes += o.storedBytes;
+  storedBytes += o.storedBytes, partialPixels += o.partialPixels;
   seconds = std::max(seconds, o.seconds);
   failures.insert(failures.end(), o.failures.begin(), o.failures.end());
 }

@@ -27,6 +27,8 @@ void checkOptions(const FinishOptions& o) {
                                         fmt::join(formats::imageExtensions(), ", ")));
   if (o.pngBits != 8 && o.pngBits != 16)
     throw InvalidArgument(fmt::format("PNG depth {} bits; expected 8 or 16", o.pngBits));
+  if (o.pngCompression < 0 || o.pngCompression > 9)
+    throw InvalidArgument(fmt::format("PNG compression {}; expected 0 .. 9", o.pngCompression));
   if (o.tilesRight < 1 || o.tilesDown < 1)
     throw InvalidArgument(fmt::format("tiles {}x{}; expected at least 1x1", o.tilesRight, o.tilesDown));
   if (o.windowDegrees < 0 || o.windowDegrees > 360)

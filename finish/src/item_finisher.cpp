@@ -46,6 +46,7 @@ RgbaImage ItemFinisher::composite(const WorkItem& item, const View& view, std::u
     else if (region.y0 == 0) s_.partials += feed.size();
     if (region.empty() || region.y0 == 0) s_.storedBytes += stored;
     s_.pixelBytes += stats.pixelBytes;
+    s_.partialPixels += stats.partialPixels;
     return image;
   } catch (const Error& e) {
     throw Error(fmt::format("dump {} view {} '{}'{}: {}", item.dump, view.id, view.name, layerText(item, layer), e.what()));
@@ -88,6 +89,7 @@ void ItemFinisher::runInBands(const WorkItem& item, const OpenStep& step) {
   const bool keepAlpha = layered && o_.layersKeepAlpha;
   formats::ImageWriteOptions writeOptions;
   writeOptions.pngBits = o_.pngBits;
+  writeOptions.pngCompression = o_.pngCompression;
   for (std::uint32_t layer : item.layers) {
     const std::optional<std::uint32_t> tag = layered ? std::optional(layer) : std::nullopt;
     std::vector<formats::ImageRowWriter*> writers;
@@ -117,6 +119,7 @@ void ItemFinisher::write(const View& view, const RgbaImage& image, std::string_v
   if (o_.outputFolder.empty()) return;
   formats::ImageWriteOptions writeOptions;
   writeOptions.pngBits = o_.pngBits;
+  writeOptions.pngCompression = o_.pngCompression;
   const std::string stem = outputStem(view, dump, layer);
   for (const Piece& piece : piecesOf(o_, view)) {
     const RgbaImage cropped = piece.rect ? crop(image, *piece.rect) : RgbaImage{};

@@ -43,7 +43,7 @@ finish::FinishSummary reduceSummary(const finish::FinishSummary& mine, const Mpi
                                 mine.itemsFailed,   mine.stepsFinished, mine.imagesWritten,
                                 mine.imagesKept,    mine.nonFinitePixels, static_cast<long long>(mine.partials),
                                 static_cast<long long>(mine.pixelBytes), static_cast<long long>(mine.storedBytes),
-                                static_cast<long long>(mine.seconds * 1e6)};
+                                static_cast<long long>(mine.seconds * 1e6), static_cast<long long>(mine.partialPixels)};
   mpi.sumToRoot(counts);
   finish::FinishSummary all;
   all.failures = mpi.gatherLinesToRoot(mine.failures);
@@ -53,7 +53,7 @@ finish::FinishSummary reduceSummary(const finish::FinishSummary& mine, const Mpi
   all.stepsFinished = static_cast<int>(counts[4]), all.imagesWritten = static_cast<int>(counts[5]);
   all.imagesKept = static_cast<int>(counts[6]), all.nonFinitePixels = counts[7];
   all.partials = static_cast<std::uint64_t>(counts[8]), all.pixelBytes = static_cast<std::uint64_t>(counts[9]);
-  all.storedBytes = static_cast<std::uint64_t>(counts[10]);
+  all.storedBytes = static_cast<std::uint64_t>(counts[10]), all.partialPixels = static_cast<std::uint64_t>(counts[12]);
   all.seconds = mine.seconds;  // rank 0's wall time; the caller times the whole job
   return all;
 }

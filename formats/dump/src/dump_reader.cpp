@@ -208,6 +208,12 @@ PartialFootprint DumpReader::footprintOf(const IndexEntry& e) const {
 }
 
 PartialPlane DumpReader::readPartial(const IndexEntry& e) const {
+  PartialPlane p;
+  readPartialInto(e, p);
+  return p;
+}
+
+void DumpReader::readPartialInto(const IndexEntry& e, PartialPlane& p) const {
   footprintOf(e);  // framing, checksum, identity and rectangle
   ByteReader r = uncheckedPayload(recordBytes(e), e.offset, source_);
   const PartialPrefix pre = decodePartialPrefix(r);
@@ -218,7 +224,6 @@ PartialPlane DumpReader::readPartial(const IndexEntry& e) const {
   const auto data = r.getSpan(pre.dataBytes, "pixel data");
   if (r.remaining() != 0) r.fail(fmt::format("partial record has {} unread bytes", r.remaining()));
 
-  PartialPlane p;
   p.viewId = pre.viewId;
   p.brickId = pre.brickId;
   p.layer = pre.layer;
@@ -229,7 +234,6 @@ PartialPlane DumpReader::readPartial(const IndexEntry& e) const {
       pre.tilesStored, pre.rawBytes, pre.compressed, data);
   if (!problem.empty())
     throw FormatError(fmt::format("{}: offset {}: {}: {}", source_, e.offset, partialName(e), problem));
-  return p;
 }
 
 PartialStorage DumpReader::storageOf(const IndexEntry& e) const {

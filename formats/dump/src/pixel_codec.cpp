@@ -20,17 +20,16 @@
 namespace kiln::formats::detail {
 namespace {
 
-// Visits the pixels of the stored tiles in storage order.
+// Visits the rows of the stored tiles in storage order: f(x0, x1, y).
 template <class F>
-void forEachStoredPixel(const PixelRect& rect, int tileSize, const std::vector<bool>& stored, F&& f) {
+void forEachStoredRow(const PixelRect& rect, int tileSize, const std::vector<bool>& stored, F&& f) {
   const int tilesX = (rect.width() + tileSize - 1) / tileSize;
   for (std::size_t t = 0; t < stored.size(); ++t) {
     if (!stored[t]) continue;
     const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
     const int x0 = rect.x0 + tx * tileSize, y0 = rect.y0 + ty * tileSize;
     const int x1 = std::min(x0 + tileSize, rect.x1), y1 = std::min(y0 + tileSize, rect.y1);
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) f(x, y);
+    for (int y = y0; y < y1; ++y) f(x0, x1, y);
   }
 }
 
@@ -50,24 +49,6 @@ inline Word quantize(float v) {
   }
   return 0;
 }
-
-template <class Word, PixelPrecision precision>
-inline float dequantize(Word w) {
-  switch (precision) {
-    case PixelPrecision::U8: return static_cast<float>(w) / 255.0f;
-    case PixelPrecision::U16: return static_cast<float>(w) / 65535.0f;
-    case PixelPrecision::F16: return floatFromHalf(static_cast<std::uint16_t>(w));
-    case PixelPrecision::F32: {
-      const auto bits = static_cast<std::uint32_t>(w);
-      float f;
-      std::memcpy(&f, &bits, 4);
-      return f;
-    }
-  }
-  return 0;
-}
-
-float& channel(PremultipliedRgba& p, int c) { return c == 0 ? p.r : c == 1 ? p.g : c == 2 ? p.b : p.a; }
 
 // Half floats in bulk: F16C converts 8 at a time where the CPU has it
 // (checked once at run time), else the portable scalar conversion.
@@ -197,6 +178,71 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
   return out;
 }
 
+// Bulk conversion of stored words to floats, for one tile row of RGBA.
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("f16c,avx"))) void floatsF16c(const std::uint16_t* in, float* out, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8)
+    _mm256_storeu_ps(out + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i))));
+  for (; i < n; ++i) out[i] = floatFromHalf(in[i]);
+}
+#endif
+
+template <class Word, PixelPrecision precision>
+void toFloats(const Word* in, float* out, std::size_t n) {
+  if constexpr (precision == PixelPrecision::F16) {
+#if defined(__x86_64__) || defined(__i386__)
+    static const bool f16c = cpuHasF16c();
+    if (f16c) return floatsF16c(in, out, n);
+#endif
+    for (std::size_t i = 0; i < n; ++i) out[i] = floatFromHalf(in[i]);
+  } else if constexpr (precision == PixelPrecision::F32) {
+    std::memcpy(out, in, n * sizeof(float));
+  } else {
+    // A division, not a reciprocal's product: the same floats the encoder's
+    // quantization round-trips to.
+    constexpr float levels = static_cast<float>(std::numeric_limits<Word>::max());
+    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<float>(in[i]) / levels;
+  }
+}
+
+// An all-ones exponent: infinity or NaN, which the encoder never writes.
+template <class Word, PixelPrecision precision>
+constexpr bool nonFinite(Word w) {
+  if constexpr (precision == PixelPrecision::F16) return (w & 0x7c00u) == 0x7c00u;
+  else if constexpr (precision == PixelPrecision::F32) return (w & 0x7f800000u) == 0x7f800000u;
+  else return false;
+}
+
+// Undoes the byte shuffle and the delta code of the four planes at once,
+// into interleaved RGBA words in storage order. Returns false if a word is
+// not finite.
+template <class Word, PixelPrecision precision>
+bool unshuffle(const std::byte* raw, std::size_t count, Word* rgba) {
+  const std::size_t words = count * 4;
+  bool bad = false;
+  for (int c = 0; c < 4; ++c) {
+    const std::byte* plane = raw + static_cast<std::size_t>(c) * count;
+    Word v = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      Word delta = 0;
+      for (std::size_t b = 0; b < sizeof(Word); ++b)
+        delta = static_cast<Word>(delta | (static_cast<Word>(std::to_integer<std::uint8_t>(plane[b * words + i])) << (8 * b)));
+      v = static_cast<Word>(v + delta);
+      rgba[4 * i + static_cast<std::size_t>(c)] = v;
+      bad |= nonFinite<Word, precision>(v);
+    }
+  }
+  return !bad;
+}
+
+// Decoding reuses per-thread buffers: a finish decodes thousands of partials.
+template <class T>
+std::vector<T>& scratchBuffer() {
+  thread_local std::vector<T> buffer;
+  return buffer;
+}
+
 template <class Word, PixelPrecision precision>
 std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::uint8_t> mask,
                      std::uint32_t tilesStored, std::uint64_t rawBytes, bool compressed, std::span<const std::byte> data) {
@@ -209,15 +255,15 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
     if ((stored[t] = (mask[t / 8] >> (t % 8)) & 1u)) ++set;
   if (set != tilesStored) return fmt::format("tile mask marks {} tiles; the record says {}", set, tilesStored);
   std::size_t count = 0;
-  forEachStoredPixel(rect, tileSize, stored, [&](int, int) { ++count; });
+  forEachStoredRow(rect, tileSize, stored, [&](int x0, int x1, int) { count += static_cast<std::size_t>(x1 - x0); });
   if (rawBytes != count * 4 * sizeof(Word))
     return fmt::format("pixel data is {} bytes; {} stored pixels need {}", rawBytes, count, count * 4 * sizeof(Word));
 
-  std::vector<std::byte> inflated;
   std::span<const std::byte> raw = data;
   if (compressed) {
     const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
     if (size != rawBytes) return fmt::format("zstd frame holds {} bytes; expected {}", size, rawBytes);
+    std::vector<std::byte>& inflated = scratchBuffer<std::byte>();
     inflated.resize(rawBytes);
     const std::size_t n = ZSTD_decompressDCtx(decompressContext(), inflated.data(), inflated.size(), data.data(), data.size());
     if (ZSTD_isError(n) || n != rawBytes)
@@ -227,22 +273,17 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
     return fmt::format("pixel data is {} bytes; expected {}", data.size(), rawBytes);
   }
 
-  const std::size_t words = count * 4;
+  std::vector<Word>& rgba = scratchBuffer<Word>();
+  rgba.resize(count * 4);
+  if (!unshuffle<Word, precision>(raw.data(), count, rgba.data())) return "pixel data holds a non-finite value";
+  static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
   partial.pixels.assign(static_cast<std::size_t>(rect.area()), PremultipliedRgba{});
-  for (int c = 0; c < 4; ++c) {
-    Word value = 0;
-    std::size_t i = static_cast<std::size_t>(c) * count;
-    forEachStoredPixel(rect, tileSize, stored, [&](int x, int y) {
-      Word delta = 0;
-      for (std::size_t b = 0; b < sizeof(Word); ++b)
-        delta = static_cast<Word>(delta | (static_cast<Word>(std::to_integer<std::uint8_t>(raw[b * words + i])) << (8 * b)));
-      value = static_cast<Word>(value + delta);
-      channel(partial.at(x, y), c) = dequantize<Word, precision>(value);
-      ++i;
-    });
-  }
-  for (const PremultipliedRgba& p : partial.pixels)
-    if (!isFinite(p)) return "pixel data holds a non-finite value";
+  const Word* next = rgba.data();
+  forEachStoredRow(rect, tileSize, stored, [&](int x0, int x1, int y) {
+    const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;
+    toFloats<Word, precision>(next, &partial.at(x0, y).r, n);
+    next += n;
+  });
   return {};
 }
 

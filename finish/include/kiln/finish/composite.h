@@ -83,6 +83,7 @@ struct CompositeOptions {
 struct CompositeStats {
   std::uint64_t partials = 0;
   std::uint64_t pixelBytes = 0;        // pixel input at the stored precision
+  std::uint64_t partialPixels = 0;     // pixels of the partials read (16 bytes each as floats)
   std::uint64_t peakBufferBytes = 0;   // composer buffers held at once (trees)
   bool perPixelOrder = false;          // no global order existed: ordered per pixel
 };

@@ -51,6 +51,7 @@ struct FinishSummary {
   long long nonFinitePixels = 0;
   std::uint64_t partials = 0;
   std::uint64_t pixelBytes = 0;   // partial pixels read, at their stored precision
+  std::uint64_t partialPixels = 0;  // partial pixels read (16 bytes each as the floats composited)
   std::uint64_t storedBytes = 0;  // partial records read from the dumps
   double seconds = 0;
   std::vector<std::string> failures;  // one message per failed item: file, dump, view, what
@@ -65,6 +66,7 @@ struct FinishOptions {
   std::vector<std::string> views;      // view names or ids; empty: every view
   std::vector<std::string> extensions{"png"};
   int pngBits = 8;                     // 8 or 16
+  int pngCompression = 1;              // zlib level 0..9 (1: fast, the default; 6: zlib's)
   int tilesRight = 1, tilesDown = 1;   // also write each image cut into this grid
   double windowDegrees = 0;            // > 0: also write lon/lat windows of this size
   bool assembleSpheres = true;         // band + north + south -> "<prefix>sphere" images

@@ -39,6 +39,9 @@ class DumpReader {
 
   // Checks the record of a partial index entry and decodes its pixels.
   PartialPlane readPartial(const IndexEntry& entry) const;
+  // The same into `out`, reusing its pixel storage (no allocation per
+  // partial when a finish streams thousands of them).
+  void readPartialInto(const IndexEntry& entry, PartialPlane& out) const;
   // Checks the record (checksum included) and reads its fixed start: the
   // brick box and pixel rectangle, so a finish job can plan the visibility
   // order before decoding any pixel. A damaged record fails here, before
