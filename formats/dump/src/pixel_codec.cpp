@@ -99,85 +99,6 @@ ZSTD_DCtx* decompressContext() {
   return context.get();
 }
 
-template <class Word, PixelPrecision precision>
-EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel) {
-  EncodedPixels out;
-  const PixelRect& rect = partial.rect;
-  out.tilesTotal = tileCount(rect, tileSize);
-  out.tileMask.assign((out.tilesTotal + 7) / 8, 0);
-  if (out.tilesTotal == 0) return out;
-  const int width = rect.width(), tilesX = (width + tileSize - 1) / tileSize;
-
-  // One pass: quantize each tile into scratch planes; keep it unless it is all zero.
-  std::vector<Word> planes[4], scratch[4];
-  std::vector<std::uint16_t> rowHalves;
-  for (int c = 0; c < 4; ++c) {
-    planes[c].reserve(static_cast<std::size_t>(rect.area()));
-    scratch[c].resize(static_cast<std::size_t>(tileSize) * tileSize);
-  }
-  for (std::uint32_t t = 0; t < out.tilesTotal; ++t) {
-    const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
-    const int x0 = tx * tileSize, y0 = ty * tileSize;
-    const int x1 = std::min(x0 + tileSize, width), y1 = std::min(y0 + tileSize, rect.height());
-    std::size_t count = 0;
-    Word any = 0;
-    for (int y = y0; y < y1; ++y) {
-      const PremultipliedRgba* row = partial.pixels.data() + static_cast<std::size_t>(y) * width;
-      if constexpr (precision == PixelPrecision::F16) {
-        // Interleaved RGBA floats of the tile row, converted in one batch.
-        const std::size_t values = static_cast<std::size_t>(x1 - x0) * 4;
-        rowHalves.resize(values);
-        static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
-        halves(&row[x0].r, rowHalves.data(), values);
-        for (std::size_t p = 0; p < values; p += 4, ++count) {
-          for (int c = 0; c < 4; ++c) scratch[c][count] = rowHalves[p + static_cast<std::size_t>(c)];
-          any = static_cast<Word>(any | rowHalves[p] | rowHalves[p + 1] | rowHalves[p + 2] | rowHalves[p + 3]);
-        }
-        continue;
-      }
-      for (int x = x0; x < x1; ++x, ++count) {
-        const Word r = quantize<Word, precision>(row[x].r), g = quantize<Word, precision>(row[x].g),
-                   b = quantize<Word, precision>(row[x].b), a = quantize<Word, precision>(row[x].a);
-        scratch[0][count] = r, scratch[1][count] = g, scratch[2][count] = b, scratch[3][count] = a;
-        any = static_cast<Word>(any | r | g | b | a);
-      }
-    }
-    if (any == 0) continue;
-    out.tileMask[t / 8] = static_cast<std::uint8_t>(out.tileMask[t / 8] | (1u << (t % 8)));
-    ++out.tilesStored;
-    for (int c = 0; c < 4; ++c) planes[c].insert(planes[c].end(), scratch[c].begin(), scratch[c].begin() + count);
-  }
-
-  // Delta-code each plane and byte-shuffle: all first bytes, then all second bytes, ...
-  const std::size_t count = planes[0].size(), words = count * 4;
-  std::vector<std::byte> raw(words * sizeof(Word));
-  for (int c = 0; c < 4; ++c) {
-    Word previous = 0;
-    const std::size_t base = static_cast<std::size_t>(c) * count;
-    for (std::size_t i = 0; i < count; ++i) {
-      const Word w = planes[c][i];
-      const auto delta = static_cast<Word>(w - previous);
-      previous = w;
-      for (std::size_t b = 0; b < sizeof(Word); ++b)
-        raw[b * words + base + i] = static_cast<std::byte>((delta >> (8 * b)) & 0xff);
-    }
-  }
-  out.rawBytes = raw.size();
-
-  if (zstdLevel != 0 && !raw.empty()) {
-    std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
-    const std::size_t n = ZSTD_compressCCtx(compressContext(), packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
-    if (!ZSTD_isError(n) && n < raw.size()) {
-      packed.resize(n);
-      out.data = std::move(packed);
-      out.compressed = true;
-      return out;
-    }
-  }
-  out.data = std::move(raw);
-  return out;
-}
-
 // Bulk conversion of stored words to floats, for one tile row of RGBA.
 #if defined(__x86_64__) || defined(__i386__)
 __attribute__((target("f16c,avx"))) void floatsF16c(const std::uint16_t* in, float* out, std::size_t n) {
@@ -241,6 +162,83 @@ template <class T>
 std::vector<T>& scratchBuffer() {
   thread_local std::vector<T> buffer;
   return buffer;
+}
+
+// Quantizes one tile row of interleaved RGBA floats into words.
+template <class Word, PixelPrecision precision>
+void toWords(const float* in, Word* out, std::size_t n) {
+  if constexpr (precision == PixelPrecision::F16) {
+    halves(in, out, n);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) out[i] = quantize<Word, precision>(in[i]);
+  }
+}
+
+template <class Word, PixelPrecision precision>
+EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel) {
+  EncodedPixels out;
+  const PixelRect& rect = partial.rect;
+  out.tilesTotal = tileCount(rect, tileSize);
+  out.tileMask.assign((out.tilesTotal + 7) / 8, 0);
+  if (out.tilesTotal == 0) return out;
+  const int width = rect.width(), tilesX = (width + tileSize - 1) / tileSize;
+  static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
+
+  // Pass 1: the stored tiles' pixels as interleaved RGBA words, in storage
+  // order; a tile whose words are all zero is dropped again.
+  std::vector<Word>& rgba = scratchBuffer<Word>();
+  rgba.resize(static_cast<std::size_t>(rect.area()) * 4);
+  std::size_t count = 0;
+  for (std::uint32_t t = 0; t < out.tilesTotal; ++t) {
+    const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
+    const int x0 = tx * tileSize, y0 = ty * tileSize;
+    const int x1 = std::min(x0 + tileSize, width), y1 = std::min(y0 + tileSize, rect.height());
+    const std::size_t start = count;
+    Word any = 0;
+    for (int y = y0; y < y1; ++y) {
+      const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;
+      Word* words = rgba.data() + 4 * count;
+      toWords<Word, precision>(&partial.pixels[static_cast<std::size_t>(y) * width + x0].r, words, n);
+      for (std::size_t i = 0; i < n; ++i) any = static_cast<Word>(any | words[i]);
+      count += static_cast<std::size_t>(x1 - x0);
+    }
+    if (any == 0) {
+      count = start;
+      continue;
+    }
+    out.tileMask[t / 8] = static_cast<std::uint8_t>(out.tileMask[t / 8] | (1u << (t % 8)));
+    ++out.tilesStored;
+  }
+
+  // Pass 2: per channel plane, delta-coded and byte-shuffled: all first
+  // bytes, then all second bytes, ...
+  const std::size_t words = count * 4;
+  std::vector<std::byte> raw(words * sizeof(Word));
+  for (int c = 0; c < 4; ++c) {
+    std::byte* plane = raw.data() + static_cast<std::size_t>(c) * count;
+    Word previous = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      const Word w = rgba[4 * i + static_cast<std::size_t>(c)];
+      const auto delta = static_cast<Word>(w - previous);
+      previous = w;
+      for (std::size_t b = 0; b < sizeof(Word); ++b)
+        plane[b * words + i] = static_cast<std::byte>((delta >> (8 * b)) & 0xff);
+    }
+  }
+  out.rawBytes = raw.size();
+
+  if (zstdLevel != 0 && !raw.empty()) {
+    std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
+    const std::size_t n = ZSTD_compressCCtx(compressContext(), packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
+    if (!ZSTD_isError(n) && n < raw.size()) {
+      packed.resize(n);
+      out.data = std::move(packed);
+      out.compressed = true;
+      return out;
+    }
+  }
+  out.data = std::move(raw);
+  return out;
 }
 
 template <class Word, PixelPrecision precision>
