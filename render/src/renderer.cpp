@@ -71,11 +71,17 @@ std::unique_ptr<PreparedBrick> Renderer::prepare(const Brick& brick, const View&
   return prepareBrick(brick, view, threads);
 }
 
-PartialPlane Renderer::render(const PreparedBrick& prepared, std::uint32_t layer, const RenderOptions& options) const {
-  const Brick& brick = prepared.brick();
-  const View& view = prepared.view();
+namespace {
+
+void checkThreads(const Brick& brick, const RenderOptions& options) {
   if (options.threads < 0)
     throw InvalidArgument(fmt::format("render of brick {}: threads {}; expected >= 0", brick.id, options.threads));
+}
+
+// A transparent partial of the brick's screen rectangle, for one layer.
+PartialPlane blankPartial(const PreparedBrick& prepared, std::uint32_t layer) {
+  const Brick& brick = prepared.brick();
+  const View& view = prepared.view();
   if (layer >= layerCount(view))
     throw InvalidArgument(fmt::format("render of brick {}: layer {}; view {} '{}' has {} layers", brick.id, layer,
                                       view.id, view.name, layerCount(view)));
@@ -86,10 +92,12 @@ PartialPlane Renderer::render(const PreparedBrick& prepared, std::uint32_t layer
   partial.brickBox = brick.worldBox();
   partial.rect = CameraRays(view).screenRect(intersect(partial.brickBox, view.clipBox));
   partial.pixels.assign(static_cast<std::size_t>(partial.rect.area()), PremultipliedRgba{});
-  if (!partial.empty()) renderInto(prepared, layer, options, partial);
+  return partial;
+}
 
-  // A plugin's bad pixel must not poison every later composite, and must
-  // not pass unseen: it becomes transparent and is counted.
+// A plugin's bad pixel must not poison every later composite, and must not
+// pass unseen: it becomes transparent and is counted.
+void scrubPixels(PartialPlane& partial, const RenderOptions& options) {
   const auto count = static_cast<std::ptrdiff_t>(partial.pixels.size());
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   std::uint64_t bad = 0;
@@ -111,14 +119,31 @@ PartialPlane Renderer::render(const PreparedBrick& prepared, std::uint32_t layer
     p.b = std::clamp(p.b, 0.0f, p.a);
   }
   if (options.stats) options.stats->nonFinitePixels += bad;
+}
+
+}  // namespace
+
+PartialPlane Renderer::render(const PreparedBrick& prepared, std::uint32_t layer, const RenderOptions& options) const {
+  checkThreads(prepared.brick(), options);
+  PartialPlane partial = blankPartial(prepared, layer);
+  if (!partial.empty()) renderInto(prepared, layer, options, partial);
+  scrubPixels(partial, options);
   return partial;
 }
 
 std::vector<PartialPlane> Renderer::renderLayers(const Brick& brick, const View& view, const RenderOptions& options) const {
+  checkThreads(brick, options);
   const std::unique_ptr<PreparedBrick> prepared = prepare(brick, view, options.threads);
   std::vector<PartialPlane> partials;
-  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) partials.push_back(render(*prepared, layer, options));
+  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) partials.push_back(blankPartial(*prepared, layer));
+  if (!partials.front().empty()) renderLayersInto(*prepared, options, partials);
+  for (PartialPlane& partial : partials) scrubPixels(partial, options);
   return partials;
+}
+
+void Renderer::renderLayersInto(const PreparedBrick& prepared, const RenderOptions& options,
+                                std::span<PartialPlane> partials) const {
+  for (PartialPlane& partial : partials) renderInto(prepared, partial.layer, options, partial);
 }
 
 PartialPlane Renderer::render(const Brick& brick, const View& view, std::uint32_t layer,

@@ -62,18 +62,29 @@ bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int6
   return kA <= kB;
 }
 
-SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer) {
-  SampleRuns runs;
+OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
+  OwnedRange range;
   double tEnter, tExit;
-  if (!intersect(ray, owned, tEnter, tExit)) return runs;
+  if (!intersect(ray, owned, tEnter, tExit)) return range;
   // The exact half-open test on the bit-identical position, at both ends of
   // the range (a straight ray meets a box in one contiguous run of k).
-  const auto owns = [&](std::int64_t k) { return owned.contains(ray.origin + (static_cast<double>(k) * view.step) * ray.direction); };
-  auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / view.step)) - 1;
-  auto kLast = static_cast<std::int64_t>(std::floor(tExit / view.step)) + 1;
+  const auto owns = [&](std::int64_t k) { return owned.contains(ray.origin + (static_cast<double>(k) * step) * ray.direction); };
+  auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / step)) - 1;
+  auto kLast = static_cast<std::int64_t>(std::floor(tExit / step)) + 1;
   while (kFirst <= kLast && !owns(kFirst)) ++kFirst;
   while (kLast >= kFirst && !owns(kLast)) --kLast;
-  if (kFirst > kLast) return runs;
+  range.first = kFirst, range.last = kLast;
+  return range;
+}
+
+SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer) {
+  return layerSampleRuns(ray, view, layer, ownedRange(ray, owned, view.step));
+}
+
+SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned) {
+  SampleRuns runs;
+  if (owned.empty()) return runs;
+  const std::int64_t kFirst = owned.first, kLast = owned.last;
   double c0[2], c1[2];
   const int pieces = clipIntervals(ray, view, layer, c0, c1);
   for (int piece = 0; piece < pieces; ++piece) {

@@ -11,6 +11,7 @@
 #include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/scenes/analytic_fields.h"
+#include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
 #include "kiln/core/view.h"
 
@@ -214,6 +215,46 @@ TEST(ShellLayers, CompositeToTheWholeShell) {
   }
   whole.background = {0, 0, 0, 0};
   EXPECT_LE(kiln::testing::maxDifference(composite, renderSplit(whole, cuts)), 5e-5f);  // float reassociation
+}
+
+// renderLayers marches each ray once across every shell; each layer must
+// be exactly what rendering that layer alone gives, and what a view without
+// layers clipped to that shell gives: packets, the scalar loop and
+// stretched axes (a brick cut by two shells gives two-piece rays).
+TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
+  View view = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16);
+  view.sphereClip.centre = view.camera.eye;
+  view.shellRadii = {0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5};
+  const render::TransferFunction transfer = StarField::transferFunction();
+  const SampledBrick sampled = sampleBrick(StarField{1.3}, unitCubeGrid(kGrid), {{4, 2, 0}, {20, 24, 17}}, 1, 7, transfer);
+  std::vector<double> faces(static_cast<std::size_t>(sampled.brick.allocatedSize()[2] + 1));
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    faces[i] = -1 + 2.0 * (static_cast<double>(i) - 1) / kGrid * (1 + 0.01 * static_cast<double>(i));
+  render::Brick stretched = sampled.brick;
+  stretched.coordinates[2] = faces.data();
+  for (bool packets : {true, false})
+    for (const render::Brick* brick : {&sampled.brick, static_cast<const render::Brick*>(&stretched)}) {
+      const auto renderer = render::createRaycastRenderer({packets});
+      const std::vector<PartialPlane> all = renderer->renderLayers(*brick, view);
+      ASSERT_EQ(all.size(), view.shellRadii.size() - 1);
+      const auto prepared = renderer->prepare(*brick, view);
+      float brightest = 0;
+      for (std::uint32_t layer = 0; layer < all.size(); ++layer) {
+        const std::string what = fmt::format("layer {}{}{}", layer, packets ? ", packets" : ", scalar",
+                                             brick == &stretched ? ", stretched" : "");
+        const PartialPlane one = renderer->render(*prepared, layer);
+        View shell = view;
+        shell.shellRadii.clear();
+        shell.sphereClip.innerRadius = view.shellRadii[layer], shell.sphereClip.outerRadius = view.shellRadii[layer + 1];
+        const PartialPlane clipped = renderer->render(*brick, shell);
+        EXPECT_EQ(all[layer].layer, layer);
+        EXPECT_EQ(all[layer].rect, one.rect);
+        EXPECT_EQ(all[layer].pixels, one.pixels) << what;
+        EXPECT_EQ(all[layer].pixels, clipped.pixels) << what << ", against the clipped view";
+        for (const PremultipliedRgba& p : one.pixels) brightest = std::max(brightest, p.a);
+      }
+      EXPECT_GT(brightest, 0.1f);  // the shells hold something to compare
+    }
 }
 
 }  // namespace

@@ -30,11 +30,11 @@ struct RayPlan {
 // inside a run rays step through local coordinates in float (positions
 // drift by ~1e-5 cells over a thousand steps).
 template <class Sampler>
-void planRay(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer, const Sampler& sampler,
+void planRay(const Ray& ray, OwnedRange owned, const View& view, std::uint32_t layer, const Sampler& sampler,
              RayPlan& plan) {
   plan.pieces = 0;
   plan.origin = ray.origin, plan.direction = ray.direction;
-  const SampleRuns runs = ownedSampleRuns(ray, owned, view, layer);
+  const SampleRuns runs = layerSampleRuns(ray, view, layer, owned);
   if (runs.count == 0) return;
   double stepLocal[3];
   sampler.localStep(ray.direction, view.step, stepLocal);

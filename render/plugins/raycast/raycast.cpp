@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <optional>
+#include <span>
 #include <variant>
 #include <vector>
 
@@ -134,12 +135,16 @@ std::optional<PacketContext> packetContext(const Classifier& classify, const Vie
   }
 }
 
+// Casts the rays of one brick for every partial given (one per layer, all
+// of the brick's rectangle): each ray is made and met with the brick once,
+// then planned and marched per layer, so sixteen shells cost sixteen short
+// marches, not sixteen rays.
 template <class Classifier>
-void castRays(const Classifier& classify, const View& view, const Brick& brick, std::uint32_t layer, bool allowPackets,
-              const RenderOptions& options, PartialPlane& partial) {
+void castRays(const Classifier& classify, const View& view, const Brick& brick, bool allowPackets,
+              const RenderOptions& options, std::span<PartialPlane> partials) {
   const CameraRays rays(view);
-  const Box3 owned = intersect(partial.brickBox, view.clipBox);
-  const PixelRect rect = partial.rect;
+  const Box3 owned = intersect(partials.front().brickBox, view.clipBox);
+  const PixelRect rect = partials.front().rect;
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   const float stopAt = static_cast<float>(view.earlyTermination);
   const MacrocellGrid* empty = classify.macrocells();
@@ -168,12 +173,16 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
     for (int y = rect.y0; y < rect.y1; ++y)
       for (int x = rect.x0; x < rect.x1; ++x) {
         const Ray ray = rays.throughPixel(x, y);
-        const SampleRuns runs = ownedSampleRuns(ray, owned, view, layer);
-        if (runs.count == 0) continue;
-        partial.at(x, y) =
-            withEffects ? marchStretched<KILN_RAYCAST_EFFECTS != 0>(ray, runs, view.step, classify, empty, stopAt, shader,
-                                                                   fx.maximumIntensity, taken)
-                        : marchStretched<false>(ray, runs, view.step, classify, empty, stopAt, shader, false, taken);
+        const OwnedRange range = ownedRange(ray, owned, view.step);
+        if (range.empty()) continue;
+        for (PartialPlane& partial : partials) {
+          const SampleRuns runs = layerSampleRuns(ray, view, partial.layer, range);
+          if (runs.count == 0) continue;
+          partial.at(x, y) =
+              withEffects ? marchStretched<KILN_RAYCAST_EFFECTS != 0>(ray, runs, view.step, classify, empty, stopAt,
+                                                                     shader, fx.maximumIntensity, taken)
+                          : marchStretched<false>(ray, runs, view.step, classify, empty, stopAt, shader, false, taken);
+        }
       }
     if (options.stats) options.stats->samplesTaken += taken;
     return;
@@ -195,31 +204,49 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
     RayPlan plan[kMaxPacketLanes];
     if (!context) {
       for (int x = rect.x0; x < rect.x1; ++x) {
-        planRay(rays.throughPixel(x, y), owned, view, layer, classify.sampler(), plan[0]);
-        partial.at(x, y) = march(plan[0], taken);
+        const Ray ray = rays.throughPixel(x, y);
+        const OwnedRange range = ownedRange(ray, owned, view.step);
+        if (range.empty()) continue;
+        for (PartialPlane& partial : partials) {
+          planRay(ray, range, view, partial.layer, classify.sampler(), plan[0]);
+          if (plan[0].pieces > 0) partial.at(x, y) = march(plan[0], taken);
+        }
       }
       continue;
     }
     PacketLane lanes[kMaxPacketLanes];
     PremultipliedRgba out[kMaxPacketLanes];
+    Ray laneRays[kMaxPacketLanes];
+    OwnedRange ranges[kMaxPacketLanes];
     for (int x0 = rect.x0; x0 < rect.x1; x0 += width) {
-      std::uint64_t scalar = 0;
+      bool anyRay = false;
       for (int l = 0; l < width; ++l) {
-        RayPlan& p = plan[l];
-        lanes[l] = {};
-        p.pieces = 0;
+        ranges[l] = {};
         if (x0 + l >= rect.x1) continue;
-        planRay(rays.throughPixel(x0 + l, y), owned, view, layer, classify.sampler(), p);
-        if (p.pieces == 1)
-          lanes[l] = {true, p.kB[0] - p.kA[0] + 1, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},
-                      static_cast<float>(static_cast<double>(p.kA[0]) * view.step)};
-        else if (p.pieces == 2)
-          scalar |= std::uint64_t{1} << l;
+        laneRays[l] = rays.throughPixel(x0 + l, y);
+        ranges[l] = ownedRange(laneRays[l], owned, view.step);
+        anyRay |= !ranges[l].empty();
       }
-      scalar |= marchPacket(*context, lanes, out, taken);
-      for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
-        if (scalar & (std::uint64_t{1} << l)) out[l] = march(plan[l], taken);
-        if (plan[l].pieces > 0) partial.at(x0 + l, y) = out[l];
+      if (!anyRay) continue;
+      for (PartialPlane& partial : partials) {
+        std::uint64_t scalar = 0;
+        for (int l = 0; l < width; ++l) {
+          RayPlan& p = plan[l];
+          lanes[l] = {};
+          p.pieces = 0;
+          if (ranges[l].empty()) continue;
+          planRay(laneRays[l], ranges[l], view, partial.layer, classify.sampler(), p);
+          if (p.pieces == 1)
+            lanes[l] = {true, p.kB[0] - p.kA[0] + 1, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},
+                        static_cast<float>(static_cast<double>(p.kA[0]) * view.step)};
+          else if (p.pieces == 2)
+            scalar |= std::uint64_t{1} << l;
+        }
+        scalar |= marchPacket(*context, lanes, out, taken);
+        for (int l = 0; l < width && x0 + l < rect.x1; ++l) {
+          if (scalar & (std::uint64_t{1} << l)) out[l] = march(plan[l], taken);
+          if (plan[l].pieces > 0) partial.at(x0 + l, y) = out[l];
+        }
       }
     }
   }
@@ -244,9 +271,15 @@ class RaycastRenderer final : public Renderer {
 
   void renderInto(const PreparedBrick& prepared, std::uint32_t layer, const RenderOptions& options,
                   PartialPlane& partial) const override {
+    (void)layer;  // partial.layer says it
+    renderLayersInto(prepared, options, std::span(&partial, 1));
+  }
+
+  void renderLayersInto(const PreparedBrick& prepared, const RenderOptions& options,
+                        std::span<PartialPlane> partials) const override {
     const auto& p = static_cast<const PreparedRaycast&>(prepared);
     const bool packets = options_.packets && std::getenv("KILN_SCALAR") == nullptr;
-    std::visit([&](const auto& classify) { castRays(classify, p.view(), p.brick(), layer, packets, options, partial); },
+    std::visit([&](const auto& classify) { castRays(classify, p.view(), p.brick(), packets, options, partials); },
                p.classifier);
   }
 

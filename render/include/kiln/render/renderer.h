@@ -5,13 +5,15 @@
 //
 // A render call is two steps: prepare() builds what every layer of a view
 // shares for one brick (classification tables, empty-space blocks), then
-// render() marches one layer. renderLayers() does both for a whole view.
+// render() marches one layer. renderLayers() does both for a whole view,
+// marching each ray across all its layers in one pass where the plugin can.
 // Nothing is kept between calls of different views or bricks.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -75,6 +77,11 @@ class Renderer {
   // Fills partial.pixels (already sized to partial.rect, all transparent).
   virtual void renderInto(const PreparedBrick& prepared, std::uint32_t layer, const RenderOptions& options,
                           PartialPlane& partial) const = 0;
+  // Every layer at once (partials[i].layer, all of the same rectangle): a
+  // plugin that can march each ray once across the shells overrides this;
+  // the default renders them one by one.
+  virtual void renderLayersInto(const PreparedBrick& prepared, const RenderOptions& options,
+                                std::span<PartialPlane> partials) const;
 };
 
 using RendererFactory = std::function<std::unique_ptr<Renderer>()>;

@@ -32,7 +32,19 @@ struct SampleRuns {
   std::int64_t first[2] = {0, 0}, last[2] = {0, 0};
 };
 
+// The samples of a ray inside one brick's owned box, whatever the layer:
+// k in [first, last]; empty when the ray takes none.
+struct OwnedRange {
+  std::int64_t first = 0, last = -1;
+  bool empty() const { return first > last; }
+};
+
 // `owned` is the brick's world box intersected with the view's clip box.
+OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step);
+// The runs of one layer within an owned range: what a ray crossing every
+// shell of a layered view computes once, then clips per layer.
+SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned);
+// Both, for one layer.
 SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer);
 
 }  // namespace kiln::render
