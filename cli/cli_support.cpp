@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "cli_support.h"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -77,6 +81,13 @@ int runCommand(const char* name, const std::function<int()>& body) {
     fmt::print(stderr, "kiln {}: internal error: {}\n", name, e.what());
     return 3;
   }
+}
+
+void keepFreedImagesInTheHeap() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
 }
 
 }  // namespace kiln::cli

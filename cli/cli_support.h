@@ -36,4 +36,11 @@ std::pair<unsigned, unsigned> parseShare(const std::string& text, const char* fl
 // any other exception -> "internal error", exit 3.
 int runCommand(const char* name, const std::function<int()>& body);
 
+// For the commands that composite: each item allocates and frees images of
+// the target's size. glibc hands such blocks back to the kernel on free, so
+// the next item pays a page fault per 4 KiB and the kernel's zeroing (a
+// sixth of a finish's time, measured); kept in the heap, they are reused.
+// Peak memory is unchanged; it is returned when the process ends.
+void keepFreedImagesInTheHeap();
+
 }  // namespace kiln::cli

@@ -59,6 +59,7 @@ int report(const finish::FinishSummary& s, const std::filesystem::path& folder, 
 
 int main(int argc, char** argv) {
   CLI::App app{"Composite the dumps of a span of dump steps into images", "kiln finish"};
+  cli::keepFreedImagesInTheHeap();
   finish::FinishOptions finish;
   FinishFlags flags;
   app.add_option("DUMPDIR", finish.dumpRoot, "Folder holding dump.NNNNNN/ folders")->required();

@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   bool paper = false;
   std::vector<std::string> planViews;
   std::string precision = "f16", finishRanks;
+  bool measure = false;
   auto* planCmd = app.add_subcommand("plan", "Predict dump bytes, files, finish memory and time from measured rates");
   planCmd->add_flag("--paper", paper, "The Srend paper's 110,592-rank, 216-team PPMstar run");
   planCmd->add_option("--ranks", shape.ranks, "Solver ranks (bricks)")->capture_default_str();
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
   planCmd->add_option("--view", planViews, "WxH[xLAYERS][*COUNT], repeatable (default 1024x512)");
   planCmd->add_option("--precision", precision, "Partial precision: u8, u16, f16, f32")->capture_default_str();
   planCmd->add_option("--finish-ranks", finishRanks, "Finish rank counts to predict, comma-separated");
+  planCmd->add_flag("--measure", measure, "Measure this machine's rates again (they are kept in ~/.cache/kiln)");
   CLI11_PARSE(app, argc, argv);
 
   return cli::runCommand("jobs", [&] {
@@ -105,8 +107,10 @@ int main(int argc, char** argv) {
       shape.finishRanks.clear();
       for (const std::string& r : cli::splitList(finishRanks)) shape.finishRanks.push_back(std::stoi(r));
     }
-    const jobs::MeasuredRates rates = jobs::measureRates(shape.precision);
+    std::string note;
+    const jobs::MeasuredRates rates = jobs::cachedRates(shape.precision, measure, &note);
     fmt::print("{}", jobs::formatPlan(shape, rates, jobs::planRun(shape, rates)));
+    fmt::print("({})\n", note);
     if (paper)
       fmt::print("paper (section 7): 36 GB per dump from 216 teams; 8 GB of incoming buffers + 2.2 GB target for 16 "
                  "shells at 4096x2048 RGBA; about 7 minutes on one thread per dump; 82 images\n");

@@ -4,11 +4,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
 
 #include <fmt/format.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 
+#include "kiln/core/atomic_file.h"
 #include "kiln/finish/composite.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
@@ -60,7 +66,8 @@ MeasuredRates measureRates(PixelPrecision precision) {
   const formats::DumpReader reader(file, "plan");
   const formats::IndexEntry entry = reader.index().back();
   PartialPlane decoded;
-  r.decodeBytesPerSecond = rawBytes / bestSeconds([&] { decoded = reader.readPartial(entry); }, 3);
+  // As a finish decodes: into the same buffer, partial after partial.
+  r.decodeBytesPerSecond = rawBytes / bestSeconds([&] { reader.readPartialInto(entry, decoded); }, 5);
   RgbaImage target(512, 512);
   r.compositeBytesPerSecond =
       512.0 * 512 * 16 * 8 / bestSeconds([&] {
@@ -73,6 +80,85 @@ MeasuredRates measureRates(PixelPrecision precision) {
   r.pngPixelsPerSecond = 512.0 * 512 / bestSeconds([&] { formats::writeImage(png, image); }, 2);
   std::error_code ec;
   std::filesystem::remove(png, ec);
+  return r;
+}
+
+std::filesystem::path ratesCacheFolder() {
+  if (const char* dir = std::getenv("KILN_CACHE_DIR"); dir && *dir) return dir;
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return std::filesystem::path(xdg) / "kiln";
+  if (const char* home = std::getenv("HOME"); home && *home) return std::filesystem::path(home) / ".cache" / "kiln";
+  return {};
+}
+
+namespace {
+
+// What the rates depend on: the CPU and the code that was measured.
+std::string ratesKey(PixelPrecision precision) {
+  std::string cpu = "unknown CPU";
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; std::getline(info, line);)
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const auto size = ec ? 0 : std::filesystem::file_size(exe, ec);
+  const auto mtime = ec ? 0 : std::filesystem::last_write_time(exe, ec).time_since_epoch().count();
+  return fmt::format("{} | {} | {} bytes | {} | {}", cpu, exe.string(), size, mtime, toString(precision));
+}
+
+std::optional<MeasuredRates> readRates(const std::filesystem::path& file, const std::string& key) {
+  try {
+    const toml::table t = toml::parse_file(file.string());
+    if (t["key"].value_or(std::string()) != key) return std::nullopt;
+    MeasuredRates r;
+    r.encodeBytesPerSecond = t["encode_bytes_per_second"].value_or(0.0);
+    r.decodeBytesPerSecond = t["decode_bytes_per_second"].value_or(0.0);
+    r.compositeBytesPerSecond = t["composite_bytes_per_second"].value_or(0.0);
+    r.pngPixelsPerSecond = t["png_pixels_per_second"].value_or(0.0);
+    r.storedOverRaw = t["stored_over_raw"].value_or(0.0);
+    const bool valid = r.encodeBytesPerSecond > 0 && r.decodeBytesPerSecond > 0 && r.compositeBytesPerSecond > 0 &&
+                       r.pngPixelsPerSecond > 0 && r.storedOverRaw > 0;
+    return valid ? std::optional(r) : std::nullopt;
+  } catch (const toml::parse_error&) {
+    return std::nullopt;  // damaged: measured again and rewritten
+  }
+}
+
+}  // namespace
+
+MeasuredRates cachedRates(PixelPrecision precision, bool remeasure, std::string* note) {
+  const std::filesystem::path folder = ratesCacheFolder();
+  const std::filesystem::path file = folder.empty() ? folder : folder / fmt::format("rates-{}.toml", toString(precision));
+  const std::string key = ratesKey(precision);
+  if (!remeasure && !file.empty() && std::filesystem::exists(file))
+    if (const std::optional<MeasuredRates> kept = readRates(file, key)) {
+      if (note) *note = fmt::format("rates measured earlier on this machine, kept in {} (--measure measures again)", file.string());
+      return *kept;
+    }
+  const MeasuredRates r = measureRates(precision);
+  std::string where = "not kept: no cache folder (set KILN_CACHE_DIR)";
+  if (!file.empty()) {
+    toml::table t{{"key", key},
+                  {"encode_bytes_per_second", r.encodeBytesPerSecond},
+                  {"decode_bytes_per_second", r.decodeBytesPerSecond},
+                  {"composite_bytes_per_second", r.compositeBytesPerSecond},
+                  {"png_pixels_per_second", r.pngPixelsPerSecond},
+                  {"stored_over_raw", r.storedOverRaw}};
+    std::ostringstream text;
+    text << "# kiln jobs plan: per-core rates of this machine and build (kiln jobs plan --measure redoes them)\n" << t
+         << "\n";
+    try {
+      std::filesystem::create_directories(folder);
+      const std::string s = text.str();
+      writeFileAtomically(file, std::as_bytes(std::span(s.data(), s.size())));
+      where = "kept in " + file.string() + " for the next plan";
+    } catch (const std::exception& e) {
+      where = fmt::format("not kept: {}", e.what());
+    }
+  }
+  if (note) *note = fmt::format("rates measured now, {}", where);
   return r;
 }
 

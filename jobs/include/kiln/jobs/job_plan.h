@@ -4,6 +4,7 @@
 // dump bytes and files per step, finish memory, and finish time per dump.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,16 @@ struct MeasuredRates {
 };
 
 MeasuredRates measureRates(PixelPrecision precision);
+
+// The rates of this machine and build, measured once and kept in
+// CACHE/rates-PRECISION.toml (CACHE: $KILN_CACHE_DIR, else
+// $XDG_CACHE_HOME/kiln, else ~/.cache/kiln), so a plan starts in
+// milliseconds. The file is keyed by the CPU model and the program's size
+// and modification time: a new build or machine measures again, as does
+// `remeasure`. A cache that cannot be read or written only costs the
+// measurement. `note` (optional) says which happened.
+MeasuredRates cachedRates(PixelPrecision precision, bool remeasure, std::string* note = nullptr);
+std::filesystem::path ratesCacheFolder();
 
 struct PlanResult {
   double partialPixels = 0;    // per dump, all views and layers
