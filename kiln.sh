@@ -23,6 +23,7 @@ PACKAGES=(
   libcpp-httplib-dev  # kiln explore serve
   libhwy-dev openimageio-tools  # the packet kernels; OpenImageIOConfig.cmake names the tools
   libspng-dev  # PNG writing and reading
+  time  # bench/: the peak memory of whole kiln commands
   chromium chromium-driver python3  # the explorer's headless-browser test
 )
 

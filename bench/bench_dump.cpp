@@ -133,8 +133,49 @@ int main(int argc, char** argv) {
     write += w->stats().writeSeconds;
   }
   std::filesystem::remove_all(tmp);
-  std::printf("\nsolver-visible time per frame (best of %d): render alone %.3f s, render + dump hand-over %.3f s: %.3fx\n",
-              repeat, renderOnly, renderAndSubmit, renderAndSubmit / renderOnly);
-  std::printf("background writers: %.1f MB written, %.3f s encoding, %.3f s writing in all\n", written * 1e-6, encode, write);
+
+  // 4. The same bricks written as teams of 8 (kiln's team writer: members
+  // encode their records in their own thread and the team's one writer
+  // publishes one file): 8 durable files per frame instead of 64.
+  constexpr std::size_t kTeam = 8;
+  const auto teamTmp = std::filesystem::temp_directory_path() / fmt::format("kiln-bench-dump-teams-{}", ::getpid());
+  std::vector<std::unique_ptr<formats::DumpWriter>> teamWriters;
+  for (std::size_t t = 0; t * kTeam < bricks.size(); ++t) {
+    formats::DumpWriterOptions o;
+    o.root = teamTmp;
+    o.writerIndex = static_cast<std::uint32_t>(t);
+    o.writerCount = static_cast<std::uint32_t>((bricks.size() + kTeam - 1) / kTeam);
+    teamWriters.push_back(std::make_unique<formats::DumpWriter>(o));
+  }
+  double teamOnly = 1e30, teamAndSubmit = 1e30;
+  for (int r = 0; r < 2 * repeat; ++r) {
+    auto t0 = Clock::now();
+    for (const auto& b : bricks) {
+      PartialPlane p = renderer->render(b.brick, view);
+      if (p.pixels.data() == nullptr && !p.empty()) std::abort();
+    }
+    teamOnly = std::min(teamOnly, since(t0));
+    t0 = Clock::now();
+    std::vector<std::vector<std::byte>> records;
+    for (std::size_t b = 0; b < bricks.size(); ++b) {
+      if (records.empty()) records.push_back(formats::encodeViewRecord(view));
+      records.push_back(formats::encodePartialRecord(renderer->render(bricks[b].brick, view), view, {}));
+      if ((b + 1) % kTeam == 0 || b + 1 == bricks.size())
+        teamWriters[b / kTeam]->submitEncoded(static_cast<std::uint64_t>(r), std::move(records)), records.clear();
+    }
+    teamAndSubmit = std::min(teamAndSubmit, since(t0));
+    for (auto& w : teamWriters) w->flush();
+  }
+  for (auto& w : teamWriters) w->close();
+  std::filesystem::remove_all(teamTmp);
+
+  std::printf("\nsolver-visible time per frame (best of %d alternating runs), %zu bricks on this machine's cores:\n", repeat,
+              bricks.size());
+  std::printf("  one dump file per brick: render alone %.3f s, render + dump hand-over %.3f s: %.3fx (goal <= 1.05x)\n",
+              renderOnly, renderAndSubmit, renderAndSubmit / renderOnly);
+  std::printf("  teams of %zu, one file each: render alone %.3f s, render + encode + hand-over %.3f s: %.3fx\n", kTeam,
+              teamOnly, teamAndSubmit, teamAndSubmit / teamOnly);
+  std::printf("background writers (one file per brick): %.1f MB written, %.3f s encoding, %.3f s writing (fsync "
+              "included) in all\n", written * 1e-6, encode, write);
   return 0;
 }

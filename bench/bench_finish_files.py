@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+"""Finish from files, as a user waits for it: a whole `kiln finish` process
+(start-up, reading and checking the dumps, decoding, compositing, PNG at the
+default settings, durable writes) on dump files written by `kiln demo`, on
+one core. Reported in float partial pixels per second (16 bytes a pixel,
+what is composited; the unit of the paper's finish rate) and as a fraction of
+the memory bandwidth of the same core measured in the same run (STREAM's
+triad, bench_triad). Goal: >= 1 GB/s per core. With --baseline PATH another
+kiln build finishes the same dumps in the same run, for a before/after ratio.
+
+Run: python3 bench/bench_finish_files.py [--kiln build/bin/kiln] [--baseline OLD/bin/kiln] [--quick]
+"""
+import argparse
+import pathlib
+import re
+import sys
+import tempfile
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import timed  # noqa: E402
+
+SUMMARY = re.compile(r"(\d+) partials, ([\d.]+) M partial pixels")
+
+
+def finish(kiln, dumps, out, fmt, repeats):
+    argv = timed.pinned([kiln, "finish", dumps, "--out", out, "--overwrite", "--format", fmt, "-q"])
+    best, rss, text = 1e30, 0.0, ""
+    for _ in range(repeats):
+        s, m, text = timed.run_once(argv, timed.one_core_env())
+        best, rss = min(best, s), max(rss, m)
+    match = SUMMARY.search(text)
+    if match:
+        pixels = float(match.group(2)) * 1e6
+    else:  # an older kiln's summary: MiB of f16 partial pixels
+        old = re.search(r"([\d.]+) MiB of partial pixels", text)
+        pixels = float(old.group(1)) * (1 << 20) / 8
+    return best, rss, pixels
+
+
+def main():
+    here = pathlib.Path(__file__).resolve().parent.parent
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--kiln", default=str(here / "build/bin/kiln"))
+    ap.add_argument("--triad", default=str(here / "build/bench/bench_triad"))
+    ap.add_argument("--baseline", help="another kiln to measure on the same dumps")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="64 bricks only, 2 dumps")
+    a = ap.parse_args()
+    _, _, triad_text = timed.run_once(timed.pinned([a.triad, "256"]))
+    triad = float(triad_text.split()[-1])
+    print(f"memory bandwidth, one core (STREAM triad): {triad:.2f} GB/s")
+    print("kiln finish on demo dumps (1024x1024, f16, zstd), one core (taskset -c 0, OMP_NUM_THREADS=1), "
+          f"best of {a.repeats}, process included:")
+    kilns = [("kiln", a.kiln)] + ([("baseline", a.baseline)] if a.baseline else [])
+    print(f"  {'bricks':>6} {'format':>6} {'build':>9} {'M pixels':>9} {'seconds':>8} {'GB/s':>7} {'of triad':>9} "
+          f"{'RSS MB':>7}")
+    cases = [("4x4x4", 64)] + ([] if a.quick else [("8x8x8", 512)])
+    with tempfile.TemporaryDirectory(prefix="kiln-bench-finish-") as tmp:
+        for bricks, count in cases:
+            work = pathlib.Path(tmp) / bricks
+            timed.run_once([a.kiln, "demo", "--out", work, "--bricks", bricks, "--image", "1024x1024",
+                            "--dumps", "2", "--format", "ppm", "--no-movie"])
+            for fmt in ["png", "ppm"]:
+                rates = []
+                for name, kiln in kilns:
+                    seconds, rss, pixels = finish(kiln, work / "dumps", work / f"out-{name}", fmt, a.repeats)
+                    rate = pixels * 16 / seconds / 1e9
+                    rates.append(rate)
+                    print(f"  {count:>6} {fmt:>6} {name:>9} {pixels / 1e6:9.2f} {seconds:8.3f} {rate:7.2f} "
+                          f"{rate / triad:8.0%} {rss:7.1f}")
+                if len(rates) == 2:
+                    print(f"  {'':>6} {fmt:>6} {'':>9} kiln is {rates[0] / rates[1]:.2f}x the baseline")
+
+
+if __name__ == "__main__":
+    main()
