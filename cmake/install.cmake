@@ -134,4 +134,7 @@ if(TARGET kiln)
   install(TARGETS ${_commands} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/kiln COMPONENT tools)
   # The OpenImageIO module, beside the programs that load it.
   install(TARGETS kiln_image_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/kiln COMPONENT tools)
+  if(TARGET kiln_movie_ffmpeg)
+    install(TARGETS kiln_movie_ffmpeg LIBRARY DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/kiln COMPONENT tools)
+  endif()
 endif()

@@ -2,15 +2,13 @@
 // EXR and other formats through kiln-image-oiio.so, loaded on first use:
 // beside the running program (bin/, libexec/kiln/), or where the build
 // tree made it.
-#include <dlfcn.h>
-#include <unistd.h>
-
 #include <mutex>
 
 #include <fmt/format.h>
 
 #include "codecs.h"
 #include "kiln/core/error.h"
+#include "kiln/core/module_loader.h"
 #include "oiio_module.h"
 
 namespace kiln::formats::detail {
@@ -28,46 +26,24 @@ struct Module {
   std::string failure;  // why it could not be loaded
 };
 
-std::vector<fs::path> candidates() {
-  std::vector<fs::path> where;
-  if (const char* env = std::getenv("KILN_IMAGE_MODULE")) where.emplace_back(env);
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    where.push_back(self.parent_path() / KILN_IMAGE_MODULE_NAME);
-    where.push_back(self.parent_path().parent_path() / "libexec" / "kiln" / KILN_IMAGE_MODULE_NAME);
-  }
-  where.emplace_back(KILN_IMAGE_MODULE_BUILD_PATH);
-  return where;
-}
-
 const Module& module() {
   static Module m;
   static std::once_flag once;
   std::call_once(once, [] {
-    std::string tried;
-    for (const fs::path& p : candidates()) {
-      void* h = ::dlopen(p.c_str(), RTLD_NOW | RTLD_LOCAL);
-      if (!h) {
-        tried += fmt::format("\n  {}: {}", p.string(), ::dlerror());
-        continue;
-      }
-      const auto abi = reinterpret_cast<decltype(&kiln_oiio_abi)>(::dlsym(h, "kiln_oiio_abi"));
-      if (!abi || abi() != KILN_OIIO_MODULE_ABI) {
-        tried += fmt::format("\n  {}: interface {} (expected {})", p.string(), abi ? abi() : -1, KILN_OIIO_MODULE_ABI);
-        ::dlclose(h);
-        continue;
-      }
-      const auto symbol = [&](auto& f, const char* name) { f = reinterpret_cast<std::decay_t<decltype(f)>>(::dlsym(h, name)); };
-      symbol(m.version, "kiln_oiio_version");
-      symbol(m.open, "kiln_oiio_writer_open");
-      symbol(m.rows, "kiln_oiio_writer_rows");
-      symbol(m.close, "kiln_oiio_writer_close");
-      symbol(m.read, "kiln_oiio_read");
-      symbol(m.release, "kiln_oiio_free");
-      return;  // kept loaded for the process's life
+    void* h = loadKilnModule({KILN_IMAGE_MODULE_NAME, "KILN_IMAGE_MODULE", KILN_IMAGE_MODULE_BUILD_PATH, "kiln_oiio_abi",
+                              KILN_OIIO_MODULE_ABI},
+                             m.failure);
+    if (!h) {
+      m.failure = "OpenImageIO: " + m.failure;
+      return;
     }
-    m.failure = fmt::format("the OpenImageIO module {} was not found or not loaded:{}", KILN_IMAGE_MODULE_NAME, tried);
+    const auto symbol = [&](auto& f, const char* name) { f = reinterpret_cast<std::decay_t<decltype(f)>>(moduleSymbol(h, name)); };
+    symbol(m.version, "kiln_oiio_version");
+    symbol(m.open, "kiln_oiio_writer_open");
+    symbol(m.rows, "kiln_oiio_writer_rows");
+    symbol(m.close, "kiln_oiio_writer_close");
+    symbol(m.read, "kiln_oiio_read");
+    symbol(m.release, "kiln_oiio_free");
   });
   if (!m.failure.empty()) throw IoError(m.failure);
   return m;
