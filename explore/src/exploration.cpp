@@ -26,9 +26,11 @@ BuildSummary buildExploration(const BuildOptions& o) {
   f.layersKeepAlpha = true;
   BuildSummary summary;
   std::unique_ptr<formats::ExplorationWriter> writer;
-  f.onStep = [&](std::uint64_t dump, const std::vector<finish::FinishedImage>& images) {
-    if (images.empty()) return;  // the step failed: reported by finishSpan
-    const View& view = *images.front().view;
+  bool stepOpen = false;
+  // Each layer goes into the file as it is finished: one layer image in
+  // memory, however many shells or pixels a step has.
+  f.onImage = [&](std::uint64_t dump, const finish::FinishedImage& image) {
+    const View& view = *image.view;
     if (!writer) {
       formats::ExplorationInfo info;
       info.view = view;
@@ -37,14 +39,16 @@ BuildSummary buildExploration(const BuildOptions& o) {
       info.order = formats::layerOrderOf(view);
       writer = std::make_unique<formats::ExplorationWriter>(o.output, info, o.append);
     }
-    formats::ExplorationStep step;
-    step.dump = dump;
-    step.layers.assign(layerCount(view), RgbaImage(view.width, view.height));  // a layer no brick reached stays clear
-    for (const finish::FinishedImage& image : images)
-      if (image.layer && *image.layer < step.layers.size()) step.layers[*image.layer] = *image.image;
-    writer->add(step);
+    if (!stepOpen) writer->beginStep(dump), stepOpen = true;
+    if (image.layer) writer->addLayer(*image.layer, *image.image);
+  };
+  f.onStepEnd = [&](std::uint64_t dump, bool ok) {
+    if (!stepOpen) return;  // failed before any layer, or nothing finished
+    stepOpen = false;
+    if (!ok) return writer->abandonStep();  // reported by finishSpan
+    writer->endStep();
     summary.dumps++;
-    if (o.log) o.log(fmt::format("dump {:06}: {} shells added", dump, step.layers.size()));
+    if (o.log) o.log(fmt::format("dump {:06}: {} shells added", dump, layerCount(writer->info().view)));
   };
   const finish::FinishSummary finished = finish::finishSpan(f);
   summary.failures = finished.failures;

@@ -38,7 +38,7 @@ void checkOptions(const FinishOptions& o) {
   if (o.bandRows < 0) throw InvalidArgument(fmt::format("band rows {}; expected 0 (whole images) or more", o.bandRows));
   if (o.bandRows > 0 && (o.tilesRight * o.tilesDown > 1 || o.windowDegrees > 0))
     throw InvalidArgument("finish: bands write whole images only; expected no --tiles or --windows with --band-rows");
-  if (o.onStep && o.share.count != 1)
+  if ((o.onStep || o.onImage || o.onStepEnd) && o.share.count != 1)
     throw InvalidArgument("finish: a movie needs the whole span in one job; expected one share, not several");
 }
 
@@ -79,7 +79,8 @@ FinishSummary finishSpan(const FinishOptions& options) {
         if (!item.problem.empty()) throw Error(item.problem);
         injectFaults(options.rank);
         const std::vector<fs::path> outputs = detail::outputsOf(options, item, fmt::format("{:06}", dump));
-        if (!options.overwrite && !options.onStep && !options.outputFolder.empty() && detail::upToDate(outputs, item.files)) {
+        if (!options.overwrite && !options.onStep && !options.onImage &&
+            !options.outputFolder.empty() && detail::upToDate(outputs, item.files)) {
           summary.itemsSkipped++;
           summary.imagesKept += static_cast<int>(outputs.size());
         } else {
@@ -105,6 +106,7 @@ FinishSummary finishSpan(const FinishOptions& options) {
       if (options.progress) options.progress(done, mine.size(), summary);
     }
     if (!stepFailed) summary.stepsFinished++;
+    if (options.onStepEnd) options.onStepEnd(dump, !stepFailed);
     if (options.onStep) {
       std::vector<FinishedImage> images;
       if (!stepFailed)

@@ -75,6 +75,7 @@ void ItemFinisher::run(const WorkItem& item, const OpenStep& step, std::vector<K
       else s_.nonFinitePixels += finishOverBackground(*view, image);
       write(*view, image, fmt::format("{:06}", item.dump), layerTag);
       if (o_.writeLatest) write(*view, image, "latest", layerTag);
+      if (o_.onImage) o_.onImage(item.dump, {view, &image, layerTag});
       if (keep) keep->push_back({*view, std::move(image), layerTag});
     }
   }

@@ -131,6 +131,39 @@ TEST(ExplorationFile, AppendingKeepsEarlierDumpsAndAnInterruptedAppendChangesNot
   EXPECT_EQ(leftovers, 1u) << "no temporary file is left behind";
 }
 
+// explore build writes each layer as it is finished: layers in any order,
+// one never given stays transparent, an abandoned step leaves no slot.
+TEST(ExplorationFile, LayersOneAtATimeEqualWholeStepsAndAnAbandonedStepLeavesNoTrace) {
+  TempFolder tmp;
+  std::mt19937 rng(6);
+  const formats::ExplorationInfo info = shellInfo(PixelPrecision::F32);
+  const std::vector<RgbaImage> a = randomLayers(rng, 3, 24, 6), b = randomLayers(rng, 3, 24, 6);
+  const fs::path path = tmp.path() / "fv.h5";
+  {
+    formats::ExplorationWriter w(path, info, false);
+    w.beginStep(5);
+    w.addLayer(2, a[2]);
+    w.addLayer(0, a[0]);  // layer 1 never comes: no brick reached it
+    w.endStep();
+    w.beginStep(6);
+    w.addLayer(0, b[0]);
+    w.abandonStep();  // the step failed
+    KILN_EXPECT_THROW_WITH(w.addLayer(0, b[0]), InvalidArgument, HasSubstr("outside a dump"));
+    w.beginStep(7);
+    KILN_EXPECT_THROW_WITH(w.addLayer(3, b[0]), InvalidArgument, HasSubstr("layer 3; the view has 3"));
+    KILN_EXPECT_THROW_WITH(w.addLayer(1, RgbaImage(8, 6)), InvalidArgument, HasSubstr("a 8x6 layer; expected 24x6"));
+    for (std::uint32_t l = 0; l < 3; ++l) w.addLayer(l, b[l]);
+    w.endStep();
+    w.commit();
+  }
+  const formats::ExplorationReader r(path);
+  EXPECT_EQ(r.info().dumps, (std::vector<std::uint64_t>{5, 7}));
+  EXPECT_EQ(r.readLayer(0, 0).pixels, a[0].pixels);
+  EXPECT_EQ(r.readLayer(0, 2).pixels, a[2].pixels);
+  EXPECT_EQ(r.readLayer(0, 1).pixels, RgbaImage(24, 6).pixels);
+  for (int l = 0; l < 3; ++l) EXPECT_EQ(r.readLayer(1, l).pixels, b[static_cast<std::size_t>(l)].pixels);
+}
+
 TEST(ExplorationFile, ATruncatedOrForeignFileIsAClearError) {
   TempFolder tmp;
   std::mt19937 rng(6);

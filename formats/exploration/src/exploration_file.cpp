@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -161,76 +162,72 @@ void createFile(const fs::path& path, const ExplorationInfo& info) {
 
 // Quantizes one dump's layers to the stored precision, layer-major.
 template <typename T, typename Convert>
-std::vector<T> packLayers(const ExplorationStep& step, Convert convert) {
+std::vector<T> packLayer(const RgbaImage& image, Convert convert) {
   std::vector<T> out;
-  for (const RgbaImage& image : step.layers)
-    for (const PremultipliedRgba& p : image.pixels)
-      for (float v : {p.r, p.g, p.b, p.a}) out.push_back(convert(v));
+  out.reserve(image.pixels.size() * 4);
+  for (const PremultipliedRgba& p : image.pixels)
+    for (float v : {p.r, p.g, p.b, p.a}) out.push_back(convert(v));
   return out;
 }
 
-void appendStep(hid_t file, const fs::path& path, const ExplorationInfo& info, const ExplorationStep& step) {
-  const Hdf5Errors errors(path);
-  if (static_cast<int>(step.layers.size()) != info.layers())
-    throw InvalidArgument(fmt::format("{}: dump {} has {} layers; the view has {}", path.string(), step.dump,
-                                      step.layers.size(), info.layers()));
-  for (const RgbaImage& image : step.layers)
-    if (image.width != info.width() || image.height != info.height())
-      throw InvalidArgument(fmt::format("{}: dump {}: a {}x{} layer; expected {}x{}", path.string(), step.dump,
-                                        image.width, image.height, info.width(), info.height()));
-  Handle dumpSet(H5Dopen2(file, "dumps", H5P_DEFAULT), H5Dclose);
-  Handle layerSet(H5Dopen2(file, "layers", H5P_DEFAULT), H5Dclose);
-  errors.check(dumpSet.ok() && layerSet.ok(), "open /dumps and /layers");
-  hsize_t dims[5];
-  {
-    Handle space(H5Dget_space(layerSet), H5Sclose);
-    H5Sget_simple_extent_dims(space, dims, nullptr);
+struct Datasets {
+  Handle dumps, layers;
+  explicit Datasets(hid_t file)
+      : dumps(H5Dopen2(file, "dumps", H5P_DEFAULT), H5Dclose), layers(H5Dopen2(file, "layers", H5P_DEFAULT), H5Dclose) {}
+  // [dumps, layers, height, width, 4]
+  std::array<hsize_t, 5> layerDims() const {
+    std::array<hsize_t, 5> dims{};
+    Handle space(H5Dget_space(layers), H5Sclose);
+    H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    return dims;
   }
-  const hsize_t n = dims[0];
-  dims[0] = n + 1;
-  const hsize_t dumpCount = n + 1;
-  errors.check(H5Dset_extent(layerSet, dims) >= 0 && H5Dset_extent(dumpSet, &dumpCount) >= 0, "extend the datasets");
+  bool resize(hsize_t steps) const {
+    std::array<hsize_t, 5> dims = layerDims();
+    dims[0] = steps;
+    return H5Dset_extent(layers, dims.data()) >= 0 && H5Dset_extent(dumps, &steps) >= 0;
+  }
+};
 
-  const hsize_t start[5] = {n, 0, 0, 0, 0}, count[5] = {1, dims[1], dims[2], dims[3], 4};
-  Handle fileSpace(H5Dget_space(layerSet), H5Sclose);
+// One layer image into slot `index` of /layers, converted to the file's precision.
+void writeLayer(hid_t file, const fs::path& path, const ExplorationInfo& info, hsize_t index, std::uint32_t layer,
+                const RgbaImage& image) {
+  const Hdf5Errors errors(path);
+  const Datasets sets(file);
+  errors.check(sets.dumps.ok() && sets.layers.ok(), "open /dumps and /layers");
+  const std::array<hsize_t, 5> dims = sets.layerDims();
+  const hsize_t start[5] = {index, layer, 0, 0, 0}, count[5] = {1, 1, dims[2], dims[3], 4};
+  Handle fileSpace(H5Dget_space(sets.layers), H5Sclose);
   H5Sselect_hyperslab(fileSpace, H5S_SELECT_SET, start, nullptr, count, nullptr);
   Handle memorySpace(H5Screate_simple(5, count, nullptr), H5Sclose);
   herr_t written = -1;
   switch (info.precision) {
     case PixelPrecision::U8: {
-      const auto data = packLayers<std::uint8_t>(step, [](float v) {
+      const auto data = packLayer<std::uint8_t>(image, [](float v) {
         return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255));
       });
-      written = H5Dwrite(layerSet, H5T_NATIVE_UINT8, memorySpace, fileSpace, H5P_DEFAULT, data.data());
+      written = H5Dwrite(sets.layers, H5T_NATIVE_UINT8, memorySpace, fileSpace, H5P_DEFAULT, data.data());
       break;
     }
     case PixelPrecision::U16: {
-      const auto data = packLayers<std::uint16_t>(step, [](float v) {
+      const auto data = packLayer<std::uint16_t>(image, [](float v) {
         return static_cast<std::uint16_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 65535));
       });
-      written = H5Dwrite(layerSet, H5T_NATIVE_UINT16, memorySpace, fileSpace, H5P_DEFAULT, data.data());
+      written = H5Dwrite(sets.layers, H5T_NATIVE_UINT16, memorySpace, fileSpace, H5P_DEFAULT, data.data());
       break;
     }
     case PixelPrecision::F16: {
-      const auto data = packLayers<std::uint16_t>(step, [](float v) { return halfFromFloat(v); });
+      const auto data = packLayer<std::uint16_t>(image, [](float v) { return halfFromFloat(v); });
       Handle memoryType(halfType(), H5Tclose);
-      written = H5Dwrite(layerSet, memoryType, memorySpace, fileSpace, H5P_DEFAULT, data.data());
+      written = H5Dwrite(sets.layers, memoryType, memorySpace, fileSpace, H5P_DEFAULT, data.data());
       break;
     }
     case PixelPrecision::F32: {
-      const auto data = packLayers<float>(step, [](float v) { return v; });
-      written = H5Dwrite(layerSet, H5T_NATIVE_FLOAT, memorySpace, fileSpace, H5P_DEFAULT, data.data());
+      const auto data = packLayer<float>(image, [](float v) { return v; });
+      written = H5Dwrite(sets.layers, H5T_NATIVE_FLOAT, memorySpace, fileSpace, H5P_DEFAULT, data.data());
       break;
     }
   }
-  errors.check(written >= 0, fmt::format("write the layers of dump {}", step.dump));
-  Handle dumpFileSpace(H5Dget_space(dumpSet), H5Sclose);
-  const hsize_t one = 1;
-  H5Sselect_hyperslab(dumpFileSpace, H5S_SELECT_SET, &n, nullptr, &one, nullptr);
-  Handle dumpMemory(H5Screate_simple(1, &one, nullptr), H5Sclose);
-  const std::uint64_t number = step.dump;
-  errors.check(H5Dwrite(dumpSet, H5T_NATIVE_UINT64, dumpMemory, dumpFileSpace, H5P_DEFAULT, &number) >= 0,
-               "write /dumps");
+  errors.check(written >= 0, fmt::format("write layer {}", layer));
 }
 
 }  // namespace
@@ -274,16 +271,69 @@ ExplorationWriter::~ExplorationWriter() {
   if (file_ >= 0) H5Fclose(file_);
 }
 
-void ExplorationWriter::add(const ExplorationStep& step) {
+void ExplorationWriter::beginStep(std::uint64_t dump) {
   if (file_ < 0) throw InvalidArgument(fmt::format("{}: dumps added after commit", path_.string()));
-  if (std::find(present_.begin(), present_.end(), step.dump) != present_.end())
-    throw InvalidArgument(fmt::format("{}: already holds dump {}", path_.string(), step.dump));
-  if (!present_.empty() && step.dump < present_.back())
+  if (step_) throw InvalidArgument(fmt::format("{}: dump {} begun before dump {} ended", path_.string(), dump, step_->dump));
+  if (std::find(present_.begin(), present_.end(), dump) != present_.end())
+    throw InvalidArgument(fmt::format("{}: already holds dump {}", path_.string(), dump));
+  if (!present_.empty() && dump < present_.back())
     throw InvalidArgument(fmt::format("{}: dump {} comes before dump {}, the last one held; expected ascending dumps",
-                                      path_.string(), step.dump, present_.back()));
-  appendStep(file_, path_, info_, step);
-  present_.push_back(step.dump);
+                                      path_.string(), dump, present_.back()));
+  const Datasets sets(file_);
+  const Hdf5Errors errors(path_);
+  errors.check(sets.dumps.ok() && sets.layers.ok(), "open /dumps and /layers");
+  const hsize_t index = sets.layerDims()[0];
+  // The new slot reads as the fill value, zero: a layer no brick reached stays clear.
+  errors.check(sets.resize(index + 1), "extend the datasets");
+  step_ = OpenStep{dump, index};
+}
+
+void ExplorationWriter::addLayer(std::uint32_t layer, const RgbaImage& image) {
+  if (!step_) throw InvalidArgument(fmt::format("{}: layer {} added outside a dump", path_.string(), layer));
+  if (static_cast<int>(layer) >= info_.layers())
+    throw InvalidArgument(fmt::format("{}: dump {}: layer {}; the view has {}", path_.string(), step_->dump, layer,
+                                      info_.layers()));
+  if (image.width != info_.width() || image.height != info_.height())
+    throw InvalidArgument(fmt::format("{}: dump {}: a {}x{} layer; expected {}x{}", path_.string(), step_->dump,
+                                      image.width, image.height, info_.width(), info_.height()));
+  writeLayer(file_, path_, info_, step_->index, layer, image);
+}
+
+void ExplorationWriter::endStep() {
+  if (!step_) throw InvalidArgument(fmt::format("{}: no dump to end", path_.string()));
+  const Hdf5Errors errors(path_);
+  const Datasets sets(file_);
+  Handle dumpFileSpace(H5Dget_space(sets.dumps), H5Sclose);
+  const hsize_t one = 1;
+  H5Sselect_hyperslab(dumpFileSpace, H5S_SELECT_SET, &step_->index, nullptr, &one, nullptr);
+  Handle dumpMemory(H5Screate_simple(1, &one, nullptr), H5Sclose);
+  const std::uint64_t number = step_->dump;
+  errors.check(H5Dwrite(sets.dumps, H5T_NATIVE_UINT64, dumpMemory, dumpFileSpace, H5P_DEFAULT, &number) >= 0,
+               "write /dumps");
+  present_.push_back(step_->dump);
   ++added_;
+  step_.reset();
+}
+
+void ExplorationWriter::abandonStep() {
+  if (!step_) return;
+  const hsize_t index = step_->index;
+  step_.reset();
+  Hdf5Errors(path_).check(Datasets(file_).resize(index), "drop an unfinished dump");
+}
+
+void ExplorationWriter::add(const ExplorationStep& step) {
+  if (static_cast<int>(step.layers.size()) != info_.layers())
+    throw InvalidArgument(fmt::format("{}: dump {} has {} layers; the view has {}", path_.string(), step.dump,
+                                      step.layers.size(), info_.layers()));
+  beginStep(step.dump);
+  try {
+    for (std::size_t l = 0; l < step.layers.size(); ++l) addLayer(static_cast<std::uint32_t>(l), step.layers[l]);
+  } catch (...) {
+    abandonStep();
+    throw;
+  }
+  endStep();
 }
 
 void ExplorationWriter::commit() {

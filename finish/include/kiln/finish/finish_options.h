@@ -33,7 +33,7 @@ struct WorkShare {
   unsigned count = 1;
 };
 
-// One finished image of a step, handed to FinishOptions::onStep.
+// One finished image of a step, handed to FinishOptions::onStep or onImage.
 struct FinishedImage {
   const View* view;
   const RgbaImage* image;              // composited over the view's background
@@ -88,6 +88,12 @@ struct FinishOptions {
   // list when the step failed): a movie encoder takes frames from here.
   // Needs share.count == 1.
   std::function<void(std::uint64_t dump, const std::vector<FinishedImage>& images)> onStep;
+  // Each image as soon as it is finished, then dropped (memory stays one
+  // image, however many layers a step has), and the end of each step (ok:
+  // none of its items failed): an exploration file is written from these.
+  // A throw from onImage fails the item. Needs share.count == 1.
+  std::function<void(std::uint64_t dump, const FinishedImage& image)> onImage;
+  std::function<void(std::uint64_t dump, bool ok)> onStepEnd;
 };
 
 }  // namespace kiln::finish

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,9 +61,17 @@ class ExplorationWriter {
   ~ExplorationWriter();  // without commit(): the temporary file is removed
   ExplorationWriter(const ExplorationWriter&) = delete;
   ExplorationWriter& operator=(const ExplorationWriter&) = delete;
+  // A whole step (every layer), or one layer at a time: beginStep, the
+  // layers as they are finished (one image held, not all), endStep; a layer
+  // never added stays transparent. abandonStep drops an unfinished step.
   void add(const ExplorationStep& step);
+  void beginStep(std::uint64_t dump);
+  void addLayer(std::uint32_t layer, const RgbaImage& image);
+  void endStep();
+  void abandonStep();
   void commit();
   std::size_t dumpsAdded() const { return added_; }
+  const ExplorationInfo& info() const { return info_; }
 
  private:
   std::filesystem::path path_;
@@ -72,6 +81,11 @@ class ExplorationWriter {
   std::vector<std::uint64_t> present_;
   std::int64_t file_ = -1;
   std::size_t added_ = 0;
+  struct OpenStep {
+    std::uint64_t dump;
+    unsigned long long index;  // its slot in /dumps and /layers
+  };
+  std::optional<OpenStep> step_;
 };
 
 void writeExploration(const std::filesystem::path& path, const ExplorationInfo& info,
