@@ -5,7 +5,7 @@
 // one thread, best of alternating runs in this process. Goal: 16 layers
 // <= 1.2x one. Also the layers rendered one call each (prepare once, one
 // march per layer), the path every layered view took before.
-// Run: build/bench/bench_shells [--cells N] [--image WxH] [--layers L] [--repeat R] [--volume star|ml]
+// Run: build/bench/bench_shells [--cells N] [--image WxH] [--layers L] [--repeat R] [--volume star|ml] [--only layers]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -28,7 +28,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 int main(int argc, char** argv) {
   int cells = 256, width = 1024, height = 512, layers = 16, repeat = 3;
-  std::string volume = "star";
+  std::string volume = "star", only;
   double opacityScale = 0.05;  // thin: no ray saturates, so one layer and 16 take the same samples
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
     else if (flag == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
     else if (flag == "--volume") volume = argv[i + 1];
     else if (flag == "--opacity-scale") opacityScale = std::atof(argv[i + 1]);
+    else if (flag == "--only") only = argv[i + 1];  // "layers": just the 16-layer render (for a profiler)
   }
   scenes::ReferenceScene scene = scenes::loadReferenceScene(scenes::builtinSceneName(), opacityScale);
   scene.cellsPerSide = cells;
@@ -60,6 +61,10 @@ int main(int argc, char** argv) {
   const auto renderer = render::createRenderer("raycast");
   render::RenderStats oneStats, layeredStats, perLayerStats;
   double tOne = 1e30, tLayered = 1e30, tPerLayer = 1e30;
+  if (only == "layers") {
+    for (int r = 0; r < repeat; ++r) (void)renderer->renderLayers(brick.brick, layered, {1, nullptr});
+    return 0;
+  }
   for (int r = 0; r < repeat; ++r) {
     render::RenderStats s1, s2, s3;
     auto t0 = Clock::now();

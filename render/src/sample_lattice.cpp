@@ -7,44 +7,114 @@
 
 namespace kiln::render {
 
-int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]) {
-  double lo = view.nearDistance, hi = view.farDistance;
+namespace {
+
+// The ray's clip by near/far and the half-spaces, and what every sphere
+// test of it shares.
+struct RayClip {
+  bool none = false;  // parallel to a half-space and outside it
+  double lo = 0, hi = 0;
+  double b = 0, c0 = 0;  // ray . (origin - centre), |origin - centre|^2
+};
+
+RayClip clipRay(const Ray& ray, const View& view) {
+  RayClip c;
+  c.lo = view.nearDistance, c.hi = view.farDistance;
   for (const HalfSpace& h : view.halfSpaces) {
     const double dn = dot(h.normal, ray.direction), at = dot(h.normal, h.point - ray.origin);
-    if (dn > 0) lo = std::max(lo, at / dn);
-    else if (dn < 0) hi = std::min(hi, at / dn);
-    else if (at > 0) return 0;  // parallel and outside
+    if (dn > 0) c.lo = std::max(c.lo, at / dn);
+    else if (dn < 0) c.hi = std::min(c.hi, at / dn);
+    else if (at > 0) c.none = true;  // parallel and outside
   }
-  double inner = view.sphereClip.innerRadius, outer = view.sphereClip.outerRadius;
-  if (view.shellRadii.size() >= 2) {
-    inner = std::max(inner, view.shellRadii[layer]);
-    outer = std::min(outer, view.shellRadii[layer + 1]);
-  }
-  // Where the ray is within radius r of the centre: [tA, tB).
   const Vec3 oc = ray.origin - view.sphereClip.centre;
-  const double b = dot(ray.direction, oc), c0 = dot(oc, oc);
-  const auto ball = [&](double r, double& tA, double& tB) {
-    const double disc = b * b - (c0 - r * r);
-    if (!(disc > 0)) return false;
-    const double root = std::sqrt(disc);
-    tA = -b - root, tB = -b + root;
-    return true;
-  };
+  c.b = dot(ray.direction, oc), c.c0 = dot(oc, oc);
+  return c;
+}
+
+// Where the ray is within radius r of the centre: [tA, tB).
+struct Ball {
+  bool hit = false;
+  double tA = 0, tB = 0;
+};
+
+Ball ballOf(const RayClip& c, double r) {
+  const double disc = c.b * c.b - (c.c0 - r * r);
+  if (!(disc > 0)) return {};
+  const double root = std::sqrt(disc);
+  return {true, -c.b - root, -c.b + root};
+}
+
+double innerRadius(const View& view, std::uint32_t layer) {
+  return view.shellRadii.size() >= 2 ? std::max(view.sphereClip.innerRadius, view.shellRadii[layer])
+                                     : view.sphereClip.innerRadius;
+}
+double outerRadius(const View& view, std::uint32_t layer) {
+  return view.shellRadii.size() >= 2 ? std::min(view.sphereClip.outerRadius, view.shellRadii[layer + 1])
+                                     : view.sphereClip.outerRadius;
+}
+
+// The intervals between two spheres (balls computed by the caller, so a
+// radius two layers share is solved once).
+int clipShell(const RayClip& c, double inner, const Ball& innerBall, double outer, const Ball& outerBall, double (&t0)[2],
+              double (&t1)[2]) {
+  if (c.none) return 0;
+  double lo = c.lo, hi = c.hi;
   if (outer < Box3::kInf) {
-    double tA, tB;
-    if (!ball(outer, tA, tB)) return 0;
-    lo = std::max(lo, tA), hi = std::min(hi, tB);
+    if (!outerBall.hit) return 0;
+    lo = std::max(lo, outerBall.tA), hi = std::min(hi, outerBall.tB);
   }
   if (!(lo < hi)) return 0;
-  double tC, tD;
-  if (inner > 0 && ball(inner, tC, tD) && tC < hi && tD > lo) {
+  if (inner > 0 && innerBall.hit && innerBall.tA < hi && innerBall.tB > lo) {
     int n = 0;
-    if (lo < tC) t0[n] = lo, t1[n] = tC, ++n;
-    if (tD < hi) t0[n] = tD, t1[n] = hi, ++n;
+    if (lo < innerBall.tA) t0[n] = lo, t1[n] = innerBall.tA, ++n;
+    if (innerBall.tB < hi) t0[n] = innerBall.tB, t1[n] = hi, ++n;
     return n;
   }
   t0[0] = lo, t1[0] = hi;
   return 1;
+}
+
+Ball ballIfNeeded(const RayClip& c, double r, bool needed) { return needed ? ballOf(c, r) : Ball{}; }
+
+SampleRuns runsOf(int pieces, const double (&c0)[2], const double (&c1)[2], double step, OwnedRange owned) {
+  SampleRuns runs;
+  for (int piece = 0; piece < pieces; ++piece) {
+    std::int64_t kA, kB;
+    if (!latticeRange(c0[piece], c1[piece], step, kA, kB)) continue;
+    kA = std::max(kA, owned.first), kB = std::min(kB, owned.last);
+    if (kA > kB) continue;
+    runs.first[runs.count] = kA, runs.last[runs.count] = kB;
+    ++runs.count;
+  }
+  return runs;
+}
+
+}  // namespace
+
+int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]) {
+  const RayClip c = clipRay(ray, view);
+  const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
+  return clipShell(c, inner, ballIfNeeded(c, inner, inner > 0), outer, ballIfNeeded(c, outer, outer < Box3::kInf), t0, t1);
+}
+
+void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::span<SampleRuns> runs) {
+  for (SampleRuns& r : runs) r = {};
+  if (owned.empty()) return;
+  const RayClip c = clipRay(ray, view);
+  // Each layer's outer sphere is the next one's inner: solved once.
+  double previousRadius = -1;
+  Ball previous;
+  const auto ball = [&](double r, bool needed) {
+    if (!needed) return Ball{};
+    if (r != previousRadius) previous = ballOf(c, r), previousRadius = r;
+    return previous;
+  };
+  for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
+    const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
+    const Ball innerBall = ball(inner, inner > 0), outerBall = ball(outer, outer < Box3::kInf);
+    double c0[2], c1[2];
+    runs[layer] = runsOf(clipShell(c, inner, innerBall, outer, outerBall, c0, c1), c0, c1, view.step, owned);
+  }
 }
 
 bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
@@ -82,20 +152,10 @@ SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, 
 }
 
 SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned) {
-  SampleRuns runs;
-  if (owned.empty()) return runs;
-  const std::int64_t kFirst = owned.first, kLast = owned.last;
+  if (owned.empty()) return {};
   double c0[2], c1[2];
   const int pieces = clipIntervals(ray, view, layer, c0, c1);
-  for (int piece = 0; piece < pieces; ++piece) {
-    std::int64_t kA, kB;
-    if (!latticeRange(c0[piece], c1[piece], view.step, kA, kB)) continue;
-    kA = std::max(kA, kFirst), kB = std::min(kB, kLast);
-    if (kA > kB) continue;
-    runs.first[runs.count] = kA, runs.last[runs.count] = kB;
-    ++runs.count;
-  }
-  return runs;
+  return runsOf(pieces, c0, c1, view.step, owned);
 }
 
 }  // namespace kiln::render

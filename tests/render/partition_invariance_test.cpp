@@ -217,10 +217,19 @@ TEST(ShellLayers, CompositeToTheWholeShell) {
   EXPECT_LE(kiln::testing::maxDifference(composite, renderSplit(whole, cuts)), 5e-5f);  // float reassociation
 }
 
-// renderLayers marches each ray once across every shell; each layer must
-// be exactly what rendering that layer alone gives, and what a view without
-// layers clipped to that shell gives: packets, the scalar loop and
-// stretched axes (a brick cut by two shells gives two-piece rays).
+RgbaImage asImage(const PartialPlane& p) {
+  RgbaImage image(p.rect.width(), p.rect.height());
+  image.pixels = p.pixels;
+  return image;
+}
+
+// renderLayers marches each ray once across every shell; each layer must be
+// what rendering that layer alone gives, and what a view without layers
+// clipped to that shell gives: exactly for the scalar loop and stretched
+// axes (they march layer by layer), within float rounding for the packets
+// (one run across all layers: its sample positions are stepped from the
+// first layer's start, not recomputed at each layer's; measured 1.6e-5, well
+// below one sample's weight, which a sample given to the wrong layer would show).
 TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
   View view = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16);
   view.sphereClip.centre = view.camera.eye;
@@ -232,15 +241,20 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
     faces[i] = -1 + 2.0 * (static_cast<double>(i) - 1) / kGrid * (1 + 0.01 * static_cast<double>(i));
   render::Brick stretched = sampled.brick;
   stretched.coordinates[2] = faces.data();
-  for (bool packets : {true, false})
+  // The packets on every vector target this CPU has, then the scalar loop.
+  std::vector<std::string> targets = render::raycastPacketTargets();
+  targets.push_back("scalar");
+  for (const std::string& target : targets)
     for (const render::Brick* brick : {&sampled.brick, static_cast<const render::Brick*>(&stretched)}) {
+      const bool packets = target != "scalar";
+      if (packets) ASSERT_TRUE(render::useRaycastPacketTarget(target)) << target;
       const auto renderer = render::createRaycastRenderer({packets});
       const std::vector<PartialPlane> all = renderer->renderLayers(*brick, view);
       ASSERT_EQ(all.size(), view.shellRadii.size() - 1);
       const auto prepared = renderer->prepare(*brick, view);
       float brightest = 0;
       for (std::uint32_t layer = 0; layer < all.size(); ++layer) {
-        const std::string what = fmt::format("layer {}{}{}", layer, packets ? ", packets" : ", scalar",
+        const std::string what = fmt::format("layer {}, {}{}", layer, target,
                                              brick == &stretched ? ", stretched" : "");
         const PartialPlane one = renderer->render(*prepared, layer);
         View shell = view;
@@ -249,12 +263,17 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
         const PartialPlane clipped = renderer->render(*brick, shell);
         EXPECT_EQ(all[layer].layer, layer);
         EXPECT_EQ(all[layer].rect, one.rect);
-        EXPECT_EQ(all[layer].pixels, one.pixels) << what;
-        EXPECT_EQ(all[layer].pixels, clipped.pixels) << what << ", against the clipped view";
+        EXPECT_EQ(one.pixels, clipped.pixels) << what << ": one layer against the clipped view";
+        if (packets && brick != &stretched) {
+          EXPECT_LE(kiln::testing::maxDifference(asImage(all[layer]), asImage(one)), 1e-4f) << what;
+        } else {
+          EXPECT_EQ(all[layer].pixels, one.pixels) << what;
+        }
         for (const PremultipliedRgba& p : one.pixels) brightest = std::max(brightest, p.a);
       }
       EXPECT_GT(brightest, 0.1f);  // the shells hold something to compare
     }
+  render::useRaycastPacketTarget("");
 }
 
 }  // namespace

@@ -9,7 +9,9 @@
 
 #include <hwy/highway.h>
 
+#include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include "plugins/raycast/macrocells.h"
 #include "plugins/raycast/packet_kernel.h"
@@ -106,9 +108,13 @@ HWY_INLINE void CellPair(const PacketContext& c, MF active, VI index, VF& first,
   second = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(bits), byte)));
 }
 
-template <bool Bytes, PacketEffect Effect>
+// Layered: each lane's run crosses `layers` shell layers (PacketLane::ends);
+// as a lane reaches the end of one (or turns opaque in it), its colour is
+// that layer's pixel, out[layer * kMaxPacketLanes + lane], and it goes on
+// with a clear accumulator: one march per ray for every shell.
+template <bool Bytes, PacketEffect Effect, bool Layered = false>
 HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
-                               std::uint64_t& taken) {
+                               std::uint64_t& taken, int layers = 1) {
   const DF df;
   const DI di;
   const std::size_t n = hn::Lanes(df);
@@ -139,7 +145,50 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
   MF running = hn::RebindMask(df, hn::Gt(hn::Load(di, live), hn::Zero(di)));
   MF redo = hn::FirstN(df, 0);
   std::uint64_t count = 0;
+  [[maybe_unused]] HWY_ALIGN std::int32_t layerOf[kMaxPacketLanes], layerEnd[kMaxPacketLanes];
+  if constexpr (Layered) {
+    for (std::size_t l = 0; l < n; ++l) {
+      int k = 0;
+      while (lanes[l].active && k < layers && lanes[l].ends[k] == 0) ++k;
+      layerOf[l] = k;
+      layerEnd[l] = lanes[l].active && k < layers ? lanes[l].ends[k] : 0;
+    }
+  }
+  [[maybe_unused]] VI endOfLayer = hn::Load(di, layerEnd);
+  // Lanes in `ending` give their colour to their layer and start the next
+  // one clear; an opaque layer's remaining samples are hidden, skipped.
+  [[maybe_unused]] const auto nextLayer = [&](MF ending) {
+    HWY_ALIGN float rr[kMaxPacketLanes], gg[kMaxPacketLanes], bb[kMaxPacketLanes], aa[kMaxPacketLanes];
+    HWY_ALIGN float tt[kMaxPacketLanes], k1[kMaxPacketLanes], k2[kMaxPacketLanes], k3[kMaxPacketLanes];
+    HWY_ALIGN std::int32_t jj[kMaxPacketLanes], lens[kMaxPacketLanes];
+    std::uint8_t bits[(kMaxPacketLanes + 7) / 8 + 8] = {};
+    hn::StoreMaskBits(df, ending, bits);
+    hn::Store(r, df, rr), hn::Store(g, df, gg), hn::Store(b, df, bb), hn::Store(a, df, aa), hn::Store(tr, df, tt);
+    hn::Store(cr, df, k1), hn::Store(cg, df, k2), hn::Store(cb, df, k3), hn::Store(j, di, jj), hn::Store(len, di, lens);
+    for (std::size_t l = 0; l < n; ++l) {
+      if (!((bits[l / 8] >> (l % 8)) & 1u)) continue;
+      const bool opaque = aa[l] >= c.stopAt;
+      if (layerOf[l] < layers)
+        out[static_cast<std::size_t>(layerOf[l]) * kMaxPacketLanes + l] = {rr[l], gg[l], bb[l], opaque ? 1.0f : aa[l]};
+      if (opaque) jj[l] = std::max(jj[l], layerEnd[l]);
+      int k = layerOf[l] + 1;
+      while (k < layers && lanes[l].ends[k] <= jj[l]) ++k;  // layers jumped over are clear
+      layerOf[l] = k;
+      if (k >= layers) jj[l] = lens[l], layerEnd[l] = std::numeric_limits<std::int32_t>::max();
+      else layerEnd[l] = lanes[l].ends[k];
+      rr[l] = gg[l] = bb[l] = aa[l] = k1[l] = k2[l] = k3[l] = 0, tt[l] = 1;
+    }
+    r = hn::Load(df, rr), g = hn::Load(df, gg), b = hn::Load(df, bb), a = hn::Load(df, aa), tr = hn::Load(df, tt);
+    cr = hn::Load(df, k1), cg = hn::Load(df, k2), cb = hn::Load(df, k3), j = hn::Load(di, jj);
+    endOfLayer = hn::Load(di, layerEnd);
+  };
   for (;;) {
+    if constexpr (Layered) {
+      const MF marching = hn::AndNot(redo, running);
+      const MF atEnd = hn::RebindMask(df, hn::Gt(hn::Add(j, one_i), endOfLayer));
+      const MF ending = hn::And(marching, hn::Or(atEnd, hn::Ge(a, stop)));
+      if (!hn::AllFalse(df, ending)) nextLayer(ending);
+    }
     // A lane runs while it has samples left, is not opaque and needs no redo.
     running = hn::And(running, hn::RebindMask(df, hn::Gt(len, j)));
     running = hn::AndNot(hn::Ge(a, stop), running);
@@ -224,7 +273,9 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     count += hn::CountTrue(df, sampling);
   }
   HWY_ALIGN float rr[kMaxPacketLanes], gg[kMaxPacketLanes], bb[kMaxPacketLanes], aa[kMaxPacketLanes];
-  if constexpr (Effect == PacketEffect::MaximumIntensity) {  // grey, premultiplied; nothing sampled: transparent
+  if constexpr (Layered) {
+    // Every lane's layers were given out as it crossed them.
+  } else if constexpr (Effect == PacketEffect::MaximumIntensity) {  // grey, premultiplied; nothing sampled: transparent
     hn::Store(brightest, df, aa);
     for (std::size_t l = 0; l < n; ++l) {
       const float m = std::max(aa[l], 0.0f);
@@ -260,6 +311,16 @@ std::uint64_t MarchPacketImpl(const PacketContext& c, const PacketLane* lanes, P
                  : March<false, PacketEffect::Plain>(c, lanes, out, taken);
 }
 
+// Plain and depth-cued views (maximum intensity has no layers to split).
+std::uint64_t MarchLayersImpl(const PacketContext& c, const PacketLane* lanes, int layers, PremultipliedRgba* out,
+                              std::uint64_t& taken) {
+  if (c.effect == PacketEffect::DepthCue)
+    return c.bytes ? March<true, PacketEffect::DepthCue, true>(c, lanes, out, taken, layers)
+                   : March<false, PacketEffect::DepthCue, true>(c, lanes, out, taken, layers);
+  return c.bytes ? March<true, PacketEffect::Plain, true>(c, lanes, out, taken, layers)
+                 : March<false, PacketEffect::Plain, true>(c, lanes, out, taken, layers);
+}
+
 int LanesImpl() {
 #if HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR
   return 0;
@@ -281,6 +342,7 @@ HWY_AFTER_NAMESPACE();
 namespace kiln::render::raycast {
 
 HWY_EXPORT(MarchPacketImpl);
+HWY_EXPORT(MarchLayersImpl);
 HWY_EXPORT(LanesImpl);
 HWY_EXPORT(TargetImpl);
 
@@ -309,6 +371,11 @@ std::string packetTargetName() {
 std::uint64_t marchPacket(const PacketContext& context, const PacketLane* lanes, PremultipliedRgba* out,
                           std::uint64_t& taken) {
   return HWY_DYNAMIC_DISPATCH(MarchPacketImpl)(context, lanes, out, taken);
+}
+
+std::uint64_t marchPacketLayers(const PacketContext& context, const PacketLane* lanes, int layers,
+                                PremultipliedRgba* out, std::uint64_t& taken) {
+  return HWY_DYNAMIC_DISPATCH(MarchLayersImpl)(context, lanes, layers, out, taken);
 }
 
 std::vector<std::string> packetTargets() {

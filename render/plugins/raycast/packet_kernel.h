@@ -27,6 +27,10 @@ struct PacketLane {
   std::int64_t steps = 0;  // samples in the lane's run
   float u0[3]{}, du[3]{};  // first sample and step, in local cell coordinates
   float t0 = 0;            // ray parameter of the run's first sample (depth cueing)
+  // marchPacketLayers: where each layer's samples end, as a count from the
+  // run's start (exclusive; a layer without samples ends where the one
+  // before it did); the last is `steps`.
+  const std::int32_t* ends = nullptr;
 };
 
 struct PacketContext {
@@ -53,6 +57,12 @@ std::string packetTargetName();
 // Marches packetLanes() lanes; returns one bit per lane the scalar loop must redo.
 std::uint64_t marchPacket(const PacketContext& context, const PacketLane* lanes, PremultipliedRgba* out,
                           std::uint64_t& taken);
+
+// The same for runs that cross `layers` shell layers (PacketLane::ends),
+// each layer's colour to out[layer * kMaxPacketLanes + lane]: one march per
+// ray for every shell. Plain and depth-cued views.
+std::uint64_t marchPacketLayers(const PacketContext& context, const PacketLane* lanes, int layers,
+                                PremultipliedRgba* out, std::uint64_t& taken);
 
 // The targets compiled in that this CPU supports, best first.
 std::vector<std::string> packetTargets();

@@ -5,6 +5,7 @@
 // brick and view; each layer then plans its rays and marches them, sixteen
 // or eight at a time where the CPU has the vectors (packet_kernel.h), one at
 // a time otherwise (ray_march.h).
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <optional>
@@ -135,6 +136,69 @@ std::optional<PacketContext> packetContext(const Classifier& classify, const Vie
   }
 }
 
+// Scratch of marchLayersTogether, per thread.
+struct FusedLayers {
+  std::vector<SampleRuns> runs;       // [lane * layers + layer]
+  std::vector<std::int32_t> ends;     // [lane * layers + layer]
+  std::vector<PremultipliedRgba> out; // [layer * kMaxPacketLanes + lane]
+};
+
+// One packet of rays across every layer in a single march, when each lane's
+// layers are single runs that follow each other along the ray in layer
+// order (the view from the shells' centre). False (nothing written) when
+// some lane's are not: the caller marches the layers one by one.
+template <class Sampler, class ScalarMarch>
+bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, const View& view, const Ray* laneRays,
+                         const OwnedRange* ranges, int width, int x0, int y, std::span<PartialPlane> partials,
+                         const ScalarMarch& march, FusedLayers& f, std::uint64_t& taken) {
+  const std::size_t layers = partials.size();
+  f.runs.resize(layers * static_cast<std::size_t>(width));
+  f.ends.assign(layers * static_cast<std::size_t>(width), 0);
+  PacketLane lanes[kMaxPacketLanes];
+  for (int l = 0; l < width; ++l) {
+    lanes[l] = {};
+    const std::span<SampleRuns> runs(f.runs.data() + static_cast<std::size_t>(l) * layers, layers);
+    layeredSampleRuns(laneRays[l], view, ranges[l], runs);
+    std::int64_t first = -1, next = 0;
+    std::int32_t* ends = f.ends.data() + static_cast<std::size_t>(l) * layers;
+    for (std::size_t k = 0; k < layers; ++k) {
+      const SampleRuns& r = runs[k];
+      if (r.count == 2 || (r.count == 1 && first >= 0 && r.first[0] != next)) return false;
+      if (r.count == 1) {
+        if (first < 0) first = r.first[0];
+        next = r.last[0] + 1;
+      }
+      ends[k] = first < 0 ? 0 : static_cast<std::int32_t>(next - first);
+    }
+    if (first < 0) continue;
+    if (next - first >= (std::int64_t{1} << 30)) return false;
+    // The run starts where the first layer with samples does, as planRay would start it.
+    RayPlan plan;
+    const std::uint32_t firstLayer = partials[static_cast<std::size_t>(
+        std::find_if(runs.begin(), runs.end(), [](const SampleRuns& r) { return r.count > 0; }) - runs.begin())].layer;
+    planRay(laneRays[l], ranges[l], view, firstLayer, sampler, plan);
+    lanes[l] = {true, next - first, {plan.u0[0][0], plan.u0[0][1], plan.u0[0][2]}, {plan.du[0], plan.du[1], plan.du[2]},
+                static_cast<float>(static_cast<double>(first) * view.step), ends};
+  }
+  // A layer the march jumps over (empty space) is not written: clear.
+  f.out.resize(layers * kMaxPacketLanes);
+  for (std::size_t k = 0; k < layers; ++k) std::fill_n(f.out.begin() + static_cast<std::ptrdiff_t>(k * kMaxPacketLanes), width, PremultipliedRgba{});
+  const std::uint64_t scalar = marchPacketLayers(context, lanes, static_cast<int>(layers), f.out.data(), taken);
+  const int x1 = partials.front().rect.x1;
+  for (int l = 0; l < width && x0 + l < x1; ++l)
+    for (std::size_t k = 0; k < layers; ++k) {
+      if (f.runs[static_cast<std::size_t>(l) * layers + k].count == 0) continue;
+      if ((scalar >> l) & 1u) {  // a non-finite value: the scalar loop redoes the lane, layer by layer
+        RayPlan plan;
+        planRay(laneRays[l], ranges[l], view, partials[k].layer, sampler, plan);
+        partials[k].at(x0 + l, y) = march(plan, taken);
+      } else {
+        partials[k].at(x0 + l, y) = f.out[k * kMaxPacketLanes + static_cast<std::size_t>(l)];
+      }
+    }
+  return true;
+}
+
 // Casts the rays of one brick for every partial given (one per layer, all
 // of the brick's rectangle): each ray is made and met with the brick once,
 // then planned and marched per layer, so sixteen shells cost sixteen short
@@ -198,10 +262,14 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
   if (options.stats)
     options.stats->kernel = context ? fmt::format("packets {} x{}", packetTargetName(), width) : "scalar";
 
+  // Several layers of a plain or depth-cued view march each packet once.
+  bool fuseLayers = context && partials.size() > 1 && context->effect != PacketEffect::MaximumIntensity;
+  for (std::size_t k = 0; k < partials.size(); ++k) fuseLayers = fuseLayers && partials[k].layer == k;
   std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
   for (int y = rect.y0; y < rect.y1; ++y) {
     RayPlan plan[kMaxPacketLanes];
+    FusedLayers fused;
     if (!context) {
       for (int x = rect.x0; x < rect.x1; ++x) {
         const Ray ray = rays.throughPixel(x, y);
@@ -228,6 +296,9 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
         anyRay |= !ranges[l].empty();
       }
       if (!anyRay) continue;
+      if (fuseLayers && marchLayersTogether(*context, classify.sampler(), view, laneRays, ranges, width, x0, y, partials,
+                                            march, fused, taken))
+        continue;
       for (PartialPlane& partial : partials) {
         std::uint64_t scalar = 0;
         for (int l = 0; l < width; ++l) {

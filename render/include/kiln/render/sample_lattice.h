@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "kiln/core/camera_rays.h"
 #include "kiln/core/geometry.h"
@@ -44,6 +45,9 @@ OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step);
 // The runs of one layer within an owned range: what a ray crossing every
 // shell of a layered view computes once, then clips per layer.
 SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned);
+// The runs of every layer (runs.size() of them) at once, each exactly what
+// layerSampleRuns gives; a radius two layers share is solved once.
+void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::span<SampleRuns> runs);
 // Both, for one layer.
 SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer);
 
