@@ -5,7 +5,7 @@
 // one thread, best of alternating runs in this process. Goal: 16 layers
 // <= 1.2x one. Also the layers rendered one call each (prepare once, one
 // march per layer), the path every layered view took before.
-// Run: build/bench/bench_shells [--cells N] [--image WxH] [--layers L] [--repeat R] [--volume star|ml] [--only layers]
+// Run: build/bench/bench_shells [--cells N] [--image WxH] [--layers L] [--repeat R] [--volume star|ml] [--only layers|one]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
     else if (flag == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
     else if (flag == "--volume") volume = argv[i + 1];
     else if (flag == "--opacity-scale") opacityScale = std::atof(argv[i + 1]);
-    else if (flag == "--only") only = argv[i + 1];  // "layers": just the 16-layer render (for a profiler)
+    else if (flag == "--only") only = argv[i + 1];  // "layers" or "one": just that render (for a profiler)
   }
   scenes::ReferenceScene scene = scenes::loadReferenceScene(scenes::builtinSceneName(), opacityScale);
   scene.cellsPerSide = cells;
@@ -61,8 +61,8 @@ int main(int argc, char** argv) {
   const auto renderer = render::createRenderer("raycast");
   render::RenderStats oneStats, layeredStats, perLayerStats;
   double tOne = 1e30, tLayered = 1e30, tPerLayer = 1e30;
-  if (only == "layers") {
-    for (int r = 0; r < repeat; ++r) (void)renderer->renderLayers(brick.brick, layered, {1, nullptr});
+  if (only == "layers" || only == "one") {
+    for (int r = 0; r < repeat; ++r) (void)renderer->renderLayers(brick.brick, only == "one" ? one : layered, {1, nullptr});
     return 0;
   }
   for (int r = 0; r < repeat; ++r) {

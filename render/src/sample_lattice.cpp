@@ -9,6 +9,14 @@ namespace kiln::render {
 
 namespace {
 
+// The first k with k * step >= t, k * step computed as every brick computes it.
+std::int64_t firstAtOrAfter(double t, double step) {
+  auto k = static_cast<std::int64_t>(std::ceil(std::max(t, -1e300) / step));
+  while (static_cast<double>(k) * step < t) ++k;
+  while (static_cast<double>(k - 1) * step >= t) --k;
+  return k;
+}
+
 // The ray's clip by near/far and the half-spaces, and what every sphere
 // test of it shares.
 struct RayClip {
@@ -76,11 +84,34 @@ int clipShell(const RayClip& c, double inner, const Ball& innerBall, double oute
 
 Ball ballIfNeeded(const RayClip& c, double r, bool needed) { return needed ? ballOf(c, r) : Ball{}; }
 
-SampleRuns runsOf(int pieces, const double (&c0)[2], const double (&c1)[2], double step, OwnedRange owned) {
+// latticeRange, remembering the last boundary solved: one layer's far end
+// is the next one's near end.
+struct LatticeCache {
+  double t = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t k = 0;
+  std::int64_t first(double at, double step) {
+    if (!(at == t)) t = at, k = firstAtOrAfter(at, step);
+    return k;
+  }
+  bool range(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
+    if (!(hi > lo)) return false;
+    kA = first(lo, step);
+    if (hi >= Box3::kInf) {
+      kB = std::numeric_limits<std::int64_t>::max() / 2;
+      return true;
+    }
+    kB = first(hi, step) - 1;
+    return kA <= kB;
+  }
+};
+
+SampleRuns runsOf(int pieces, const double (&c0)[2], const double (&c1)[2], double step, OwnedRange owned,
+                  LatticeCache* cache = nullptr) {
   SampleRuns runs;
   for (int piece = 0; piece < pieces; ++piece) {
     std::int64_t kA, kB;
-    if (!latticeRange(c0[piece], c1[piece], step, kA, kB)) continue;
+    if (!(cache ? cache->range(c0[piece], c1[piece], step, kA, kB) : latticeRange(c0[piece], c1[piece], step, kA, kB)))
+      continue;
     kA = std::max(kA, owned.first), kB = std::min(kB, owned.last);
     if (kA > kB) continue;
     runs.first[runs.count] = kA, runs.last[runs.count] = kB;
@@ -104,6 +135,7 @@ void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::
   // Each layer's outer sphere is the next one's inner: solved once.
   double previousRadius = -1;
   Ball previous;
+  LatticeCache lattice;
   const auto ball = [&](double r, bool needed) {
     if (!needed) return Ball{};
     if (r != previousRadius) previous = ballOf(c, r), previousRadius = r;
@@ -113,22 +145,19 @@ void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::
     const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
     const Ball innerBall = ball(inner, inner > 0), outerBall = ball(outer, outer < Box3::kInf);
     double c0[2], c1[2];
-    runs[layer] = runsOf(clipShell(c, inner, innerBall, outer, outerBall, c0, c1), c0, c1, view.step, owned);
+    runs[layer] = runsOf(clipShell(c, inner, innerBall, outer, outerBall, c0, c1), c0, c1, view.step, owned, &lattice);
   }
 }
 
 bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
   if (!(hi > lo)) return false;
-  kA = static_cast<std::int64_t>(std::ceil(std::max(lo, -1e300) / step));
-  while (static_cast<double>(kA) * step < lo) ++kA;
-  while (static_cast<double>(kA - 1) * step >= lo) --kA;
+  kA = firstAtOrAfter(lo, step);
   if (hi >= Box3::kInf) {
     kB = std::numeric_limits<std::int64_t>::max() / 2;
     return true;
   }
-  kB = static_cast<std::int64_t>(std::ceil(hi / step));
-  while (static_cast<double>(kB) * step >= hi) --kB;
-  while (static_cast<double>(kB + 1) * step < hi) ++kB;
+  // The last k with k * step < hi.
+  kB = firstAtOrAfter(hi, step) - 1;
   return kA <= kB;
 }
 

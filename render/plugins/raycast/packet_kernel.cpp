@@ -108,6 +108,35 @@ HWY_INLINE void CellPair(const PacketContext& c, MF active, VI index, VF& first,
   second = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(bits), byte)));
 }
 
+// What a layered march carries per lane, as arrays (scalable vectors
+// cannot be struct members), handed to NextLayer.
+struct LayerLanes {
+  HWY_ALIGN float r[kMaxPacketLanes], g[kMaxPacketLanes], b[kMaxPacketLanes], a[kMaxPacketLanes];
+  HWY_ALIGN float tr[kMaxPacketLanes], cr[kMaxPacketLanes], cg[kMaxPacketLanes], cb[kMaxPacketLanes];
+  HWY_ALIGN std::int32_t j[kMaxPacketLanes], len[kMaxPacketLanes], end[kMaxPacketLanes], layer[kMaxPacketLanes];
+  std::uint8_t ending[(kMaxPacketLanes + 7) / 8 + 8] = {};
+};
+
+// Lanes marked ending give their colour to their layer and start the next
+// one clear; an opaque layer's remaining samples are hidden, so skipped.
+// Called once per layer boundary a packet crosses, not per sample.
+HWY_NOINLINE void NextLayer(const PacketContext& c, const PacketLane* lanes, int layers, std::size_t n,
+                            PremultipliedRgba* out, LayerLanes& s) {
+  for (std::size_t l = 0; l < n; ++l) {
+    if (!((s.ending[l / 8] >> (l % 8)) & 1u)) continue;
+    const bool opaque = s.a[l] >= c.stopAt;
+    if (s.layer[l] < layers)
+      out[static_cast<std::size_t>(s.layer[l]) * kMaxPacketLanes + l] = {s.r[l], s.g[l], s.b[l], opaque ? 1.0f : s.a[l]};
+    if (opaque) s.j[l] = std::max(s.j[l], s.end[l]);
+    int k = s.layer[l] + 1;
+    while (k < layers && lanes[l].ends[k] <= s.j[l]) ++k;  // layers jumped over are clear
+    s.layer[l] = k;
+    if (k >= layers) s.j[l] = s.len[l], s.end[l] = std::numeric_limits<std::int32_t>::max();
+    else s.end[l] = lanes[l].ends[k];
+    s.r[l] = s.g[l] = s.b[l] = s.a[l] = s.cr[l] = s.cg[l] = s.cb[l] = 0, s.tr[l] = 1;
+  }
+}
+
 // Layered: each lane's run crosses `layers` shell layers (PacketLane::ends);
 // as a lane reaches the end of one (or turns opaque in it), its colour is
 // that layer's pixel, out[layer * kMaxPacketLanes + lane], and it goes on
@@ -145,49 +174,36 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
   MF running = hn::RebindMask(df, hn::Gt(hn::Load(di, live), hn::Zero(di)));
   MF redo = hn::FirstN(df, 0);
   std::uint64_t count = 0;
-  [[maybe_unused]] HWY_ALIGN std::int32_t layerOf[kMaxPacketLanes], layerEnd[kMaxPacketLanes];
+  [[maybe_unused]] LayerLanes lanesState;
   if constexpr (Layered) {
     for (std::size_t l = 0; l < n; ++l) {
       int k = 0;
       while (lanes[l].active && k < layers && lanes[l].ends[k] == 0) ++k;
-      layerOf[l] = k;
-      layerEnd[l] = lanes[l].active && k < layers ? lanes[l].ends[k] : 0;
+      lanesState.layer[l] = k;
+      lanesState.end[l] = lanes[l].active && k < layers ? lanes[l].ends[k] : 0;
+      lanesState.len[l] = steps[l];
     }
   }
-  [[maybe_unused]] VI endOfLayer = hn::Load(di, layerEnd);
-  // Lanes in `ending` give their colour to their layer and start the next
-  // one clear; an opaque layer's remaining samples are hidden, skipped.
-  [[maybe_unused]] const auto nextLayer = [&](MF ending) {
-    HWY_ALIGN float rr[kMaxPacketLanes], gg[kMaxPacketLanes], bb[kMaxPacketLanes], aa[kMaxPacketLanes];
-    HWY_ALIGN float tt[kMaxPacketLanes], k1[kMaxPacketLanes], k2[kMaxPacketLanes], k3[kMaxPacketLanes];
-    HWY_ALIGN std::int32_t jj[kMaxPacketLanes], lens[kMaxPacketLanes];
-    std::uint8_t bits[(kMaxPacketLanes + 7) / 8 + 8] = {};
-    hn::StoreMaskBits(df, ending, bits);
-    hn::Store(r, df, rr), hn::Store(g, df, gg), hn::Store(b, df, bb), hn::Store(a, df, aa), hn::Store(tr, df, tt);
-    hn::Store(cr, df, k1), hn::Store(cg, df, k2), hn::Store(cb, df, k3), hn::Store(j, di, jj), hn::Store(len, di, lens);
-    for (std::size_t l = 0; l < n; ++l) {
-      if (!((bits[l / 8] >> (l % 8)) & 1u)) continue;
-      const bool opaque = aa[l] >= c.stopAt;
-      if (layerOf[l] < layers)
-        out[static_cast<std::size_t>(layerOf[l]) * kMaxPacketLanes + l] = {rr[l], gg[l], bb[l], opaque ? 1.0f : aa[l]};
-      if (opaque) jj[l] = std::max(jj[l], layerEnd[l]);
-      int k = layerOf[l] + 1;
-      while (k < layers && lanes[l].ends[k] <= jj[l]) ++k;  // layers jumped over are clear
-      layerOf[l] = k;
-      if (k >= layers) jj[l] = lens[l], layerEnd[l] = std::numeric_limits<std::int32_t>::max();
-      else layerEnd[l] = lanes[l].ends[k];
-      rr[l] = gg[l] = bb[l] = aa[l] = k1[l] = k2[l] = k3[l] = 0, tt[l] = 1;
-    }
-    r = hn::Load(df, rr), g = hn::Load(df, gg), b = hn::Load(df, bb), a = hn::Load(df, aa), tr = hn::Load(df, tt);
-    cr = hn::Load(df, k1), cg = hn::Load(df, k2), cb = hn::Load(df, k3), j = hn::Load(di, jj);
-    endOfLayer = hn::Load(di, layerEnd);
-  };
+  [[maybe_unused]] VI endOfLayer = Layered ? hn::Load(di, lanesState.end) : hn::Zero(di);
   for (;;) {
     if constexpr (Layered) {
       const MF marching = hn::AndNot(redo, running);
       const MF atEnd = hn::RebindMask(df, hn::Gt(hn::Add(j, one_i), endOfLayer));
       const MF ending = hn::And(marching, hn::Or(atEnd, hn::Ge(a, stop)));
-      if (!hn::AllFalse(df, ending)) nextLayer(ending);
+      if (!hn::AllFalse(df, ending)) {
+        // Through arrays: the accumulators never have their address taken,
+        // so they stay in registers in the loop.
+        hn::StoreMaskBits(df, ending, lanesState.ending);
+        hn::Store(r, df, lanesState.r), hn::Store(g, df, lanesState.g), hn::Store(b, df, lanesState.b);
+        hn::Store(a, df, lanesState.a), hn::Store(tr, df, lanesState.tr), hn::Store(cr, df, lanesState.cr);
+        hn::Store(cg, df, lanesState.cg), hn::Store(cb, df, lanesState.cb), hn::Store(j, di, lanesState.j);
+        hn::Store(endOfLayer, di, lanesState.end);
+        NextLayer(c, lanes, layers, n, out, lanesState);
+        r = hn::Load(df, lanesState.r), g = hn::Load(df, lanesState.g), b = hn::Load(df, lanesState.b);
+        a = hn::Load(df, lanesState.a), tr = hn::Load(df, lanesState.tr), cr = hn::Load(df, lanesState.cr);
+        cg = hn::Load(df, lanesState.cg), cb = hn::Load(df, lanesState.cb), j = hn::Load(di, lanesState.j);
+        endOfLayer = hn::Load(di, lanesState.end);
+      }
     }
     // A lane runs while it has samples left, is not opaque and needs no redo.
     running = hn::And(running, hn::RebindMask(df, hn::Gt(len, j)));
