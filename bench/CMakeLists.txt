@@ -1,7 +1,7 @@
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE kiln::scenes kiln::finish kiln::render kiln::dump kiln_warnings benchmark::benchmark)
 add_executable(bench_dump bench_dump.cpp)
-target_link_libraries(bench_dump PRIVATE kiln::scenes kiln::render kiln::dump kiln_warnings fmt::fmt)
+target_link_libraries(bench_dump PRIVATE kiln::scenes kiln::render kiln::dump kiln_warnings fmt::fmt OpenMP::OpenMP_CXX)
 if(KILN_WITH_FFMPEG)
   add_executable(bench_movie bench_movie.cpp)
   target_link_libraries(bench_movie PRIVATE kiln::movie kiln_warnings fmt::fmt)

@@ -5,8 +5,12 @@
 //     RGBA of the same screen rectangles (the baseline a naive writer stores);
 //  2. encode throughput of the writer;
 //  3. the solver-visible time of render + hand-over to the background writer
-//     against render alone, measured in the same process.
-// Run: build/bench/bench_dump [--scene PATH] [--volume star|ml] [--opacity-scale S] [--repeat R]
+//     against render alone, measured in the same process, for 1, 8 and 64
+//     bricks (one dump file each, durable: fsync'ed) and for teams of 8
+//     (members encode, one file per team): how the cost grows with the
+//     number of files each core writes per frame.
+// Run: build/bench/bench_dump [--scene PATH] [--volume star|ml] [--opacity-scale S] [--repeat R] [--split N]
+//      [--handover-splits 1,2,4]   (N^3 bricks for the tables; each hand-over split S gives S^3 bricks)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,6 +18,9 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include <omp.h>
 
 #include <fmt/format.h>
 
@@ -31,69 +38,17 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  std::string scenePath = "../shared/bench/scene.json", volume = "star";
-  double opacityScale = 1.0;
-  int repeat = 5, split = 4;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (flag == "--scene") scenePath = argv[i + 1];
-    else if (flag == "--volume") volume = argv[i + 1];
-    else if (flag == "--opacity-scale") opacityScale = std::atof(argv[i + 1]);
-    else if (flag == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
-    else if (flag == "--split") split = std::max(1, std::atoi(argv[i + 1]));
-  }
-  if (!std::filesystem::exists(scenePath)) {
-    std::fprintf(stderr, "bench_dump: %s not found; run from the repository root or pass --scene PATH\n", scenePath.c_str());
-    return 2;
-  }
-  const scenes::ReferenceScene scene = scenes::loadReferenceScene(scenePath, opacityScale);
+// 3 and 4. Solver-visible time per frame for one split of the scene: render
+// alone against render + hand-over, one dump file per brick and teams of 8.
+void handOver(const scenes::ReferenceScene& scene, const std::string& volume, int split, int repeat) {
   const int n = scene.cellsPerSide;
   const auto extents = scenes::decompose({scenes::evenCuts(n, split), scenes::evenCuts(n, split), scenes::evenCuts(n, split)});
   std::vector<scenes::SampledBrick> bricks;
   for (std::size_t b = 0; b < extents.size(); ++b)
     bricks.push_back(scenes::sampleBrick(scenes::referenceField(volume), scene.grid, extents[b], 1,
-                                       static_cast<std::uint32_t>(b), scene.transfer));
+                                         static_cast<std::uint32_t>(b), scene.transfer));
   const auto renderer = render::createRenderer("raycast");
   View view = scene.view;
-
-  // Render once to get the partials the encoders work on.
-  std::vector<PartialPlane> partials;
-  for (const auto& b : bricks) partials.push_back(renderer->render(b.brick, view));
-  std::uint64_t raw8 = 0, rawF32 = 0;
-  for (const PartialPlane& p : partials) {
-    raw8 += static_cast<std::uint64_t>(p.rect.area()) * 4;
-    rawF32 += static_cast<std::uint64_t>(p.rect.area()) * 16;
-  }
-  std::printf("reference scene '%s', volume %s, %d^3 cells in %zu bricks, %dx%d, opacity x%g\n", scene.name.c_str(),
-              volume.c_str(), n, bricks.size(), view.width, view.height, opacityScale);
-  std::printf("raw 8-bit RGBA of the 64 screen rectangles: %llu bytes\n\n", static_cast<unsigned long long>(raw8));
-
-  // 1 + 2. Bytes and encode throughput per precision.
-  std::printf("| precision | zstd | bytes (64 files) | / raw 8-bit RGBA | encode, M pixels/s |\n");
-  std::printf("|---|---|---:|---:|---:|\n");
-  for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
-    for (int level : {0, 1, 3}) {
-      view.precision = precision;
-      std::uint64_t bytes = 0;
-      double best = 1e30;
-      for (int r = 0; r < repeat; ++r) {
-        bytes = 0;
-        const auto t0 = Clock::now();
-        for (const PartialPlane& p : partials) {
-          formats::DumpContents c;
-          c.views = {view};
-          c.partials = {p};
-          bytes += formats::encodeDump(c, {level, 16}).size();
-        }
-        best = std::min(best, since(t0));
-      }
-      std::printf("| %s | %s | %llu | %.3f | %.0f |\n", toString(precision), level ? std::to_string(level).c_str() : "off",
-                  static_cast<unsigned long long>(bytes), static_cast<double>(bytes) / static_cast<double>(raw8),
-                  static_cast<double>(rawF32 / 16) / best * 1e-6);
-    }
-
-  // 3. Solver-visible time: render alone vs render + submit to a background writer per rank.
   view.precision = PixelPrecision::F16;
   const auto tmp = std::filesystem::temp_directory_path() / fmt::format("kiln-bench-dump-{}", ::getpid());
   std::vector<std::unique_ptr<formats::DumpWriter>> writers;
@@ -169,13 +124,86 @@ int main(int argc, char** argv) {
   for (auto& w : teamWriters) w->close();
   std::filesystem::remove_all(teamTmp);
 
-  std::printf("\nsolver-visible time per frame (best of %d alternating runs), %zu bricks on this machine's cores:\n", repeat,
-              bricks.size());
-  std::printf("  one dump file per brick: render alone %.3f s, render + dump hand-over %.3f s: %.3fx (goal <= 1.05x)\n",
-              renderOnly, renderAndSubmit, renderAndSubmit / renderOnly);
-  std::printf("  teams of %zu, one file each: render alone %.3f s, render + encode + hand-over %.3f s: %.3fx\n", kTeam,
-              teamOnly, teamAndSubmit, teamAndSubmit / teamOnly);
-  std::printf("background writers (one file per brick): %.1f MB written, %.3f s encoding, %.3f s writing (fsync "
-              "included) in all\n", written * 1e-6, encode, write);
+  const double files = static_cast<double>(bricks.size()) / omp_get_max_threads();
+  std::printf("  %3zu bricks (%5.1f files per core per frame): render alone %.3f s; + hand-over, a file per brick %.3fx "
+              "(goal <= 1.05x); teams of %zu, members encoding, %.3fx; writers: %.3f s encoding, %.3f s writing\n",
+              bricks.size(), files, renderOnly, renderAndSubmit / renderOnly, kTeam, teamAndSubmit / teamOnly, encode, write);
+}
+
+int main(int argc, char** argv) {
+  std::string scenePath = "../shared/bench/scene.json", volume = "star";
+  double opacityScale = 1.0;
+  int repeat = 5, split = 4;
+  std::vector<int> handOverSplits{1, 2, 4};
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--scene") scenePath = argv[i + 1];
+    else if (flag == "--volume") volume = argv[i + 1];
+    else if (flag == "--opacity-scale") opacityScale = std::atof(argv[i + 1]);
+    else if (flag == "--repeat") repeat = std::max(1, std::atoi(argv[i + 1]));
+    else if (flag == "--split") split = std::max(1, std::atoi(argv[i + 1]));
+    else if (flag == "--handover-splits") {
+      handOverSplits.clear();
+      for (const char* p = argv[i + 1]; *p;) {
+        handOverSplits.push_back(std::max(1, std::atoi(p)));
+        while (*p && *p != ',') ++p;
+        if (*p == ',') ++p;
+      }
+    }
+  }
+  if (!std::filesystem::exists(scenePath)) {
+    std::fprintf(stderr, "bench_dump: %s not found; run from the repository root or pass --scene PATH\n", scenePath.c_str());
+    return 2;
+  }
+  const scenes::ReferenceScene scene = scenes::loadReferenceScene(scenePath, opacityScale);
+  const int n = scene.cellsPerSide;
+  const auto extents = scenes::decompose({scenes::evenCuts(n, split), scenes::evenCuts(n, split), scenes::evenCuts(n, split)});
+  std::vector<scenes::SampledBrick> bricks;
+  for (std::size_t b = 0; b < extents.size(); ++b)
+    bricks.push_back(scenes::sampleBrick(scenes::referenceField(volume), scene.grid, extents[b], 1,
+                                       static_cast<std::uint32_t>(b), scene.transfer));
+  const auto renderer = render::createRenderer("raycast");
+  View view = scene.view;
+
+  // Render once to get the partials the encoders work on.
+  std::vector<PartialPlane> partials;
+  for (const auto& b : bricks) partials.push_back(renderer->render(b.brick, view));
+  std::uint64_t raw8 = 0, rawF32 = 0;
+  for (const PartialPlane& p : partials) {
+    raw8 += static_cast<std::uint64_t>(p.rect.area()) * 4;
+    rawF32 += static_cast<std::uint64_t>(p.rect.area()) * 16;
+  }
+  std::printf("reference scene '%s', volume %s, %d^3 cells in %zu bricks, %dx%d, opacity x%g\n", scene.name.c_str(),
+              volume.c_str(), n, bricks.size(), view.width, view.height, opacityScale);
+  std::printf("raw 8-bit RGBA of the 64 screen rectangles: %llu bytes\n\n", static_cast<unsigned long long>(raw8));
+
+  // 1 + 2. Bytes and encode throughput per precision.
+  std::printf("| precision | zstd | bytes (64 files) | / raw 8-bit RGBA | encode, M pixels/s |\n");
+  std::printf("|---|---|---:|---:|---:|\n");
+  for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
+    for (int level : {0, 1, 3}) {
+      view.precision = precision;
+      std::uint64_t bytes = 0;
+      double best = 1e30;
+      for (int r = 0; r < repeat; ++r) {
+        bytes = 0;
+        const auto t0 = Clock::now();
+        for (const PartialPlane& p : partials) {
+          formats::DumpContents c;
+          c.views = {view};
+          c.partials = {p};
+          bytes += formats::encodeDump(c, {level, 16}).size();
+        }
+        best = std::min(best, since(t0));
+      }
+      std::printf("| %s | %s | %llu | %.3f | %.0f |\n", toString(precision), level ? std::to_string(level).c_str() : "off",
+                  static_cast<unsigned long long>(bytes), static_cast<double>(bytes) / static_cast<double>(raw8),
+                  static_cast<double>(rawF32 / 16) / best * 1e-6);
+    }
+
+  // 3 and 4. The hand-over, at several densities of dump files per core.
+  std::printf("\nsolver-visible time per frame (best of %d alternating runs) on this machine's %d cores; each brick is a "
+              "rank's, each file a durable write (fsync):\n", repeat, omp_get_max_threads());
+  for (int s : handOverSplits) handOver(scene, volume, s, repeat);
   return 0;
 }
