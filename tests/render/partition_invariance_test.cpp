@@ -247,7 +247,9 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
   for (const std::string& target : targets)
     for (const render::Brick* brick : {&sampled.brick, static_cast<const render::Brick*>(&stretched)}) {
       const bool packets = target != "scalar";
-      if (packets) ASSERT_TRUE(render::useRaycastPacketTarget(target)) << target;
+      if (packets) {
+        ASSERT_TRUE(render::useRaycastPacketTarget(target)) << target;
+      }
       const auto renderer = render::createRaycastRenderer({packets});
       const std::vector<PartialPlane> all = renderer->renderLayers(*brick, view);
       ASSERT_EQ(all.size(), view.shellRadii.size() - 1);

@@ -245,9 +245,18 @@ PartialStorage DumpReader::storageOf(const IndexEntry& e) const {
 
 void DumpReader::releasePages(const IndexEntry& e) const {
   if (!mapping_) return;  // the caller's buffer: not ours to drop
+  std::uint64_t from = 0, to = 0;
+  {
+    std::lock_guard lock(releaseMutex_);
+    if (releaseTo_ == releaseFrom_) releaseFrom_ = e.offset, releaseTo_ = e.offset + e.length;
+    releaseFrom_ = std::min(releaseFrom_, e.offset), releaseTo_ = std::max(releaseTo_, e.offset + e.length);
+    if (releaseTo_ - releaseFrom_ < kReleaseBatch) return;
+    from = releaseFrom_, to = releaseTo_;
+    releaseFrom_ = releaseTo_ = 0;
+  }
   const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
-  const auto begin = reinterpret_cast<std::uintptr_t>(bytes_.data() + e.offset);
-  const auto end = begin + e.length;
+  const auto begin = reinterpret_cast<std::uintptr_t>(bytes_.data() + from);
+  const auto end = reinterpret_cast<std::uintptr_t>(bytes_.data() + to);
   const std::uintptr_t first = begin & ~(page - 1), last = (end + page - 1) & ~(page - 1);
   const auto mapEnd = reinterpret_cast<std::uintptr_t>(mapping_) + mappingLength_;
   ::madvise(reinterpret_cast<void*>(first), std::min(last, (mapEnd + page - 1) & ~(page - 1)) - first, MADV_DONTNEED);

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -50,7 +51,9 @@ class DumpReader {
   PartialStorage storageOf(const IndexEntry& entry) const;
   // Drops the mapped pages of a record from this process's memory (they
   // stay in the page cache), so streaming through a large step keeps the
-  // resident set near one record.
+  // resident set near one record per file: records are dropped in batches
+  // of about 1 MiB of file (one system call each), together with any
+  // unread record between them (read again, it is mapped again).
   void releasePages(const IndexEntry& entry) const;
   // Every partial of one view, in file order.
   std::vector<PartialPlane> readPartials(std::uint32_t viewId) const;
@@ -71,6 +74,11 @@ class DumpReader {
   std::span<const std::byte> bytes_;
   void* mapping_ = nullptr;
   std::size_t mappingLength_ = 0;
+  // Records released but not yet dropped: dropped together once they span
+  // kReleaseBatch bytes (one madvise and TLB flush per batch, not per record).
+  static constexpr std::size_t kReleaseBatch = std::size_t{1} << 20;
+  mutable std::mutex releaseMutex_;
+  mutable std::uint64_t releaseFrom_ = 0, releaseTo_ = 0;
   DumpHeader header_;
   std::vector<View> views_;
   std::optional<TeamStatus> team_;
