@@ -38,91 +38,88 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 }  // namespace
 
-// 3 and 4. Solver-visible time per frame for one split of the scene: render
-// alone against render + hand-over, one dump file per brick and teams of 8.
-void handOver(const scenes::ReferenceScene& scene, const std::string& volume, int split, int repeat) {
+std::vector<scenes::SampledBrick> sampleBricks(const scenes::ReferenceScene& scene, const std::string& volume, int split) {
   const int n = scene.cellsPerSide;
   const auto extents = scenes::decompose({scenes::evenCuts(n, split), scenes::evenCuts(n, split), scenes::evenCuts(n, split)});
   std::vector<scenes::SampledBrick> bricks;
   for (std::size_t b = 0; b < extents.size(); ++b)
     bricks.push_back(scenes::sampleBrick(scenes::referenceField(volume), scene.grid, extents[b], 1,
                                          static_cast<std::uint32_t>(b), scene.transfer));
+  return bricks;
+}
+
+std::vector<std::unique_ptr<formats::DumpWriter>> makeWriters(const std::filesystem::path& root, std::size_t count) {
+  std::vector<std::unique_ptr<formats::DumpWriter>> writers;
+  for (std::size_t w = 0; w < count; ++w) {
+    formats::DumpWriterOptions o;
+    o.root = root;
+    o.writerIndex = static_cast<std::uint32_t>(w);
+    o.writerCount = static_cast<std::uint32_t>(count);
+    writers.push_back(std::make_unique<formats::DumpWriter>(o));
+  }
+  return writers;
+}
+
+// The best of `repeat` alternating runs of render alone and render + hand-over
+// (the machine's drift hits both alike); each frame's files are flushed
+// before the next frame.
+template <class HandOver>
+std::pair<double, double> bestAlternating(int repeat, const std::vector<scenes::SampledBrick>& bricks,
+                                          const render::Renderer& renderer, const View& view, HandOver&& handOver,
+                                          std::vector<std::unique_ptr<formats::DumpWriter>>& writers) {
+  double alone = 1e30, with = 1e30;
+  for (int r = 0; r < 2 * repeat; ++r) {
+    auto t0 = Clock::now();
+    for (const auto& b : bricks) {
+      PartialPlane p = renderer.render(b.brick, view);
+      if (p.pixels.data() == nullptr && !p.empty()) std::abort();
+    }
+    alone = std::min(alone, since(t0));
+    t0 = Clock::now();
+    handOver(static_cast<std::uint64_t>(r));
+    with = std::min(with, since(t0));
+    for (auto& w : writers) w->flush();
+  }
+  for (auto& w : writers) w->close();
+  return {alone, with};
+}
+
+// 3 and 4. Solver-visible time per frame for one split of the scene: render
+// alone against render + hand-over, one dump file per brick, and teams of 8
+// (kiln's team writer: members encode their records in their own thread,
+// the team's one writer publishes one file).
+void handOver(const scenes::ReferenceScene& scene, const std::string& volume, int split, int repeat) {
+  const std::vector<scenes::SampledBrick> bricks = sampleBricks(scene, volume, split);
   const auto renderer = render::createRenderer("raycast");
   View view = scene.view;
   view.precision = PixelPrecision::F16;
   const auto tmp = std::filesystem::temp_directory_path() / fmt::format("kiln-bench-dump-{}", ::getpid());
-  std::vector<std::unique_ptr<formats::DumpWriter>> writers;
-  for (std::size_t b = 0; b < bricks.size(); ++b) {
-    formats::DumpWriterOptions o;
-    o.root = tmp;
-    o.writerIndex = static_cast<std::uint32_t>(b);
-    o.writerCount = static_cast<std::uint32_t>(bricks.size());
-    writers.push_back(std::make_unique<formats::DumpWriter>(o));
-  }
-  // Alternating runs, best of each: the machine's drift hits both alike.
-  double renderOnly = 1e30, renderAndSubmit = 1e30;
-  for (int r = 0; r < 2 * repeat; ++r) {
-    auto t0 = Clock::now();
-    for (const auto& b : bricks) {
-      PartialPlane p = renderer->render(b.brick, view);
-      if (p.pixels.data() == nullptr && !p.empty()) std::abort();
-    }
-    renderOnly = std::min(renderOnly, since(t0));
-    t0 = Clock::now();
+
+  auto writers = makeWriters(tmp / "files", bricks.size());
+  const auto [renderOnly, renderAndSubmit] = bestAlternating(repeat, bricks, *renderer, view, [&](std::uint64_t dump) {
     for (std::size_t b = 0; b < bricks.size(); ++b) {
       formats::DumpContents c;
-      c.header.dumpNumber = static_cast<std::uint64_t>(r);
+      c.header.dumpNumber = dump;
       c.views = {view};
       c.partials.push_back(renderer->render(bricks[b].brick, view));
       writers[b]->submit(std::move(c));
     }
-    renderAndSubmit = std::min(renderAndSubmit, since(t0));
-    for (auto& w : writers) w->flush();
-  }
-  std::uint64_t written = 0;
+  }, writers);
   double encode = 0, write = 0;
-  for (auto& w : writers) {
-    w->close();
-    written += w->stats().bytesWritten;
-    encode += w->stats().encodeSeconds;
-    write += w->stats().writeSeconds;
-  }
-  std::filesystem::remove_all(tmp);
+  for (auto& w : writers) encode += w->stats().encodeSeconds, write += w->stats().writeSeconds;
 
-  // 4. The same bricks written as teams of 8 (kiln's team writer: members
-  // encode their records in their own thread and the team's one writer
-  // publishes one file): 8 durable files per frame instead of 64.
   constexpr std::size_t kTeam = 8;
-  const auto teamTmp = std::filesystem::temp_directory_path() / fmt::format("kiln-bench-dump-teams-{}", ::getpid());
-  std::vector<std::unique_ptr<formats::DumpWriter>> teamWriters;
-  for (std::size_t t = 0; t * kTeam < bricks.size(); ++t) {
-    formats::DumpWriterOptions o;
-    o.root = teamTmp;
-    o.writerIndex = static_cast<std::uint32_t>(t);
-    o.writerCount = static_cast<std::uint32_t>((bricks.size() + kTeam - 1) / kTeam);
-    teamWriters.push_back(std::make_unique<formats::DumpWriter>(o));
-  }
-  double teamOnly = 1e30, teamAndSubmit = 1e30;
-  for (int r = 0; r < 2 * repeat; ++r) {
-    auto t0 = Clock::now();
-    for (const auto& b : bricks) {
-      PartialPlane p = renderer->render(b.brick, view);
-      if (p.pixels.data() == nullptr && !p.empty()) std::abort();
-    }
-    teamOnly = std::min(teamOnly, since(t0));
-    t0 = Clock::now();
+  auto teamWriters = makeWriters(tmp / "teams", (bricks.size() + kTeam - 1) / kTeam);
+  const auto [teamOnly, teamAndSubmit] = bestAlternating(repeat, bricks, *renderer, view, [&](std::uint64_t dump) {
     std::vector<std::vector<std::byte>> records;
     for (std::size_t b = 0; b < bricks.size(); ++b) {
       if (records.empty()) records.push_back(formats::encodeViewRecord(view));
       records.push_back(formats::encodePartialRecord(renderer->render(bricks[b].brick, view), view, {}));
       if ((b + 1) % kTeam == 0 || b + 1 == bricks.size())
-        teamWriters[b / kTeam]->submitEncoded(static_cast<std::uint64_t>(r), std::move(records)), records.clear();
+        teamWriters[b / kTeam]->submitEncoded(dump, std::move(records)), records.clear();
     }
-    teamAndSubmit = std::min(teamAndSubmit, since(t0));
-    for (auto& w : teamWriters) w->flush();
-  }
-  for (auto& w : teamWriters) w->close();
-  std::filesystem::remove_all(teamTmp);
+  }, teamWriters);
+  std::filesystem::remove_all(tmp);
 
   const double files = static_cast<double>(bricks.size()) / omp_get_max_threads();
   std::printf("  %3zu bricks (%5.1f files per core per frame): render alone %.3f s; + hand-over, a file per brick %.3fx "
@@ -157,11 +154,7 @@ int main(int argc, char** argv) {
   }
   const scenes::ReferenceScene scene = scenes::loadReferenceScene(scenePath, opacityScale);
   const int n = scene.cellsPerSide;
-  const auto extents = scenes::decompose({scenes::evenCuts(n, split), scenes::evenCuts(n, split), scenes::evenCuts(n, split)});
-  std::vector<scenes::SampledBrick> bricks;
-  for (std::size_t b = 0; b < extents.size(); ++b)
-    bricks.push_back(scenes::sampleBrick(scenes::referenceField(volume), scene.grid, extents[b], 1,
-                                       static_cast<std::uint32_t>(b), scene.transfer));
+  const std::vector<scenes::SampledBrick> bricks = sampleBricks(scene, volume, split);
   const auto renderer = render::createRenderer("raycast");
   View view = scene.view;
 

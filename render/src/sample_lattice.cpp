@@ -84,7 +84,7 @@ int clipShell(const RayClip& c, double inner, const Ball& innerBall, double oute
 
 Ball ballIfNeeded(const RayClip& c, double r, bool needed) { return needed ? ballOf(c, r) : Ball{}; }
 
-// latticeRange, remembering the last boundary solved: one layer's far end
+// firstAtOrAfter, remembering the last boundary solved: one layer's far end
 // is the next one's near end.
 struct LatticeCache {
   double t = std::numeric_limits<double>::quiet_NaN();
@@ -93,25 +93,29 @@ struct LatticeCache {
     if (!(at == t)) t = at, k = firstAtOrAfter(at, step);
     return k;
   }
-  bool range(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
-    if (!(hi > lo)) return false;
-    kA = first(lo, step);
-    if (hi >= Box3::kInf) {
-      kB = std::numeric_limits<std::int64_t>::max() / 2;
-      return true;
-    }
-    kB = first(hi, step) - 1;
-    return kA <= kB;
-  }
 };
+
+// latticeRange with the first-k function given (solved, or remembered).
+template <class FirstAtOrAfter>
+bool latticeRangeWith(FirstAtOrAfter first, double lo, double hi, std::int64_t& kA, std::int64_t& kB) {
+  if (!(hi > lo)) return false;
+  kA = first(lo);
+  if (hi >= Box3::kInf) {
+    kB = std::numeric_limits<std::int64_t>::max() / 2;
+    return true;
+  }
+  kB = first(hi) - 1;  // the last k with k * step < hi
+  return kA <= kB;
+}
 
 SampleRuns runsOf(int pieces, const double (&c0)[2], const double (&c1)[2], double step, OwnedRange owned,
                   LatticeCache* cache = nullptr) {
   SampleRuns runs;
   for (int piece = 0; piece < pieces; ++piece) {
     std::int64_t kA, kB;
-    if (!(cache ? cache->range(c0[piece], c1[piece], step, kA, kB) : latticeRange(c0[piece], c1[piece], step, kA, kB)))
-      continue;
+    const bool any = cache ? latticeRangeWith([&](double t) { return cache->first(t, step); }, c0[piece], c1[piece], kA, kB)
+                           : latticeRange(c0[piece], c1[piece], step, kA, kB);
+    if (!any) continue;
     kA = std::max(kA, owned.first), kB = std::min(kB, owned.last);
     if (kA > kB) continue;
     runs.first[runs.count] = kA, runs.last[runs.count] = kB;
@@ -150,15 +154,7 @@ void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::
 }
 
 bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
-  if (!(hi > lo)) return false;
-  kA = firstAtOrAfter(lo, step);
-  if (hi >= Box3::kInf) {
-    kB = std::numeric_limits<std::int64_t>::max() / 2;
-    return true;
-  }
-  // The last k with k * step < hi.
-  kB = firstAtOrAfter(hi, step) - 1;
-  return kA <= kB;
+  return latticeRangeWith([step](double t) { return firstAtOrAfter(t, step); }, lo, hi, kA, kB);
 }
 
 OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
