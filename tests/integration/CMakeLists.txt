@@ -23,6 +23,18 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(Reliability.KilledRunsLeaveOnlyCompleteFiles PROPERTIES LABELS "reliability" TIMEOUT 300)
 endif()
 
+# The tool stays light: no program links OpenImageIO or FFmpeg (modules),
+# the commands run in loops link no MPI, HDF5 or netCDF.
+set(_modules)
+foreach(_module kiln_image_oiio kiln_movie_ffmpeg)
+  if(TARGET ${_module})
+    list(APPEND _modules $<TARGET_FILE:${_module}>)
+  endif()
+endforeach()
+add_test(NAME Tool.LightCommandsLinkNoHeavyLibrary
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_light_commands.sh $<TARGET_FILE_DIR:kiln> ${_modules})
+set_tests_properties(Tool.LightCommandsLinkNoHeavyLibrary PROPERTIES LABELS "unit")
+
 # The solver side stays light: an in-situ session and a dump writer only.
 add_executable(solver_loop solver_side/solver_loop.cpp)
 target_link_libraries(solver_loop PRIVATE kiln::insitu kiln::render kiln::dump kiln_warnings)

@@ -55,3 +55,14 @@ for run in c2 c4 f2 m4; do
   done
 done
 say "installed kiln: C (CMake), Fortran (CMake, Makefile + pkg-config) solvers match the demo: c2 c4 f2 m4"
+
+# The heavy libraries are modules installed beside the programs: an EXR and
+# a movie load kiln-image-oiio.so and kiln-movie-ffmpeg.so from the prefix.
+LD_DEBUG=files "$kiln" finish "$work/c2" --out "$work/c2-exr" --format exr --movie "$work/c2.webm" --view star \
+  >"$work/modules.log" 2>&1 || { tail -20 "$work/modules.log"; exit 1; }
+for module in kiln-image-oiio.so kiln-movie-ffmpeg.so; do
+  grep -q "file=$(readlink -f "$prefix")/libexec/kiln/$module \|file=$prefix/libexec/kiln/$module " "$work/modules.log" ||
+    { say "$module was not loaded from $prefix/libexec/kiln"; grep "kiln-.*\.so" "$work/modules.log" | head -5; exit 1; }
+done
+[ -s "$work/c2.webm" ] && ls "$work/c2-exr"/star.*.exr >/dev/null || { say "no movie or EXR images"; exit 1; }
+say "installed kiln: the OpenImageIO and FFmpeg modules load from $prefix/libexec/kiln"
