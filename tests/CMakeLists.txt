@@ -18,7 +18,10 @@ endfunction()
 
 kiln_add_test(core_test SOURCES core/pixel_test.cpp core/view_test.cpp core/half_test.cpp core/camera_rays_test.cpp
   core/atomic_file_test.cpp core/output_names_test.cpp LIBS kiln::core)
-kiln_add_test(dump_test SOURCES formats/dump/dump_test.cpp formats/dump/dump_writer_test.cpp LIBS kiln::dump)
+kiln_add_test(dump_test SOURCES formats/dump/dump_test.cpp formats/dump/dump_writer_test.cpp formats/dump/pixel_codec_test.cpp
+  LIBS kiln::dump)
+# The codec test reaches the private pixel codec.
+target_include_directories(dump_test PRIVATE ${PROJECT_SOURCE_DIR}/formats/dump/src)
 kiln_add_test(render_test SOURCES render/raycast_test.cpp render/packet_kernel_test.cpp render/effects_test.cpp
   render/accuracy_test.cpp render/partition_invariance_test.cpp render/grids_test.cpp
   LIBS kiln::render kiln::finish kiln::scenes kiln::dump)

@@ -135,6 +135,48 @@ constexpr bool nonFinite(Word w) {
   else return false;
 }
 
+#if defined(__SSE2__)
+// The 2-byte words' planes (f16, u16) eight pixels at a time with SSE2 (part
+// of every x86-64): each plane's deltas summed in three shift-adds plus the
+// carry, the four planes transposed into RGBA. Returns the pixels done
+// (a multiple of 8); value[] holds each plane's running sum.
+template <PixelPrecision precision>
+std::size_t unshuffleWords16(const std::uint8_t* bytes, std::size_t count, std::uint16_t* rgba, std::uint16_t* value,
+                             bool& bad) {
+  const std::size_t words = count * 4, blocks = count / 8 * 8;
+  __m128i carry[4], badMask = _mm_setzero_si128();
+  for (int c = 0; c < 4; ++c) carry[c] = _mm_setzero_si128();
+  const __m128i exponent = _mm_set1_epi16(0x7c00);
+  for (std::size_t i = 0; i < blocks; i += 8) {
+    __m128i v[4];
+    for (std::size_t c = 0; c < 4; ++c) {
+      const std::uint8_t* plane = bytes + c * count + i;
+      const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
+      const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
+      __m128i d = _mm_unpacklo_epi8(lo, hi);  // eight little-endian words
+      d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
+      d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
+      d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
+      d = _mm_add_epi16(d, carry[c]);
+      carry[c] = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);  // the last word, everywhere
+      if constexpr (precision == PixelPrecision::F16)
+        badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(d, exponent), exponent));
+      v[c] = d;
+    }
+    const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
+    const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
+    auto* out = reinterpret_cast<__m128i*>(rgba + 4 * i);
+    _mm_storeu_si128(out, _mm_unpacklo_epi32(rgLo, baLo));
+    _mm_storeu_si128(out + 1, _mm_unpackhi_epi32(rgLo, baLo));
+    _mm_storeu_si128(out + 2, _mm_unpacklo_epi32(rgHi, baHi));
+    _mm_storeu_si128(out + 3, _mm_unpackhi_epi32(rgHi, baHi));
+  }
+  for (int c = 0; c < 4; ++c) value[c] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(carry[c]) & 0xffff);
+  bad = bad || _mm_movemask_epi8(badMask) != 0;
+  return blocks;
+}
+#endif
+
 // Undoes the byte shuffle and the delta code of the four planes at once,
 // into interleaved RGBA words in storage order. Returns false if a word is
 // not finite.
@@ -147,7 +189,12 @@ bool unshuffle(const std::byte* raw, std::size_t count, Word* rgba) {
   const auto* bytes = reinterpret_cast<const std::uint8_t*>(raw);
   Word value[4] = {};
   bool bad = false;
-  for (std::size_t i = 0; i < count; ++i)
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  if constexpr (sizeof(Word) == 2) i = unshuffleWords16<precision>(bytes, count, reinterpret_cast<std::uint16_t*>(rgba),
+                                                                  reinterpret_cast<std::uint16_t*>(value), bad);
+#endif
+  for (; i < count; ++i)
     for (std::size_t c = 0; c < 4; ++c) {
       const std::uint8_t* plane = bytes + c * count + i;
       Word delta = 0;

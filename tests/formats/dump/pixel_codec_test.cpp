@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: Apache-2.0
+// The partial-pixel codec on its own: every precision round-trips exactly
+// what its quantization keeps, for rectangles whose stored pixel counts are
+// and are not multiples of the decoder's 8-pixel blocks, with empty tiles
+// dropped; and a non-finite half in the stored words is refused wherever it
+// sits (in a block, or in the tail the scalar loop takes).
+#include "kiln_test.h"
+
+#include <random>
+
+#include "kiln/core/half.h"
+#include "pixel_codec.h"
+
+namespace kiln::formats::detail {
+namespace {
+
+using ::testing::HasSubstr;
+
+PartialPlane randomPartial(std::mt19937& rng, PixelRect rect) {
+  PartialPlane p;
+  p.rect = rect;
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      // A transparent band (its tiles are dropped) and premultiplied colour elsewhere.
+      const float a = (x / 16) % 3 == 1 ? 0.0f : unit(rng);
+      p.pixels.push_back({a * unit(rng), a * unit(rng), a * unit(rng), a});
+    }
+  return p;
+}
+
+float kept(float v, PixelPrecision precision) {
+  switch (precision) {
+    case PixelPrecision::U8: return static_cast<float>(static_cast<int>(v * 255.0f + 0.5f)) / 255.0f;
+    case PixelPrecision::U16: return static_cast<float>(static_cast<int>(v * 65535.0f + 0.5f)) / 65535.0f;
+    case PixelPrecision::F16: return floatFromHalf(halfFromFloat(v));
+    case PixelPrecision::F32: return v;
+  }
+  return v;
+}
+
+TEST(PixelCodec, EveryPrecisionRoundTripsWhatItsQuantizationKeeps) {
+  std::mt19937 rng(11);
+  for (PixelRect rect : {PixelRect{3, 5, 70, 41}, PixelRect{0, 0, 16, 16}, PixelRect{7, 2, 8, 3}, PixelRect{1, 1, 50, 2}})
+    for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
+      for (int level : {0, 1}) {
+        const PartialPlane p = randomPartial(rng, rect);
+        const EncodedPixels e = encodePixels(p, precision, 16, level);
+        PartialPlane back;
+        back.rect = rect;
+        ASSERT_EQ(decodePixels(back, precision, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compressed, e.data), "");
+        ASSERT_EQ(back.pixels.size(), p.pixels.size());
+        for (std::size_t i = 0; i < p.pixels.size(); ++i) {
+          const PremultipliedRgba& a = p.pixels[i];
+          const PremultipliedRgba& b = back.pixels[i];
+          ASSERT_EQ(b.r, kept(a.r, precision)) << toString(precision) << " pixel " << i;
+          ASSERT_EQ(b.g, kept(a.g, precision)) << toString(precision) << " pixel " << i;
+          ASSERT_EQ(b.b, kept(a.b, precision)) << toString(precision) << " pixel " << i;
+          ASSERT_EQ(b.a, kept(a.a, precision)) << toString(precision) << " pixel " << i;
+        }
+      }
+}
+
+TEST(PixelCodec, ANonFiniteHalfIsRefusedWhereverItSits) {
+  // 16x1 stored pixels, uncompressed f16: plane r's words are bytes
+  // [0, 16) (low) and [64, 80) (high) of the 4 planes x 16 pixels x 2 bytes.
+  PartialPlane p;
+  p.rect = {0, 0, 13, 1};  // 13 pixels: one 8-pixel block and a 5-pixel tail
+  p.pixels.assign(13, {0.25f, 0.25f, 0.25f, 0.5f});
+  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, 16, 0);
+  ASSERT_FALSE(e.compressed);
+  const std::size_t words = 13 * 4;
+  for (std::size_t at : {std::size_t{0}, std::size_t{5}, std::size_t{8}, std::size_t{12}}) {
+    std::vector<std::byte> data = e.data;
+    // Pixel `at`'s red becomes +inf (0x7c00): its delta from the pixel before.
+    const std::uint16_t before = at == 0 ? 0 : halfFromFloat(0.25f);
+    const auto delta = static_cast<std::uint16_t>(0x7c00 - before);
+    const auto next = static_cast<std::uint16_t>(halfFromFloat(0.25f) - 0x7c00);
+    data[at] = static_cast<std::byte>(delta & 0xff), data[words + at] = static_cast<std::byte>(delta >> 8);
+    if (at + 1 < 13) data[at + 1] = static_cast<std::byte>(next & 0xff), data[words + at + 1] = static_cast<std::byte>(next >> 8);
+    PartialPlane back;
+    back.rect = p.rect;
+    EXPECT_THAT(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, false, data),
+                HasSubstr("non-finite")) << "pixel " << at;
+  }
+  PartialPlane back;
+  back.rect = p.rect;
+  EXPECT_EQ(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, false, e.data), "");
+}
+
+}  // namespace
+}  // namespace kiln::formats::detail
