@@ -52,7 +52,8 @@ BuildSummary buildExploration(const BuildOptions& o) {
   };
   const finish::FinishSummary finished = finish::finishSpan(f);
   summary.failures = finished.failures;
-  if (!writer) {
+  // No dump finished: nothing is published (an existing file stays as it was).
+  if (!writer || summary.dumps == 0) {
     throw Error(fmt::format("explore build: no dump of {} could be finished for view '{}'{}", o.dumpRoot.string(),
                             o.view, finished.failures.empty() ? "" : ": " + finished.failures.front()));
   }

@@ -57,7 +57,8 @@ void ItemFinisher::run(const WorkItem& item, const OpenStep& step, std::vector<K
   pending_.clear();
   pendingCounted_ = 0;
   const bool layered = item.layered();
-  if (o_.bandRows > 0 && !item.sphere && !keep && !o_.outputFolder.empty()) {
+  // Bands stream rows to files: whoever takes whole images needs them whole.
+  if (o_.bandRows > 0 && !item.sphere && !keep && !o_.onImage && !o_.outputFolder.empty()) {
     runInBands(item, step);
     return commit();
   }

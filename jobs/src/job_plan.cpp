@@ -132,7 +132,8 @@ MeasuredRates cachedRates(PixelPrecision precision, bool remeasure, std::string*
   const std::filesystem::path folder = ratesCacheFolder();
   const std::filesystem::path file = folder.empty() ? folder : folder / fmt::format("rates-{}.toml", toString(precision));
   const std::string key = ratesKey(precision);
-  if (!remeasure && !file.empty() && std::filesystem::exists(file))
+  std::error_code missing;
+  if (!remeasure && !file.empty() && std::filesystem::exists(file, missing))
     if (const std::optional<MeasuredRates> kept = readRates(file, key)) {
       if (note) *note = fmt::format("rates measured earlier on this machine, kept in {} (--measure measures again)", file.string());
       return *kept;

@@ -13,6 +13,7 @@
 #include "kiln/core/error.h"
 #include "kiln/explore/exploration.h"
 #include "kiln/finish/composite.h"
+#include "kiln/formats/dump.h"
 #include "kiln/formats/exploration_file.h"
 #include "kiln/formats/image_io.h"
 #if KILN_HAVE_FFMPEG
@@ -211,6 +212,39 @@ TEST(ExplorationBuild, ShellsOfDemoDumpsRoundTripAndRangesMatchTheFinishedLayers
   b.dumps = finish::parseDumpSpan("2");
   EXPECT_EQ(buildExploration(b).dumps, 1u);
   EXPECT_EQ(formats::ExplorationReader(b.output).info().dumps, (std::vector<std::uint64_t>{0, 1, 2}));
+}
+
+// A step that fails after some of its layers went into the file leaves no
+// trace, and a build where no step finishes publishes nothing.
+TEST(ExplorationBuild, AStepFailingMidwayIsDroppedAndNothingIsPublishedWithoutADump) {
+  TempFolder tmp;
+  const std::vector<View> views = scenes::starViewGallery(16, 32);
+  scenes::renderStarStep(tmp.path() / "dumps", 0, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  // Damage the last layer of the shell view in one file: layers 0..6 finish first.
+  const fs::path file = formats::listDumpFiles(tmp.path() / "dumps", 0).front();
+  std::uint32_t shellView = 0;
+  for (const View& v : views)
+    if (v.name == "star-shells") shellView = v.id;
+  std::uint64_t at = 0;
+  {
+    const formats::DumpReader reader(file);
+    for (const formats::IndexEntry& e : reader.index())
+      if (e.type == formats::RecordType::Partial && e.viewId == shellView && e.layer == 7) at = e.offset + e.length / 2;
+  }
+  ASSERT_GT(at, 0u);
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(at));
+    const char byte = static_cast<char>(f.get() ^ 0x5a);
+    f.seekp(static_cast<std::streamoff>(at));
+    f.put(byte);
+  }
+  BuildOptions b;
+  b.dumpRoot = tmp.path() / "dumps";
+  b.view = "star-shells";
+  b.output = tmp.path() / "shells.h5";
+  KILN_EXPECT_THROW_WITH(buildExploration(b), Error, HasSubstr("no dump"), HasSubstr("layer 7"));
+  EXPECT_FALSE(fs::exists(b.output));
 }
 
 TEST(ExplorationExport, WritesEveryRangeAsImagesAndMovies) {

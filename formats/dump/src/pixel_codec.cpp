@@ -207,6 +207,8 @@ bool unshuffle(const std::byte* raw, std::size_t count, Word* rgba) {
 }
 
 // Decoding reuses per-thread buffers: a finish decodes thousands of partials.
+// They keep the largest partial's stored bytes and words per thread (finish
+// side only), within the finish's bound of one target and one partial.
 template <class T>
 std::vector<T>& scratchBuffer() {
   thread_local std::vector<T> buffer;
@@ -235,8 +237,9 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
 
   // Pass 1: the stored tiles' pixels as interleaved RGBA words, in storage
   // order; a tile whose words are all zero is dropped again.
-  std::vector<Word>& rgba = scratchBuffer<Word>();
-  rgba.resize(static_cast<std::size_t>(rect.area()) * 4);
+  // A local buffer, not a per-thread one: this runs on solver threads, whose
+  // memory kiln must not keep between steps.
+  std::vector<Word> rgba(static_cast<std::size_t>(rect.area()) * 4);
   std::size_t count = 0;
   for (std::uint32_t t = 0; t < out.tilesTotal; ++t) {
     const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;

@@ -44,6 +44,8 @@ const Module& module() {
     symbol(m.close, "kiln_oiio_writer_close");
     symbol(m.read, "kiln_oiio_read");
     symbol(m.release, "kiln_oiio_free");
+    if (!m.version || !m.open || !m.rows || !m.close || !m.read || !m.release)
+      m.failure = "OpenImageIO: the module " KILN_IMAGE_MODULE_NAME " lacks one of its functions (a different build?)";
   });
   if (!m.failure.empty()) throw IoError(m.failure);
   return m;

@@ -51,15 +51,23 @@ int kiln_oiio_writer_open(const char* path, const char* extension, int width, in
 }
 
 int kiln_oiio_writer_rows(void* writer, int y0, int y1, const float* data, char* error, size_t error_size) {
-  auto* w = static_cast<Writer*>(writer);
-  if (!w->out->write_scanlines(y0, y1, 0, OIIO::TypeDesc::FLOAT, data)) return report(error, error_size, w->out->geterror());
-  return 0;
+  try {  // no exception crosses the C interface
+    auto* w = static_cast<Writer*>(writer);
+    if (!w->out->write_scanlines(y0, y1, 0, OIIO::TypeDesc::FLOAT, data)) return report(error, error_size, w->out->geterror());
+    return 0;
+  } catch (const std::exception& e) {
+    return report(error, error_size, e.what());
+  }
 }
 
 int kiln_oiio_writer_close(void* writer, char* error, size_t error_size) {
   std::unique_ptr<Writer> w(static_cast<Writer*>(writer));
-  if (!w->out->close()) return report(error, error_size, w->out->geterror());
-  return 0;
+  try {
+    if (!w->out->close()) return report(error, error_size, w->out->geterror());
+    return 0;
+  } catch (const std::exception& e) {
+    return report(error, error_size, e.what());
+  }
 }
 
 int kiln_oiio_read(const char* path, int* width, int* height, int* channels, int* straight, float** data, char* error,
@@ -73,15 +81,14 @@ int kiln_oiio_read(const char* path, int* width, int* height, int* channels, int
     if (spec.nchannels != 3 && spec.nchannels != 4)
       return report(error, error_size, "image has " + std::to_string(spec.nchannels) + " channels; expected 3 or 4");
     const std::size_t n = static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels;
-    auto* out = static_cast<float*>(std::malloc(n * sizeof(float)));
+    // Owned until handed over, also if OpenImageIO throws.
+    std::unique_ptr<float, decltype(&std::free)> out(static_cast<float*>(std::malloc(n * sizeof(float))), &std::free);
     if (!out) return report(error, error_size, "out of memory");
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out)) {
-      std::free(out);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out.get()))
       return report(error, error_size, in->geterror());
-    }
     *width = spec.width, *height = spec.height, *channels = spec.nchannels;
     *straight = spec.get_int_attribute("oiio:UnassociatedAlpha", 0) != 0;
-    *data = out;
+    *data = out.release();
     return 0;
   } catch (const std::exception& e) {
     return report(error, error_size, e.what());

@@ -507,5 +507,5 @@ const detail::MovieModule kModule{
 
 }  // namespace
 
-extern "C" int kiln_movie_abi() { return KILN_MOVIE_MODULE_ABI; }
+extern "C" int kiln_movie_abi() { return kiln::formats::detail::movieModuleInterface(); }
 extern "C" const kiln::formats::detail::MovieModule* kiln_movie_module() { return &kModule; }

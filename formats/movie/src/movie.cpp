@@ -18,7 +18,7 @@ const detail::MovieModule& module() {
   static std::once_flag once;
   std::call_once(once, [] {
     void* h = loadKilnModule({KILN_MOVIE_MODULE_NAME, "KILN_MOVIE_MODULE", KILN_MOVIE_MODULE_BUILD_PATH,
-                              "kiln_movie_abi", KILN_MOVIE_MODULE_ABI},
+                              "kiln_movie_abi", detail::movieModuleInterface()},
                              failure);
     if (!h) return;
     const auto table = reinterpret_cast<const detail::MovieModule* (*)()>(moduleSymbol(h, "kiln_movie_module"));

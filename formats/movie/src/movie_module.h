@@ -33,6 +33,16 @@ struct MovieModule {
   std::vector<std::string> (*codecs)();
 };
 
+// The number both sides compare: the table's version and the sizes of the
+// types that cross it, so a layout change made without a bump is refused
+// too (a module from another build tree is never called into).
+constexpr int movieModuleInterface() {
+  return KILN_MOVIE_MODULE_ABI * 100000 +
+         static_cast<int>((sizeof(MovieOptions) * 7 + sizeof(RgbaImage) * 11 + sizeof(DecodedMovie) * 13 +
+                           sizeof(MovieModule) * 17 + sizeof(std::filesystem::path) * 19 + sizeof(std::string) * 23) %
+                          100000);
+}
+
 }  // namespace kiln::formats::detail
 
 namespace kiln::formats::ffmpeg {
