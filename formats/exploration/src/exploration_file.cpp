@@ -154,7 +154,10 @@ void createFile(const fs::path& path, const ExplorationInfo& info) {
   Handle layerProps(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   H5Pset_chunk(layerProps, 5, chunk);
   H5Pset_shuffle(layerProps);
-  H5Pset_deflate(layerProps, 4);
+  // Level 1: on the demo's 8 shells of 4096x1024 (f16, shuffled) a whole
+  // `kiln explore build` of 2 dumps took 12.3 s against level 4's 17.9 s,
+  // for a file 1.05x the size.
+  H5Pset_deflate(layerProps, 1);
   Handle type(fileTypeOf(info.precision), H5Tclose);
   Handle layerSet(H5Dcreate2(file, "layers", type, layerSpace, H5P_DEFAULT, layerProps, H5P_DEFAULT), H5Dclose);
   errors.check(layerSet.ok(), "create /layers");
