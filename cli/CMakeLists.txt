@@ -72,7 +72,7 @@ if(KILN_WITH_NETCDF)
   target_link_libraries(kiln-features PRIVATE netCDF::netcdf)
 endif()
 if(KILN_WITH_FFMPEG)
-  target_link_libraries(kiln-features PRIVATE PkgConfig::FFMPEG)
+  target_link_libraries(kiln-features PRIVATE kiln::movie)  # FFmpeg itself through the module
 endif()
 # `kiln X` needs kiln-X beside it: building kiln builds them all.
 get_property(_commands GLOBAL PROPERTY KILN_COMMANDS)

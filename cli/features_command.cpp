@@ -27,11 +27,7 @@
 #include <netcdf.h>
 #endif
 #if KILN_HAVE_FFMPEG
-extern "C" {
-#include <libavcodec/avcodec.h>
-#include <libavformat/avformat.h>
-#include <libavutil/avutil.h>
-}
+#include "kiln/formats/movie.h"
 #endif
 
 namespace {
@@ -81,8 +77,7 @@ std::vector<Feature> builtFeatures() {
   f.push_back({"netCDF", false, "built with KILN_WITH_NETCDF=OFF"});
 #endif
 #if KILN_HAVE_FFMPEG
-  f.push_back({"movies", true, fmt::format("FFmpeg {} (libavcodec {}.{})", av_version_info(), avcodec_version() >> 16,
-                                           (avcodec_version() >> 8) & 0xff)});
+  f.push_back({"movies", true, formats::movieLibraryVersion() + " (loaded on demand)"});
 #else
   f.push_back({"movies", false, "built with KILN_WITH_FFMPEG=OFF"});
 #endif

@@ -475,6 +475,11 @@ void concatMovies(const std::vector<fs::path>& segments, const fs::path& output)
   file.commit();
 }
 
+std::string libraryVersion() {
+  return fmt::format("FFmpeg {} (libavcodec {}.{})", av_version_info(), avcodec_version() >> 16,
+                     (avcodec_version() >> 8) & 0xff);
+}
+
 std::vector<std::string> availableMovieCodecs() {
   std::vector<std::string> names;
   for (const char* name : {"libvpx-vp9", "libx264", "libx264rgb", "libx265", "libsvtav1", "libaom-av1", "ffv1"})
@@ -503,6 +508,7 @@ const detail::MovieModule kModule{
     &kiln::formats::ffmpeg::decodeMovie,
     &kiln::formats::ffmpeg::concatMovies,
     &kiln::formats::ffmpeg::availableMovieCodecs,
+    &kiln::formats::ffmpeg::libraryVersion,
 };
 
 }  // namespace

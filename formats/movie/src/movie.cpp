@@ -58,4 +58,12 @@ void concatMovies(const std::vector<std::filesystem::path>& segments, const std:
 
 std::vector<std::string> availableMovieCodecs() { return module().codecs(); }
 
+std::string movieLibraryVersion() {
+  try {
+    return module().version();
+  } catch (const IoError& e) {
+    return e.what();
+  }
+}
+
 }  // namespace kiln::formats

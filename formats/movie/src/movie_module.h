@@ -31,6 +31,7 @@ struct MovieModule {
   DecodedMovie (*decode)(const std::filesystem::path& path);
   void (*concat)(const std::vector<std::filesystem::path>& segments, const std::filesystem::path& output);
   std::vector<std::string> (*codecs)();
+  std::string (*version)();
 };
 
 // The number both sides compare: the table's version and the sizes of the
@@ -69,5 +70,6 @@ class FfmpegEncoder {
 DecodedMovie decodeMovie(const std::filesystem::path& path);
 void concatMovies(const std::vector<std::filesystem::path>& segments, const std::filesystem::path& output);
 std::vector<std::string> availableMovieCodecs();
+std::string libraryVersion();
 
 }  // namespace kiln::formats::ffmpeg

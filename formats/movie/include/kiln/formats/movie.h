@@ -74,4 +74,8 @@ void concatMovies(const std::vector<std::filesystem::path>& segments, const std:
 // The encoders this libavcodec has, among those kiln knows how to drive.
 std::vector<std::string> availableMovieCodecs();
 
+// "FFmpeg X (libavcodec A.B)", loading the movie module; or why it cannot
+// be loaded (kiln features reports it).
+std::string movieLibraryVersion();
+
 }  // namespace kiln::formats
