@@ -9,13 +9,16 @@ namespace kiln::render {
 
 namespace {
 
-// The first k with k * step >= t, k * step computed as every brick computes it.
-std::int64_t firstAtOrAfter(double t, double step) {
-  auto k = static_cast<std::int64_t>(std::ceil(std::max(t, -1e300) / step));
+// The first k with k * step >= t, k * step computed as every brick computes
+// it. The guess only starts the search (the loops make it exact), so it may
+// come from a multiplication by 1 / step instead of a division.
+std::int64_t firstAtOrAfter(double t, double step, double guess) {
+  auto k = static_cast<std::int64_t>(std::ceil(guess));
   while (static_cast<double>(k) * step < t) ++k;
   while (static_cast<double>(k - 1) * step >= t) --k;
   return k;
 }
+std::int64_t firstAtOrAfter(double t, double step) { return firstAtOrAfter(t, step, std::max(t, -1e300) / step); }
 
 // The ray's clip by near/far and the half-spaces, and what every sphere
 // test of it shares.
@@ -87,10 +90,11 @@ Ball ballIfNeeded(const RayClip& c, double r, bool needed) { return needed ? bal
 // firstAtOrAfter, remembering the last boundary solved: one layer's far end
 // is the next one's near end.
 struct LatticeCache {
+  double step, inverse = 1.0 / step;
   double t = std::numeric_limits<double>::quiet_NaN();
   std::int64_t k = 0;
-  std::int64_t first(double at, double step) {
-    if (!(at == t)) t = at, k = firstAtOrAfter(at, step);
+  std::int64_t first(double at) {
+    if (!(at == t)) t = at, k = firstAtOrAfter(at, step, std::max(at, -1e300) * inverse);
     return k;
   }
 };
@@ -113,7 +117,7 @@ SampleRuns runsOf(int pieces, const double (&c0)[2], const double (&c1)[2], doub
   SampleRuns runs;
   for (int piece = 0; piece < pieces; ++piece) {
     std::int64_t kA, kB;
-    const bool any = cache ? latticeRangeWith([&](double t) { return cache->first(t, step); }, c0[piece], c1[piece], kA, kB)
+    const bool any = cache ? latticeRangeWith([&](double t) { return cache->first(t); }, c0[piece], c1[piece], kA, kB)
                            : latticeRange(c0[piece], c1[piece], step, kA, kB);
     if (!any) continue;
     kA = std::max(kA, owned.first), kB = std::min(kB, owned.last);
@@ -139,7 +143,7 @@ void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::
   // Each layer's outer sphere is the next one's inner: solved once.
   double previousRadius = -1;
   Ball previous;
-  LatticeCache lattice;
+  LatticeCache lattice{view.step};
   const auto ball = [&](double r, bool needed) {
     if (!needed) return Ball{};
     if (r != previousRadius) previous = ballOf(c, r), previousRadius = r;
