@@ -110,7 +110,7 @@ FinishSummary finishSpan(const FinishOptions& options) {
     if (options.onStep) {
       std::vector<FinishedImage> images;
       if (!stepFailed)
-        for (const detail::KeptImage& i : kept) images.push_back({&i.view, &i.image, i.layer});
+        for (const detail::KeptImage& i : kept) images.push_back({&i.view, i.image.get(), i.layer});
       options.onStep(dump, images);
     }
   }

@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include <omp.h>
+
 #include <set>
 
 #include "item_outputs.h"
@@ -54,6 +56,9 @@ RgbaImage ItemFinisher::composite(const WorkItem& item, const View& view, std::u
 }
 
 void ItemFinisher::run(const WorkItem& item, const OpenStep& step, std::vector<KeptImage>* keep) {
+  // What a failed item left: its temporaries go with their writers.
+  if (encoding_.valid()) encoding_.wait();
+  encoding_ = {};
   pending_.clear();
   pendingCounted_ = 0;
   const bool layered = item.layered();
@@ -71,13 +76,15 @@ void ItemFinisher::run(const WorkItem& item, const OpenStep& step, std::vector<K
                                                   item.views[2], finished[2].second, sphere.width)});
     }
     const std::optional<std::uint32_t> layerTag = layered ? std::optional(layer) : std::nullopt;
-    for (auto& [view, image] : finished) {
-      if (layered && o_.layersKeepAlpha) s_.nonFinitePixels += scrubForAlpha(image);
-      else s_.nonFinitePixels += finishOverBackground(*view, image);
+    for (auto& [view, composited] : finished) {
+      if (layered && o_.layersKeepAlpha) s_.nonFinitePixels += scrubForAlpha(composited);
+      else s_.nonFinitePixels += finishOverBackground(*view, composited);
+      // Shared (read only) by the encoder, the callbacks and a kept frame.
+      const auto image = std::make_shared<const RgbaImage>(std::move(composited));
       write(*view, image, fmt::format("{:06}", item.dump), layerTag);
       if (o_.writeLatest) write(*view, image, "latest", layerTag);
-      if (o_.onImage) o_.onImage(item.dump, {view, &image, layerTag});
-      if (keep) keep->push_back({*view, std::move(image), layerTag});
+      if (o_.onImage) o_.onImage(item.dump, {view, image.get(), layerTag});
+      if (keep) keep->push_back({*view, image, layerTag});
     }
   }
   commit();
@@ -116,24 +123,38 @@ void ItemFinisher::runInBands(const WorkItem& item, const OpenStep& step) {
   }
 }
 
-void ItemFinisher::write(const View& view, const RgbaImage& image, std::string_view dump,
+void ItemFinisher::write(const View& view, std::shared_ptr<const RgbaImage> image, std::string_view dump,
                          std::optional<std::uint32_t> layer) {
   if (o_.outputFolder.empty()) return;
   formats::ImageWriteOptions writeOptions;
   writeOptions.pngBits = o_.pngBits;
   writeOptions.pngCompression = o_.pngCompression;
+  std::vector<std::pair<std::filesystem::path, std::optional<PixelRect>>> files;
   const std::string stem = outputStem(view, dump, layer);
-  for (const Piece& piece : piecesOf(o_, view)) {
-    const RgbaImage cropped = piece.rect ? crop(image, *piece.rect) : RgbaImage{};
+  for (const Piece& piece : piecesOf(o_, view))
     for (const std::string& ext : o_.extensions) {
-      pending_.push_back(formats::writeImageUncommitted(piecePath(o_, stem, piece, ext), piece.rect ? cropped : image,
-                                                        writeOptions));
+      files.emplace_back(piecePath(o_, stem, piece, ext), piece.rect);
       if (dump != "latest") ++pendingCounted_;
     }
-  }
+  auto encode = [image = std::move(image), files = std::move(files), writeOptions] {
+    std::vector<std::unique_ptr<formats::ImageRowWriter>> written;
+    for (const auto& [path, rect] : files)
+      written.push_back(rect ? formats::writeImageUncommitted(path, crop(*image, *rect), writeOptions)
+                             : formats::writeImageUncommitted(path, *image, writeOptions));
+    return written;
+  };
+  collectEncoded();  // one encode in flight
+  if (omp_get_max_threads() > 1) encoding_ = std::async(std::launch::async, std::move(encode));
+  else for (auto& w : encode()) pending_.push_back(std::move(w));
+}
+
+void ItemFinisher::collectEncoded() {
+  if (!encoding_.valid()) return;
+  for (auto& w : encoding_.get()) pending_.push_back(std::move(w));  // rethrows the encoder's error
 }
 
 void ItemFinisher::commit() {
+  collectEncoded();
   // Every image's data is on disk before any name appears; each folder is
   // synced once, after the item's last rename.
   std::set<std::filesystem::path> folders;

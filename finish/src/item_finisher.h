@@ -6,6 +6,7 @@
 // failed item leaves none of its images. Private to kiln_finish.
 #pragma once
 
+#include <future>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -20,7 +21,7 @@ namespace kiln::finish::detail {
 
 struct KeptImage {
   View view;
-  RgbaImage image;
+  std::shared_ptr<const RgbaImage> image;
   std::optional<std::uint32_t> layer;
 };
 
@@ -37,13 +38,19 @@ class ItemFinisher {
   RgbaImage composite(const WorkItem& item, const View& view, std::uint32_t layer, const OpenStep& step,
                       PixelRect region = {});
   void runInBands(const WorkItem& item, const OpenStep& step);
-  void write(const View& view, const RgbaImage& image, std::string_view dump, std::optional<std::uint32_t> layer);
+  // Encodes the image's files (pieces x formats) into temporaries: on
+  // another thread while the next image composites, where OpenMP allows
+  // more than one thread (one encode in flight: memory stays bounded).
+  void write(const View& view, std::shared_ptr<const RgbaImage> image, std::string_view dump,
+             std::optional<std::uint32_t> layer);
+  void collectEncoded();
   void commit();
 
   const FinishOptions& o_;
   FinishSummary& s_;
   // The item's images, complete in their temporaries, published by commit().
   std::vector<std::unique_ptr<formats::ImageRowWriter>> pending_;
+  std::future<std::vector<std::unique_ptr<formats::ImageRowWriter>>> encoding_;  // the encode in flight
   int pendingCounted_ = 0;
 };
 
