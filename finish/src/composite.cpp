@@ -78,9 +78,7 @@ class TreeCompositor {
     if (intersection(feed_.rect(i), region_).empty()) return;
     const PartialPlane& partial = feed_.fetch(i, scratch_);
     accumulateInto(into, partial);
-    stats_.partials++;
-    stats_.pixelBytes += feed_.pixelBytes(i);
-    stats_.partialPixels += static_cast<std::uint64_t>(feed_.rect(i).area());
+    stats_.countRead(feed_, i);
     feed_.release(i);
   }
 
@@ -102,9 +100,7 @@ void compositePerPixel(const View& view, const PartialFeed& feed, PartialPlane& 
     PartialPlane scratch;
     held[i] = feed.fetch(i, scratch);
     boxes[i] = feed.box(i);
-    stats.partials++;
-    stats.pixelBytes += feed.pixelBytes(i);
-    stats.partialPixels += static_cast<std::uint64_t>(feed.rect(i).area());
+    stats.countRead(feed, i);
     feed.release(i);
   }
   const CameraRays rays(view);
@@ -151,6 +147,12 @@ void snapTerminated(const View& view, std::vector<PremultipliedRgba>& pixels) {
 
 }  // namespace
 
+void CompositeStats::countRead(const PartialFeed& feed, std::size_t i) {
+  partials++;
+  pixelBytes += feed.pixelBytes(i);
+  partialPixels += static_cast<std::uint64_t>(feed.rect(i).area());
+}
+
 void accumulateBehind(PremultipliedRgba* dst, const PremultipliedRgba* src, std::size_t n) {
   // A plain loop over pixels: GCC vectorizes it (measured faster than
   // hand-flattened float arrays with `omp simd`, see bench_finish).
@@ -189,9 +191,7 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
           const PremultipliedRgba& q = p.at(x, y);
           d = {std::max(d.r, q.r), std::max(d.g, q.g), std::max(d.b, q.b), std::max(d.a, q.a)};
         }
-      s.partials++;
-      s.pixelBytes += feed.pixelBytes(i);
-      s.partialPixels += static_cast<std::uint64_t>(feed.rect(i).area());
+      s.countRead(feed, i);
       feed.release(i);
     }
     RgbaImage image(region.width(), region.height());

@@ -24,6 +24,13 @@ std::string layerText(const WorkItem& item, std::uint32_t layer) {
 
 }  // namespace
 
+formats::ImageWriteOptions ItemFinisher::imageOptions() const {
+  formats::ImageWriteOptions options;
+  options.pngBits = o_.pngBits;
+  options.pngCompression = o_.pngCompression;
+  return options;
+}
+
 RgbaImage ItemFinisher::composite(const WorkItem& item, const View& view, std::uint32_t layer, const OpenStep& step,
                                   PixelRect region) {
   CompositeOptions options;
@@ -96,9 +103,7 @@ void ItemFinisher::runInBands(const WorkItem& item, const OpenStep& step) {
   const View& view = item.views.front();
   const bool layered = item.layered();
   const bool keepAlpha = layered && o_.layersKeepAlpha;
-  formats::ImageWriteOptions writeOptions;
-  writeOptions.pngBits = o_.pngBits;
-  writeOptions.pngCompression = o_.pngCompression;
+  const formats::ImageWriteOptions writeOptions = imageOptions();
   for (std::uint32_t layer : item.layers) {
     const std::optional<std::uint32_t> tag = layered ? std::optional(layer) : std::nullopt;
     std::vector<formats::ImageRowWriter*> writers;
@@ -126,9 +131,7 @@ void ItemFinisher::runInBands(const WorkItem& item, const OpenStep& step) {
 void ItemFinisher::write(const View& view, std::shared_ptr<const RgbaImage> image, std::string_view dump,
                          std::optional<std::uint32_t> layer) {
   if (o_.outputFolder.empty()) return;
-  formats::ImageWriteOptions writeOptions;
-  writeOptions.pngBits = o_.pngBits;
-  writeOptions.pngCompression = o_.pngCompression;
+  const formats::ImageWriteOptions writeOptions = imageOptions();
   std::vector<std::pair<std::filesystem::path, std::optional<PixelRect>>> files;
   const std::string stem = outputStem(view, dump, layer);
   for (const Piece& piece : piecesOf(o_, view))

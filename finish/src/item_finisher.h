@@ -44,6 +44,7 @@ class ItemFinisher {
   void write(const View& view, std::shared_ptr<const RgbaImage> image, std::string_view dump,
              std::optional<std::uint32_t> layer);
   void collectEncoded();
+  formats::ImageWriteOptions imageOptions() const;
   void commit();
 
   const FinishOptions& o_;

@@ -9,6 +9,7 @@
 #include "kiln_test.h"
 
 #include <fstream>
+#include <omp.h>
 #include <set>
 
 #include <fmt/format.h>
@@ -198,6 +199,32 @@ TEST(ItemAtomicity, ALayeredItemIsWrittenWholeOrNotAtAll) {
   // Nothing half-written is left either: no temporary of the failed item.
   for (const auto& e : fs::recursive_directory_iterator(images))
     EXPECT_FALSE(isAtomicTemporary(e.path())) << e.path();
+}
+
+// Images are encoded on another thread while the next one composites: an
+// encoder's failure there must still fail its item and name the file.
+TEST(ItemAtomicity, AnEncoderFailingOnAnotherThreadFailsItsItemByName) {
+  TempFolder tmp;
+  const fs::path root = tmp.path() / "dumps";
+  const std::vector<View> views = scenes::starViewGallery(16, 16);
+  scenes::renderStarStep(root, 0, 16, {{{0, 8, 16}, {0, 16}, {0, 16}}}, views, 1);
+  const View& shells = views.at(8);
+  FinishOptions o;
+  o.dumpRoot = root;
+  o.views = {shells.name};
+  o.outputFolder = tmp.path() / "images";
+  // The shell view's images go to images/shells/: a file stands there.
+  const fs::path blocked = o.outputFolder / fs::path(outputStem(shells, 0, 0)).parent_path();
+  fs::create_directories(o.outputFolder);
+  std::ofstream(blocked) << "in the way";
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(2);  // the encoder's own thread, whatever this machine has
+  const FinishSummary s = finishSpan(o);
+  omp_set_num_threads(threads);
+  ASSERT_EQ(s.failures.size(), 1u);
+  EXPECT_THAT(s.failures[0], HasSubstr(blocked.string()));
+  EXPECT_EQ(s.itemsFinished, 0);
+  EXPECT_EQ(s.imagesWritten, 0);
 }
 
 }  // namespace

@@ -86,6 +86,8 @@ struct CompositeStats {
   std::uint64_t partialPixels = 0;     // pixels of the partials read (16 bytes each as floats)
   std::uint64_t peakBufferBytes = 0;   // composer buffers held at once (trees)
   bool perPixelOrder = false;          // no global order existed: ordered per pixel
+  // Counts partial i of the feed as read.
+  void countRead(const PartialFeed& feed, std::size_t i);
 };
 
 // Composites the feed, in visibility order, into a transparent image of the
