@@ -176,10 +176,6 @@ OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
   return range;
 }
 
-SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer) {
-  return layerSampleRuns(ray, view, layer, ownedRange(ray, owned, view.step));
-}
-
 SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned) {
   if (owned.empty()) return {};
   double c0[2], c1[2];

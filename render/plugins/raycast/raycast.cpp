@@ -160,12 +160,13 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
     const std::span<SampleRuns> runs(f.runs.data() + static_cast<std::size_t>(l) * layers, layers);
     layeredSampleRuns(laneRays[l], view, ranges[l], runs);
     std::int64_t first = -1, next = 0;
+    std::uint32_t firstLayer = 0;
     std::int32_t* ends = f.ends.data() + static_cast<std::size_t>(l) * layers;
     for (std::size_t k = 0; k < layers; ++k) {
       const SampleRuns& r = runs[k];
       if (r.count == 2 || (r.count == 1 && first >= 0 && r.first[0] != next)) return false;
       if (r.count == 1) {
-        if (first < 0) first = r.first[0];
+        if (first < 0) first = r.first[0], firstLayer = static_cast<std::uint32_t>(k);
         next = r.last[0] + 1;
       }
       ends[k] = first < 0 ? 0 : static_cast<std::int32_t>(next - first);
@@ -174,8 +175,6 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
     if (next - first >= (std::int64_t{1} << 30)) return false;
     // The run starts where the first layer with samples does, as planRay would start it.
     RayPlan plan;
-    const std::uint32_t firstLayer = partials[static_cast<std::size_t>(
-        std::find_if(runs.begin(), runs.end(), [](const SampleRuns& r) { return r.count > 0; }) - runs.begin())].layer;
     planRay(laneRays[l], ranges[l], view, firstLayer, sampler, plan);
     lanes[l] = {true, next - first, {plan.u0[0][0], plan.u0[0][1], plan.u0[0][2]}, {plan.du[0], plan.du[1], plan.du[2]},
                 static_cast<float>(static_cast<double>(first) * view.step), ends};
@@ -200,9 +199,9 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
 }
 
 // Casts the rays of one brick for every partial given (one per layer, all
-// of the brick's rectangle): each ray is made and met with the brick once,
-// then planned and marched per layer, so sixteen shells cost sixteen short
-// marches, not sixteen rays.
+// of the brick's rectangle): each ray is made and met with the brick once;
+// seen from inside the shells, a packet marches once across every layer
+// (marchLayersTogether), otherwise it is planned and marched per layer.
 template <class Classifier>
 void castRays(const Classifier& classify, const View& view, const Brick& brick, bool allowPackets,
               const RenderOptions& options, std::span<PartialPlane> partials) {
@@ -262,8 +261,12 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
   if (options.stats)
     options.stats->kernel = context ? fmt::format("packets {} x{}", packetTargetName(), width) : "scalar";
 
-  // Several layers of a plain or depth-cued view march each packet once.
-  bool fuseLayers = context && partials.size() > 1 && context->effect != PacketEffect::MaximumIntensity;
+  // Several layers of a plain or depth-cued view march each packet once
+  // where every ray crosses the shells outward in layer order: from an eye
+  // inside the innermost shell (rays from outside cut shells in two).
+  bool fuseLayers = context && partials.size() > 1 && context->effect != PacketEffect::MaximumIntensity &&
+                    view.shellRadii.size() >= 2 &&
+                    length(view.camera.eye - view.sphereClip.centre) < view.shellRadii.front();
   for (std::size_t k = 0; k < partials.size(); ++k) fuseLayers = fuseLayers && partials[k].layer == k;
   std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)

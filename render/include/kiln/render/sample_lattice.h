@@ -48,7 +48,5 @@ SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer
 // The runs of every layer (runs.size() of them) at once, each exactly what
 // layerSampleRuns gives; a radius two layers share is solved once.
 void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::span<SampleRuns> runs);
-// Both, for one layer.
-SampleRuns ownedSampleRuns(const Ray& ray, const Box3& owned, const View& view, std::uint32_t layer);
 
 }  // namespace kiln::render
