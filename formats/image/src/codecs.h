@@ -48,6 +48,21 @@ std::string spngVersion();
 // "OpenImageIO X.Y.Z", loading the module; or why it cannot be loaded.
 std::string moduleVersion();
 
+struct FileCloser {
+  void operator()(std::FILE* f) const {
+    if (f) std::fclose(f);
+  }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+// Flushes and closes a file the encoder wrote: nullptr, or what went wrong.
+inline const char* closeWritten(File& file) {
+  std::FILE* f = file.release();
+  const bool flushed = std::fflush(f) == 0 && !std::ferror(f);
+  const bool closed = std::fclose(f) == 0;
+  return !flushed ? "write failed (disk full?)" : !closed ? "close failed" : nullptr;
+}
+
 // Rounds to nearest of [0, top] (PNG, PPM).
 inline std::uint16_t quantize(float v, float top) {
   const float c = v > 0 ? (v < 1 ? v : 1.0f) : 0.0f;  // NaN: 0

@@ -14,15 +14,9 @@
 namespace kiln::formats::detail {
 namespace {
 
-struct FileCloser {
-  void operator()(std::FILE* f) const {
-    if (f) std::fclose(f);
-  }
-};
 struct ContextFree {
   void operator()(spng_ctx* c) const { spng_ctx_free(c); }
 };
-using File = std::unique_ptr<std::FILE, FileCloser>;
 using Context = std::unique_ptr<spng_ctx, ContextFree>;
 
 class PngEncoder final : public RowEncoder {
@@ -63,9 +57,7 @@ class PngEncoder final : public RowEncoder {
 
   void close() override {
     ctx_.reset();  // the last row finalized the stream
-    if (std::fflush(file_.get()) != 0 || std::ferror(file_.get())) fail("write failed (disk full?)");
-    std::FILE* f = file_.release();
-    if (std::fclose(f) != 0) fail("close failed");
+    if (const char* problem = closeWritten(file_)) fail(problem);
   }
 
  private:

@@ -15,12 +15,9 @@ namespace {
 class PpmEncoder final : public RowEncoder {
  public:
   explicit PpmEncoder(const EncoderSpec& s) : spec_(s) {
-    file_ = std::fopen(s.path.c_str(), "wb");
+    file_.reset(std::fopen(s.path.c_str(), "wb"));
     if (!file_) fail("cannot create the file");
-    if (std::fprintf(file_, "P6\n%d %d\n255\n", s.width, s.height) < 0) fail("write failed");
-  }
-  ~PpmEncoder() override {
-    if (file_) std::fclose(file_);
+    if (std::fprintf(file_.get(), "P6\n%d %d\n255\n", s.width, s.height) < 0) fail("write failed");
   }
 
   void write(const RgbaImage& rows) override {
@@ -31,17 +28,11 @@ class PpmEncoder final : public RowEncoder {
       *out++ = static_cast<std::uint8_t>(quantize(p.g, 255.0f));
       *out++ = static_cast<std::uint8_t>(quantize(p.b, 255.0f));
     }
-    if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) fail("write failed (disk full?)");
+    if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_.get()) != buffer_.size()) fail("write failed (disk full?)");
   }
 
   void close() override {
-    std::FILE* f = file_;
-    file_ = nullptr;
-    if (std::fflush(f) != 0 || std::ferror(f)) {
-      std::fclose(f);
-      fail("write failed (disk full?)");
-    }
-    if (std::fclose(f) != 0) fail("close failed");
+    if (const char* problem = closeWritten(file_)) fail(problem);
   }
 
  private:
@@ -50,7 +41,7 @@ class PpmEncoder final : public RowEncoder {
   }
 
   EncoderSpec spec_;
-  std::FILE* file_ = nullptr;
+  File file_;
   std::vector<std::uint8_t> buffer_;
 };
 
@@ -62,9 +53,9 @@ RgbaImage readPpm(const std::filesystem::path& path) {
   const auto fail = [&](const std::string& why) -> RgbaImage {
     throw FormatError(fmt::format("{}: cannot read PPM: {}", path.string(), why));
   };
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw IoError(fmt::format("{}: cannot open image", path.string()));
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(f, &std::fclose);
+  const File file(std::fopen(path.c_str(), "rb"));
+  if (!file) throw IoError(fmt::format("{}: cannot open image", path.string()));
+  std::FILE* f = file.get();
   // Header: "P6", width, height, maxval, separated by whitespace or # comments.
   const auto next = [&]() -> long {
     int c = std::fgetc(f);
