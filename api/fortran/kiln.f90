@@ -42,6 +42,7 @@ module kiln
   integer(c_int32_t), parameter, public :: KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, &
                                            KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3
   integer(c_int32_t), parameter, public :: KILN_TRILINEAR = 0, KILN_NEAREST = 1, KILN_CUBIC_BSPLINE = 2
+  integer(c_int32_t), parameter, public :: KILN_POINT_SAMPLED = 0, KILN_PRE_INTEGRATED = 1
   integer(c_int32_t), parameter, public :: KILN_CELL_CENTRED = 0, KILN_NODE_CENTRED = 1
   integer, parameter, public :: KILN_OK = 0, KILN_ERROR_INVALID_ARGUMENT = 1, KILN_ERROR_IO = 2, &
                                 KILN_ERROR_FORMAT = 3, KILN_ERROR_OUT_OF_MEMORY = 4, &
@@ -87,6 +88,7 @@ module kiln
     real(c_double) :: cue_near, cue_far
     real(c_double) :: highlight_width         ! > 0: half-space planes highlighted
     real(c_float) :: highlight(4)
+    integer(c_int32_t) :: integration         ! API 3: KILN_POINT_SAMPLED (default), KILN_PRE_INTEGRATED
   end type
 
   ! Mirrors struct kiln_brick (kiln.h). size excludes ghosts.

@@ -34,8 +34,9 @@ extern "C" {
 #endif
 
 /* 1: the first round; 2: struct_size, accuracy and effects, double cells,
- * node-centred and rectilinear bricks, ghost exchange, views from files. */
-#define KILN_API_VERSION 2
+ * node-centred and rectilinear bricks, ghost exchange, views from files;
+ * 3: pre-integration (kiln_view.integration). */
+#define KILN_API_VERSION 3
 
 typedef enum kiln_status {
   KILN_OK = 0,
@@ -52,6 +53,7 @@ enum { KILN_PERSPECTIVE = 0, KILN_ORTHOGRAPHIC = 1, KILN_LONLAT = 2, KILN_NORTH_
 enum { KILN_MAX_HALF_SPACES = 3, KILN_MAX_SHELL_RADII = 65 };
 enum { KILN_PRECISION_U8 = 0, KILN_PRECISION_U16 = 1, KILN_PRECISION_F16 = 2, KILN_PRECISION_F32 = 3 };
 enum { KILN_TRILINEAR = 0, KILN_NEAREST = 1, KILN_CUBIC_BSPLINE = 2 };
+enum { KILN_POINT_SAMPLED = 0, KILN_PRE_INTEGRATED = 1 };
 enum { KILN_CELL_CENTRED = 0, KILN_NODE_CENTRED = 1 };
 
 /* One view: camera, image, sampling, clipping, accuracy, effects, finish
@@ -95,6 +97,9 @@ typedef struct kiln_view {
   double cue_near, cue_far;      /* ray distances */
   double highlight_width;        /* > 0: samples this close to a half-space plane take highlight */
   float highlight[4];            /* premultiplied RGBA */
+  /* API 3. */
+  int32_t integration;           /* KILN_POINT_SAMPLED (default), KILN_PRE_INTEGRATED: each step's exact
+                                    integral for a linear change of value (scalar cells only) */
 } kiln_view;
 
 /* The brick one rank owns, as a view of its cell array: x fastest (Fortran

@@ -80,6 +80,7 @@ View toView(const kiln_view& given) {
   range(v.shell_count, "shell_count", 0, KILN_MAX_SHELL_RADII, "a count");
   range(v.precision, "precision", KILN_PRECISION_U8, KILN_PRECISION_F32, "KILN_PRECISION_U8 .. F32");
   range(v.reconstruction, "reconstruction", KILN_TRILINEAR, KILN_CUBIC_BSPLINE, "KILN_TRILINEAR .. KILN_CUBIC_BSPLINE");
+  range(v.integration, "integration", KILN_POINT_SAMPLED, KILN_PRE_INTEGRATED, "KILN_POINT_SAMPLED or KILN_PRE_INTEGRATED");
   for (int i = 0; i < v.half_space_count; ++i)
     view.halfSpaces.push_back({vec(v.half_space_normal[i]), vec(v.half_space_point[i])});
   view.sphereClip = {vec(v.sphere_centre), v.sphere_inner, v.sphere_outer};
@@ -102,6 +103,7 @@ View toView(const kiln_view& given) {
   view.background = {v.background[0], v.background[1], v.background[2], v.background[3]};
   view.reconstruction = static_cast<Reconstruction>(v.reconstruction);
   view.opacityCorrection = flag(v.opacity_correction, "opacity_correction", v.id, view.name);
+  view.integration = static_cast<Integration>(v.integration);
   Effects& fx = view.effects;
   fx.shading = flag(v.shading, "shading", v.id, view.name);
   fx.headlight = flag(v.headlight, "headlight", v.id, view.name);
@@ -165,6 +167,7 @@ kiln_view fromView(const View& view) {
   std::memcpy(v.output_pattern, view.outputPattern.data(), view.outputPattern.size());
   v.reconstruction = static_cast<std::int32_t>(view.reconstruction);
   v.opacity_correction = view.opacityCorrection;
+  v.integration = static_cast<std::int32_t>(view.integration);
   const Effects& fx = view.effects;
   v.shading = fx.shading;
   v.headlight = fx.headlight;

@@ -68,6 +68,12 @@ void validate(const View& view) {
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   if (const std::string problem = outputPatternProblem(view.outputPattern, layerCount(view)); !problem.empty())
     fail(view, problem);
+  if (static_cast<unsigned>(view.integration) > 1)
+    fail(view, fmt::format("integration {}; expected point-sampled or pre-integrated",
+                           static_cast<unsigned>(view.integration)));
+  if (view.integration == Integration::PreIntegrated && !view.opacityCorrection)
+    fail(view, "pre-integration with opacity correction off; expected opacity correction on (a segment's "
+               "integral is exact for its length, so there is nothing to switch off)");
   if (static_cast<unsigned>(view.reconstruction) > 2)
     fail(view, fmt::format("reconstruction {}; expected trilinear, nearest or cubic-bspline",
                            static_cast<unsigned>(view.reconstruction)));
@@ -106,6 +112,16 @@ const char* toString(Projection projection) {
     case Projection::Sphere: return "sphere";
   }
   return "unknown";
+}
+
+const char* toString(Integration integration) {
+  return integration == Integration::PreIntegrated ? "pre-integrated" : "point-sampled";
+}
+
+std::optional<Integration> integrationFromString(std::string_view name) {
+  for (Integration i : {Integration::PointSampled, Integration::PreIntegrated})
+    if (name == toString(i)) return i;
+  return std::nullopt;
 }
 
 const char* toString(Reconstruction r) {

@@ -232,6 +232,7 @@ TEST(CApi, EveryEffectReachesTheRenderer) {
   variant([](kiln_view& v) { v.depth_cue = 0.8f, v.cue_near = 1, v.cue_far = 3; });
   variant([](kiln_view& v) { v.reconstruction = KILN_NEAREST; });
   variant([](kiln_view& v) { v.opacity_correction = 0; });
+  variant([](kiln_view& v) { v.integration = KILN_PRE_INTEGRATED, v.step *= 8; });
   variant([](kiln_view& v) {
     v.half_space_count = 1;
     v.half_space_normal[0][0] = 1, v.half_space_point[0][0] = 0.5;

@@ -157,8 +157,13 @@ TEST(Effects, TheyTravelInTheViewRecord) {
   v.effects.maximumIntensity = true, v.effects.highlightWidth = 0.1, v.effects.highlight = {0.1f, 0.2f, 0.3f, 0.4f};
   formats::DumpContents c;
   c.views = {v};
+  View pre = front();
+  pre.id = 1;
+  pre.integration = Integration::PreIntegrated;
+  c.views.push_back(pre);
   const formats::DumpContents back = formats::decodeDump(formats::encodeDump(c), "effects");
   EXPECT_EQ(back.views.front(), v);
+  EXPECT_EQ(back.views.back(), pre);
 }
 
 }  // namespace

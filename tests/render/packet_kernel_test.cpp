@@ -3,7 +3,7 @@
 // vector target; each target this CPU has is run explicitly here, and must
 // give the scalar loop's pixels: float and 1-byte cells, empty space, NaN
 // cells, a shell clip (two runs per ray), the eye inside and outside, depth
-// cueing and maximum intensity. RenderStats::kernel says which one ran.
+// cueing and maximum intensity, point-sampled and pre-integrated. RenderStats::kernel says which one ran.
 #include "kiln_test.h"
 
 #include <cmath>
@@ -86,9 +86,11 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
   for (const std::string& target : targets) {
     ASSERT_TRUE(useRaycastPacketTarget(target)) << target;
     for (bool bytes : {false, true})
-      for (int variant = 0; variant < 4; ++variant) {
+      for (int variant = 0; variant < 7; ++variant) {
         const Brick brick = field.brick(bytes);
-        const View view = variantView(variant);
+        View view = variantView(variant % 4);
+        // 4..6: the plain, inside-with-shell and depth-cued views pre-integrated.
+        if (variant >= 4) view.integration = Integration::PreIntegrated;
         RenderStats fastStats, slowStats;
         const PartialPlane fast = packets->render(brick, view, 0, {1, &fastStats});
         const PartialPlane slow = scalar->render(brick, view, 0, {1, &slowStats});

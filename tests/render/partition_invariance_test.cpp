@@ -3,7 +3,7 @@
 // several uneven and AMR splits within 1/255 per channel, for every camera:
 // perspective outside and inside, orthographic, lon/lat and both polar caps
 // from a centre inside the volume, a stereo eye with its near sphere, a
-// clipped hemisphere, and a shell layer.
+// clipped hemisphere, and a shell layer; pre-integrated views too.
 #include "kiln_test.h"
 
 #include <fmt/format.h>
@@ -186,6 +186,14 @@ std::vector<View> cameras() {
   shells.sphereClip.centre = shells.camera.eye;
   shells.shellRadii = {0.2, 0.45, 0.8};
   v.push_back(shells);
+  // Pre-integrated steps read their back end past a brick's last sample (in
+  // the ghost cells): any split must still give one brick's image.
+  for (const View& base : {v[0], v[2], shells}) {
+    View pre = base;
+    pre.name = base.name + "PreIntegrated";
+    pre.integration = Integration::PreIntegrated;
+    v.push_back(pre);
+  }
   return v;
 }
 

@@ -65,6 +65,12 @@ View decodeViewPayload(ByteReader& r) {
     e.highlightWidth = r.get<double>("highlight width");
     e.highlight = r.get<PremultipliedRgba>("highlight colour");
   }
+  // Format 1.4 appended the integration; older records point-sample.
+  if (r.remaining() > 0) {
+    const auto integration = r.get<std::uint8_t>("integration");
+    if (integration > 1) r.fail(fmt::format("integration {}; expected 0 (point-sampled) or 1 (pre-integrated)", integration));
+    v.integration = static_cast<Integration>(integration);
+  }
   return v;
 }
 
@@ -115,6 +121,7 @@ std::vector<std::byte> encodeViewRecord(const View& v) {
     w.put(e.cueFar);
     w.put(e.highlightWidth);
     w.put(e.highlight);
+    w.put(static_cast<std::uint8_t>(v.integration));  // format 1.4
   });
 }
 

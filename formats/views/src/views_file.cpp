@@ -61,7 +61,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
   static const std::set<std::string> known{"name",  "projection", "eye",       "look_at",    "up",
                                            "fov",   "height_fraction", "width", "height",   "step",
                                            "precision", "background", "near", "half_spaces", "sphere",
-                                           "shells", "output", "reconstruction", "opacity_correction",
+                                           "shells", "output", "reconstruction", "opacity_correction", "integration",
                                            "effects"};
   std::vector<View> views;
   for (std::size_t i = 0; i < list->size(); ++i) {
@@ -129,6 +129,12 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
       throw InvalidArgument(fmt::format("{}: reconstruction '{}'; expected trilinear, nearest or cubic-bspline", where,
                                         reconstruction));
     v.opacityCorrection = (*t)["opacity_correction"].value_or(true);
+    // integration = "point-sampled" | "pre-integrated"
+    const std::string integration = (*t)["integration"].value_or(std::string("point-sampled"));
+    if (const auto i = integrationFromString(integration)) v.integration = *i;
+    else
+      throw InvalidArgument(fmt::format("{}: integration '{}'; expected point-sampled or pre-integrated", where,
+                                        integration));
     if (const toml::table* fx = (*t)["effects"].as_table()) {
       Effects& e = v.effects;
       e.shading = (*fx)["shading"].value_or(false);

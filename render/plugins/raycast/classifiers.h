@@ -3,11 +3,13 @@
 // colour and opacity. Each owns its sampler, table and (scalar cells) empty-space blocks.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <utility>
 
 #include "plugins/raycast/macrocells.h"
 #include "plugins/raycast/opacity_table.h"
+#include "plugins/raycast/preintegration.h"
 #include "plugins/raycast/sampler.h"
 
 namespace kiln::render::raycast {
@@ -19,19 +21,30 @@ namespace kiln::render::raycast {
 template <class T>
 class ScalarClassifier {
  public:
+  // `segments` (may be null): the view is pre-integrated; blocks are then
+  // empty only where the segment table is exactly zero around their range.
   ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax, CorrectedTable table,
-                   Reconstruction mode)
+                   Reconstruction mode, std::shared_ptr<const PreIntegrationTable> segments = nullptr)
       : sample_(values, brick, valueMin, valueMax), table_(std::move(table)), mode_(mode), valueMin_(valueMin),
-        valueRange_(valueMax - valueMin) {
+        valueRange_(valueMax - valueMin), segments_(std::move(segments)) {
     scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
     offset_ = -valueMin * scale_;
+    segmentScale_ = static_cast<float>(PreIntegrationTable::kEntries - 1) / (valueMax - valueMin);
+    segmentOffset_ = -valueMin * segmentScale_;
     // Nonzero-alpha entries counted up to each index: any in [i, j] in O(1).
-    std::vector<std::uint32_t> opaque(table_.size() + 1, 0);
-    for (std::size_t i = 0; i < table_.size(); ++i) opaque[i + 1] = opaque[i] + (table_.at(static_cast<float>(i)).a > 0);
-    const float last = static_cast<float>(table_.size() - 1);
+    const bool pre = segments_ != nullptr;
+    const std::size_t entries = pre ? PreIntegrationTable::kEntries : table_.size();
+    std::vector<std::uint32_t> opaque(entries + 1, 0);
+    for (std::size_t i = 0; i < entries; ++i)
+      opaque[i + 1] = opaque[i] + (pre ? segments_->samples()[i].a > 0 : table_.at(static_cast<float>(i)).a > 0);
+    const float last = static_cast<float>(entries - 1), scale = pre ? segmentScale_ : scale_,
+                offset = pre ? segmentOffset_ : offset_;
+    // A step's ends are looked up at the nearest positions: one more on each side.
+    const int margin = pre ? 1 : 0;
     macrocells_.emplace(values, brick.allocatedSize(), [&](float lo, float hi) {
-      const float a = std::clamp(lo * scale_ + offset_, 0.0f, last), b = std::clamp(hi * scale_ + offset_, 0.0f, last);
-      const auto i = static_cast<std::size_t>(std::floor(a)), j = static_cast<std::size_t>(std::ceil(b));
+      const float a = std::clamp(lo * scale + offset, 0.0f, last), b = std::clamp(hi * scale + offset, 0.0f, last);
+      const auto i = static_cast<std::size_t>(std::max(0.0f, std::floor(a) - static_cast<float>(margin)));
+      const auto j = static_cast<std::size_t>(std::min(last, std::ceil(b) + static_cast<float>(margin)));
       return opaque[j + 1] == opaque[i];
     });
   }
@@ -52,6 +65,15 @@ class ScalarClassifier {
   }
   float scale() const { return scale_; }
   float offset() const { return offset_; }
+  // Pre-integration (null: point sampling): a value's position in the
+  // segment table, and the step from one position to another.
+  const PreIntegrationTable* segments() const { return segments_.get(); }
+  float segmentScale() const { return segmentScale_; }
+  float segmentOffset() const { return segmentOffset_; }
+  float segmentPosition(float v) const {
+    return std::clamp(v * segmentScale_ + segmentOffset_, 0.0f, static_cast<float>(PreIntegrationTable::kEntries - 1));
+  }
+  const PremultipliedRgba& segment(float front, float back) const { return segments_->at(front, back); }
   const TrilinearSampler<T, 1>& sampler() const { return sample_; }
   // False when the sample is missing data (NaN): it is skipped.
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {
@@ -67,6 +89,8 @@ class ScalarClassifier {
   Reconstruction mode_;
   float valueMin_, valueRange_;
   float scale_, offset_;
+  std::shared_ptr<const PreIntegrationTable> segments_;
+  float segmentScale_ = 1, segmentOffset_ = 0;
   std::optional<MacrocellGrid> macrocells_;
 };
 

@@ -15,6 +15,7 @@
 
 #include "plugins/raycast/macrocells.h"
 #include "plugins/raycast/packet_kernel.h"
+#include "plugins/raycast/preintegration.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace kiln::render::raycast {
@@ -108,6 +109,33 @@ HWY_INLINE void CellPair(const PacketContext& c, MF active, VI index, VF& first,
   second = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(bits), byte)));
 }
 
+// One classified sample (or pre-integrated step) over each lane in
+// `active`, front to back, in the two regimes of accumulate() (ray_march.h);
+// depth cueing fades colour, not opacity, by the ray parameter at j.
+template <PacketEffect Effect>
+HWY_INLINE void Accumulate(MF active, VF sr, VF sg, VF sb, VF sa, VI j, VF tStart, VF tStep, VF cue, VF cueNear,
+                           VF cueScale, VF& r, VF& g, VF& b, VF& a, VF& tr, VF& cr, VF& cg, VF& cb) {
+  const DF df;
+  const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  const MF thick = hn::Ge(a, hn::Set(df, 0.5f));
+  const VF opacityWeight = hn::IfThenElseZero(active, hn::IfThenElse(thick, tr, hn::Sub(one, a)));
+  VF transmit = opacityWeight;
+  if constexpr (Effect == PacketEffect::DepthCue) {
+    const VF t = hn::MulAdd(hn::ConvertTo(df, j), tStep, tStart);
+    const VF f = hn::Min(hn::Max(hn::Mul(hn::Sub(t, cueNear), cueScale), zero), one);
+    transmit = hn::Mul(transmit, hn::NegMulAdd(cue, f, one));
+  } else {
+    (void)j, (void)tStart, (void)tStep, (void)cue, (void)cueNear, (void)cueScale;
+  }
+  Kahan(r, cr, hn::Mul(transmit, sr));
+  Kahan(g, cg, hn::Mul(transmit, sg));
+  Kahan(b, cb, hn::Mul(transmit, sb));
+  const VF thinA = hn::MulAdd(opacityWeight, sa, a);
+  const VF thickT = hn::NegMulAdd(hn::IfThenElseZero(active, tr), sa, tr);
+  tr = hn::IfThenElse(thick, thickT, hn::Sub(one, thinA));
+  a = hn::IfThenElse(thick, hn::Sub(one, thickT), thinA);
+}
+
 // What a layered march carries per lane, as arrays (scalable vectors
 // cannot be struct members), handed to NextLayer.
 struct LayerLanes {
@@ -141,7 +169,10 @@ HWY_NOINLINE void NextLayer(const PacketContext& c, const PacketLane* lanes, int
 // as a lane reaches the end of one (or turns opaque in it), its colour is
 // that layer's pixel, out[layer * kMaxPacketLanes + lane], and it goes on
 // with a clear accumulator: one march per ray for every shell.
-template <bool Bytes, PacketEffect Effect, bool Layered = false>
+// Segments: pre-integrated steps (PacketContext::segments); each lane first
+// reads the value at its run's start (and after each jump over empty space)
+// as the front of its next step, then per iteration the back.
+template <bool Bytes, PacketEffect Effect, bool Layered = false, bool Segments = false>
 HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
                                std::uint64_t& taken, int layers = 1) {
   const DF df;
@@ -173,6 +204,10 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
   const VI nbx = hn::Set(di, c.blocks[0]), nby = hn::Set(di, c.blocks[1]);
   MF running = hn::RebindMask(df, hn::Gt(hn::Load(di, live), hn::Zero(di)));
   MF redo = hn::FirstN(df, 0);
+  [[maybe_unused]] VF front = zero;       // Segments: each lane's step front, as a table position
+  [[maybe_unused]] MF needFront = running;  // Segments: lanes whose front is still to be read
+  [[maybe_unused]] const VF lastX = hn::Set(df, c.lastPosition[0]), lastY = hn::Set(df, c.lastPosition[1]),
+                            lastZ = hn::Set(df, c.lastPosition[2]);
   std::uint64_t count = 0;
   [[maybe_unused]] LayerLanes lanesState;
   if constexpr (Layered) {
@@ -211,9 +246,9 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     running = hn::AndNot(redo, running);
     if (hn::AllFalse(df, running)) break;
     const VF jf = hn::ConvertTo(df, j);
-    const VF ux = hn::MulAdd(jf, dux, ux0), uy = hn::MulAdd(jf, duy, uy0), uz = hn::MulAdd(jf, duz, uz0);
-    const VF fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
-    const VI ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
+    VF ux = hn::MulAdd(jf, dux, ux0), uy = hn::MulAdd(jf, duy, uy0), uz = hn::MulAdd(jf, duz, uz0);
+    VF fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
+    VI ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     MF sampling = running;
     if (c.empty) {
       // The lane's block; empty ones are jumped over, lane by lane.
@@ -226,10 +261,28 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
         // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
         VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx), StepsToFace(uy, duy, by)), StepsToFace(uz, duz, bz));
         steps_ = hn::Max(hn::Ceil(hn::Sub(hn::Min(steps_, hn::Set(df, 1e9f)), hn::Set(df, 1e-3f))), one);
-        j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Add(j, ToIndex(steps_)), j);
-        sampling = hn::AndNot(skipping, running);
+        if constexpr (Segments) {
+          // Steps with both ends surely in the block are skipped; the last
+          // sample inside becomes a new front (its step may leave the block).
+          const MF jumping = hn::And(skipping, hn::Ge(steps_, hn::Set(df, 2.0f)));
+          j = hn::IfThenElse(hn::RebindMask(di, jumping), hn::Add(j, ToIndex(hn::Sub(steps_, one))), j);
+          needFront = hn::Or(needFront, jumping);
+          sampling = hn::AndNot(jumping, running);
+        } else {
+          j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Add(j, ToIndex(steps_)), j);
+          sampling = hn::AndNot(skipping, running);
+        }
         if (hn::AllFalse(df, sampling)) continue;
       }
+    }
+    if constexpr (Segments) {
+      // Lanes holding a front read their step's back end, one sample on.
+      const VF jb = hn::IfThenElse(needFront, jf, hn::Add(jf, one));
+      ux = hn::Min(hn::Max(hn::MulAdd(jb, dux, ux0), zero), lastX);
+      uy = hn::Min(hn::Max(hn::MulAdd(jb, duy, uy0), zero), lastY);
+      uz = hn::Min(hn::Max(hn::MulAdd(jb, duz, uz0), zero), lastZ);
+      fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
+      ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     }
     const auto sampleMask = hn::RebindMask(di, sampling);
     // Trilinear from gathers (ghost cells make every index valid).
@@ -258,6 +311,25 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     const MF finite = hn::Eq(hn::Sub(value, value), zero);
     redo = hn::Or(redo, hn::AndNot(finite, sampling));
     sampling = hn::And(sampling, finite);
+    if constexpr (Segments) {
+      const VF segmentPos = hn::Min(hn::Max(hn::MulAdd(value, hn::Set(df, c.segmentScale), hn::Set(df, c.segmentOffset)), zero),
+                                    hn::Set(df, static_cast<float>(PreIntegrationTable::kEntries - 1)));
+      const MF fronting = hn::And(sampling, needFront);
+      const MF stepping = hn::AndNot(needFront, sampling);
+      front = hn::IfThenElse(fronting, segmentPos, front);
+      needFront = hn::AndNot(fronting, needFront);
+      count += hn::CountTrue(df, sampling);
+      if (hn::AllFalse(df, stepping)) continue;
+      const auto stepI = hn::RebindMask(di, stepping);
+      const VI row = hn::Mul(ToIndex(hn::Add(front, half)), hn::Set(di, PreIntegrationTable::kEntries));
+      const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepI, hn::Add(row, ToIndex(hn::Add(segmentPos, half)))));
+      const VF sr = GatherFloats(stepping, c.segments, entry), sg = GatherFloats(stepping, c.segments + 1, entry);
+      const VF sb = GatherFloats(stepping, c.segments + 2, entry), sa = GatherFloats(stepping, c.segments + 3, entry);
+      front = hn::IfThenElse(stepping, segmentPos, front);
+      Accumulate<Effect>(stepping, sr, sg, sb, sa, j, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg, cb);
+      j = hn::IfThenElse(stepI, hn::Add(j, one_i), j);
+      continue;
+    }
     const auto stepMask = hn::RebindMask(di, sampling);
     const VF pos = hn::Min(hn::Max(hn::MulAdd(value, scale, offset), zero), tableLast);
     if constexpr (Effect == PacketEffect::MaximumIntensity) {  // the brightest value, in [0, 1]
@@ -270,21 +342,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, ToIndex(hn::Add(pos, half))));
     const VF sr = GatherFloats(sampling, c.table, entry), sg = GatherFloats(sampling, c.table + 1, entry);
     const VF sb = GatherFloats(sampling, c.table + 2, entry), sa = GatherFloats(sampling, c.table + 3, entry);
-    const MF thick = hn::Ge(a, half);
-    const VF opacityWeight = hn::IfThenElseZero(sampling, hn::IfThenElse(thick, tr, hn::Sub(one, a)));
-    VF transmit = opacityWeight;
-    if constexpr (Effect == PacketEffect::DepthCue) {  // depth cueing fades colour, not opacity
-      const VF t = hn::MulAdd(hn::ConvertTo(df, j), tStep, tStart);
-      const VF f = hn::Min(hn::Max(hn::Mul(hn::Sub(t, cueNear), cueScale), zero), one);
-      transmit = hn::Mul(transmit, hn::NegMulAdd(cue, f, one));
-    }
-    Kahan(r, cr, hn::Mul(transmit, sr));
-    Kahan(g, cg, hn::Mul(transmit, sg));
-    Kahan(b, cb, hn::Mul(transmit, sb));
-    const VF thinA = hn::MulAdd(opacityWeight, sa, a);
-    const VF thickT = hn::NegMulAdd(hn::IfThenElseZero(sampling, tr), sa, tr);
-    tr = hn::IfThenElse(thick, thickT, hn::Sub(one, thinA));
-    a = hn::IfThenElse(thick, hn::Sub(one, thickT), thinA);
+    Accumulate<Effect>(sampling, sr, sg, sb, sa, j, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg, cb);
     j = hn::IfThenElse(stepMask, hn::Add(j, one_i), j);
     count += hn::CountTrue(df, sampling);
   }
@@ -313,7 +371,15 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
 std::uint64_t MarchPacketImpl(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
                               std::uint64_t& taken) {
   // Depth cueing and maximum intensity are instantiations of their own: the
-  // plain view's kernel has neither.
+  // plain view's kernel has neither; pre-integrated views (plain or
+  // depth-cued) have their own.
+  if (c.segments && c.effect != PacketEffect::MaximumIntensity) {
+    if (c.effect == PacketEffect::DepthCue)
+      return c.bytes ? March<true, PacketEffect::DepthCue, false, true>(c, lanes, out, taken)
+                     : March<false, PacketEffect::DepthCue, false, true>(c, lanes, out, taken);
+    return c.bytes ? March<true, PacketEffect::Plain, false, true>(c, lanes, out, taken)
+                   : March<false, PacketEffect::Plain, false, true>(c, lanes, out, taken);
+  }
   switch (c.effect) {
     case PacketEffect::DepthCue:
       return c.bytes ? March<true, PacketEffect::DepthCue>(c, lanes, out, taken)

@@ -47,6 +47,12 @@ struct PacketContext {
   float stopAt = 1;
   // Depth cueing: colour times 1 - cue * clamp((t - cueNear) * cueScale, 0, 1), t = t0 + j * step.
   float cue = 0, cueNear = 0, cueScale = 0, step = 0;
+  // Pre-integration (null: point sampling): step j of a lane takes the entry
+  // of the segment table (preintegration.h) for its values at j and j + 1,
+  // the back end clamped into the array at lastPosition.
+  const float* segments = nullptr;
+  float segmentScale = 1, segmentOffset = 0;
+  float lastPosition[3] = {0, 0, 0};
 };
 
 // Lanes the kernel marches at once on the chosen target; 0 where only an

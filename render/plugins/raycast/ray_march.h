@@ -176,6 +176,66 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
   return terminated(acc, stopAt);
 }
 
+// The pre-integrated march of one ray's runs: step k covers [k, k + 1) of
+// the lattice and takes the segment table's entry for the values at its two
+// ends (the one at k + 1 of a run's last step read past the run, from the
+// ghost cells or clamped at the array's edge), so every brick takes exactly
+// the steps of its own samples. `positionAt(piece, k, u)` gives sample k's
+// local position. A step with both ends in one empty block is skipped (the
+// table is exactly zero there: ScalarClassifier); a missing (NaN) end makes
+// the step transparent.
+template <bool WithEffects, class Classifier, class PositionAt>
+PremultipliedRgba marchSegments(const SampleRuns& runs, const PositionAt& positionAt, const RayPlan& plan,
+                                const Classifier& classify, const MacrocellGrid* empty, float stopAt,
+                                const EffectShader<Classifier>& shader, std::uint64_t& taken) {
+  PremultipliedRgba acc;
+  float transmittance = 1;
+  Compensation compensation;
+  for (int piece = 0; piece < runs.count && acc.a < stopAt; ++piece) {
+    float front[3], back[3], frontValue = 0;
+    bool haveFront = false;
+    positionAt(piece, runs.first[piece], front);
+    for (std::int64_t k = runs.first[piece]; k <= runs.last[piece]; ++k) {
+      positionAt(piece, k + 1, back);
+      std::int64_t blockF[3], blockB[3];
+      if (empty && empty->emptyAt(front, blockF) && empty->emptyAt(back, blockB) && blockF[0] == blockB[0] &&
+          blockF[1] == blockB[1] && blockF[2] == blockB[2]) {
+        std::copy_n(back, 3, front);
+        haveFront = false;
+        continue;
+      }
+      if (!haveFront) frontValue = classify.value(front), ++taken;
+      const float backValue = classify.value(back);
+      ++taken;
+      haveFront = true;
+      if (!std::isnan(frontValue) && !std::isnan(backValue)) {
+        PremultipliedRgba sample =
+            classify.segment(classify.segmentPosition(frontValue), classify.segmentPosition(backValue));
+        if constexpr (WithEffects) shader.apply(front, plan, k, sample);
+        accumulate(acc, transmittance, compensation, sample);
+      }
+      frontValue = backValue;
+      std::copy_n(back, 3, front);
+      if (acc.a >= stopAt) break;
+    }
+  }
+  return terminated(acc, stopAt);
+}
+
+// marchSegments over a planned ray (uniform axes: positions step in float from each run's first sample).
+template <bool WithEffects, class Classifier>
+PremultipliedRgba marchPlannedSegments(const RayPlan& plan, const Classifier& classify, const MacrocellGrid* empty,
+                                       float stopAt, const EffectShader<Classifier>& shader, std::uint64_t& taken) {
+  SampleRuns runs;
+  runs.count = plan.pieces;
+  for (int i = 0; i < plan.pieces; ++i) runs.first[i] = plan.kA[i], runs.last[i] = plan.kB[i];
+  const auto positionAt = [&](int piece, std::int64_t k, float (&u)[3]) {
+    const auto i = static_cast<float>(k - plan.kA[piece]);
+    for (int a = 0; a < 3; ++a) u[a] = plan.u0[piece][a] + i * plan.du[a];
+  };
+  return marchSegments<WithEffects>(runs, positionAt, plan, classify, empty, stopAt, shader, taken);
+}
+
 // The march along a ray through a brick with stretched axes: positions are
 // taken in world space on the same lattice as every brick's (so splits still
 // agree) and mapped to the array's local coordinates per sample, the ray

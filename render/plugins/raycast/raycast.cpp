@@ -24,6 +24,7 @@
 #endif
 
 #include "kiln/core/camera_rays.h"
+#include "kiln/core/error.h"
 #include "kiln/render/raycast.h"
 #include "plugins/raycast/classifiers.h"
 #include "plugins/raycast/packet_kernel.h"
@@ -54,17 +55,49 @@ std::vector<float> normalizedFloats(const Brick& brick) {
   return out;
 }
 
+// The transfer function at the segment table's positions: for 1-byte cells
+// the colour table at every half level (linear between levels, as the
+// point-sampled table is refined); for float cells the function itself.
+std::vector<StraightRgba> segmentSamples(const Brick& brick) {
+  constexpr int n = PreIntegrationTable::kEntries;
+  std::vector<StraightRgba> samples(n);
+  if (const auto* bytes = std::get_if<ScaledByteCells>(&brick.cells)) {
+    const ColorTable& t = *bytes->colorTable;
+    for (int i = 0; i < n; ++i) {
+      const float level = static_cast<float>(i) * 255.0f / (n - 1);
+      const auto lo = static_cast<std::size_t>(level);
+      const std::size_t hi = std::min<std::size_t>(lo + 1, 255);
+      const float w = level - static_cast<float>(lo);
+      const StraightRgba &p = t[lo], &q = t[hi];
+      samples[static_cast<std::size_t>(i)] = {p.r + w * (q.r - p.r), p.g + w * (q.g - p.g), p.b + w * (q.b - p.b),
+                                              p.a + w * (q.a - p.a)};
+    }
+    return samples;
+  }
+  const TransferFunction* transfer = nullptr;
+  if (const auto* f32 = std::get_if<Float32Cells>(&brick.cells)) transfer = f32->transfer;
+  if (const auto* f64 = std::get_if<Float64Cells>(&brick.cells)) transfer = f64->transfer;
+  for (int i = 0; i < n; ++i) samples[static_cast<std::size_t>(i)] = transfer->evaluate(static_cast<float>(i) / (n - 1));
+  return samples;
+}
+
 AnyClassifier makeClassifier(const Brick& brick, const View& view, const std::vector<float>& normalized) {
   // Without opacity correction each sample uses the table alpha as is.
   const double exponent = view.opacityCorrection ? view.step / view.opacityUnitLength : 1.0;
   const Reconstruction mode = view.reconstruction;
+  const bool pre = view.integration == Integration::PreIntegrated;
+  if (pre && (std::holds_alternative<Rgb8Cells>(brick.cells) || std::holds_alternative<Rgba8Cells>(brick.cells)))
+    throw InvalidArgument(fmt::format("brick {}: view {} '{}' is pre-integrated; expected scalar cells (RGB and RGBA "
+                                      "cells carry their colour, there is no transfer function to integrate)",
+                                      brick.id, view.id, view.name));
+  const auto segments = pre ? PreIntegrationTable::get(segmentSamples(brick), exponent) : nullptr;
   return std::visit(
       [&](const auto& cells) -> AnyClassifier {
         using T = std::decay_t<decltype(cells)>;
         if constexpr (std::is_same_v<T, ScaledByteCells>) {
           CorrectedTable table;
           for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent);
-          return ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8), mode);
+          return ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8), mode, segments);
         } else if constexpr (std::is_same_v<T, Float32Cells> || std::is_same_v<T, Float64Cells>) {
           // 1024 exact evaluations (expm1/log1p each), refined 8x by interpolation:
           // a render call of a small brick must not pay for 8192 of them.
@@ -73,9 +106,10 @@ AnyClassifier makeClassifier(const Brick& brick, const View& view, const std::ve
           for (int i = 0; i < kEntries; ++i)
             table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
           if constexpr (std::is_same_v<T, Float64Cells>)
-            return ScalarClassifier<float>(normalized.data(), brick, 0.0f, 1.0f, table.refined(8), mode);
+            return ScalarClassifier<float>(normalized.data(), brick, 0.0f, 1.0f, table.refined(8), mode, segments);
           else
-            return ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8), mode);
+            return ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8), mode,
+                                           segments);
         } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
           return ColorClassifier<3>(cells.values, brick, cells.opacity, exponent, mode);
         } else {
@@ -120,6 +154,14 @@ std::optional<PacketContext> packetContext(const Classifier& classify, const Vie
     c.scale = classify.scale();
     c.offset = classify.offset();
     c.stopAt = static_cast<float>(view.earlyTermination);
+    if (classify.segments() && !(KILN_RAYCAST_EFFECTS && fx.maximumIntensity)) {
+      c.segments = classify.segments()->data();
+      c.segmentScale = classify.segmentScale();
+      c.segmentOffset = classify.segmentOffset();
+      // A step's back end may lie a step past the brick: clamped into the array.
+      const auto alloc = brick.allocatedSize();
+      for (int a = 0; a < 3; ++a) c.lastPosition[a] = static_cast<float>(alloc[a] - 1) - 1.0f / 1024;
+    }
     // Maximum intensity ignores the classification, so blocks it calls empty are not.
     c.empty = empty && !(KILN_RAYCAST_EFFECTS && fx.maximumIntensity) ? empty->flags() : nullptr;
     for (int a = 0; a < 3; ++a) c.blocks[a] = empty ? static_cast<int>(empty->counts()[a]) : 1;
@@ -222,7 +264,16 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
   constexpr bool withEffects = false;  // the comparison build: no optional effect compiled in
   constexpr bool scalarEffects = false;
 #endif
+  // Pre-integrated views march steps between sample pairs (maximum intensity
+  // looks at values, not integrals: it point-samples).
+  bool segments = false;
+  if constexpr (requires { classify.segments(); }) segments = classify.segments() && !(withEffects && fx.maximumIntensity);
   const auto march = [&](const RayPlan& plan, std::uint64_t& taken) {
+    if constexpr (requires { classify.segments(); }) {
+      if (segments)
+        return withEffects ? marchPlannedSegments<KILN_RAYCAST_EFFECTS != 0>(plan, classify, empty, stopAt, shader, taken)
+                           : marchPlannedSegments<false>(plan, classify, empty, stopAt, shader, taken);
+    }
     if (withEffects)
       return marchScalar<KILN_RAYCAST_EFFECTS != 0>(plan, classify, empty, stopAt, shader, fx.maximumIntensity, taken);
     return marchScalar<false>(plan, classify, empty, stopAt, shader, false, taken);
@@ -241,6 +292,22 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
         for (PartialPlane& partial : partials) {
           const SampleRuns runs = layerSampleRuns(ray, view, partial.layer, range);
           if (runs.count == 0) continue;
+          if constexpr (requires { classify.segments(); }) {
+            if (segments) {
+              std::int64_t cursor[3] = {-1, -1, -1};
+              const auto positionAt = [&](int, std::int64_t k, float (&u)[3]) {
+                const Vec3 p = ray.origin + (static_cast<double>(k) * view.step) * ray.direction;
+                for (int a = 0; a < 3; ++a) u[a] = static_cast<float>(classify.sampler().localAlong(a, p[a], cursor[a]));
+              };
+              RayPlan plan;
+              plan.origin = ray.origin, plan.direction = ray.direction;
+              partial.at(x, y) =
+                  withEffects ? marchSegments<KILN_RAYCAST_EFFECTS != 0>(runs, positionAt, plan, classify, empty, stopAt,
+                                                                        shader, taken)
+                              : marchSegments<false>(runs, positionAt, plan, classify, empty, stopAt, shader, taken);
+              continue;
+            }
+          }
           partial.at(x, y) =
               withEffects ? marchStretched<KILN_RAYCAST_EFFECTS != 0>(ray, runs, view.step, classify, empty, stopAt,
                                                                      shader, fx.maximumIntensity, taken)
@@ -268,6 +335,7 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
                     view.shellRadii.size() >= 2 &&
                     length(view.camera.eye - view.sphereClip.centre) < view.shellRadii.front();
   for (std::size_t k = 0; k < partials.size(); ++k) fuseLayers = fuseLayers && partials[k].layer == k;
+  fuseLayers = fuseLayers && !segments;  // pre-integrated layers march one by one
   std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
   for (int y = rect.y0; y < rect.y1; ++y) {

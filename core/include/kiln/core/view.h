@@ -69,6 +69,17 @@ const char* toString(PixelPrecision precision);
 enum class Reconstruction : std::uint8_t { Trilinear = 0, Nearest = 1, CubicBSpline = 2 };
 const char* toString(Reconstruction reconstruction);
 
+// How the colour between two samples is found. Point sampling classifies
+// each sample and takes it for the whole step; pre-integration (Engel, Kraus
+// and Ertl 2001) takes the exact emission-absorption integral of the step,
+// with the value going linearly from the sample at its front to the one at
+// its back, from a table over (front, back) built once per view: a narrow
+// peak of the transfer function is never stepped over. Scalar cells only.
+enum class Integration : std::uint8_t { PointSampled = 0, PreIntegrated = 1 };
+const char* toString(Integration integration);
+// "point-sampled", "pre-integrated".
+std::optional<Integration> integrationFromString(std::string_view name);
+
 // Optional effects a view may ask for; a view asking for none renders with
 // the plain emission-absorption kernel and pays nothing for the others.
 struct Effects {
@@ -141,6 +152,7 @@ struct View {
   // Accuracy and effects (format 1.2).
   Reconstruction reconstruction = Reconstruction::Trilinear;
   bool opacityCorrection = true;  // false: table alphas are used per sample whatever the step (the common shortcut)
+  Integration integration = Integration::PointSampled;  // format 1.4
   Effects effects;
   // Finished image names, without extension: `{view}`, `{dump}` (6 digits),
   // `{layer}` (2 digits), may hold subfolders. Empty: "{view}.{dump}", or

@@ -20,7 +20,7 @@
 namespace kiln::formats {
 
 inline constexpr std::uint16_t kDumpFormatMajor = 1;
-inline constexpr std::uint16_t kDumpFormatMinor = 3;
+inline constexpr std::uint16_t kDumpFormatMinor = 4;
 
 struct DumpHeader {
   std::uint64_t dumpNumber = 0;

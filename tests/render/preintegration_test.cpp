@@ -1,0 +1,175 @@
+// SPDX-License-Identifier: Apache-2.0
+// Pre-integration: on data linear along the rays and a piecewise-linear
+// transfer function with a narrow opaque band, every step's colour is the
+// exact emission-absorption integral, whatever the step (checked against the
+// integral computed here independently, by fine quadrature in double);
+// point sampling at the same steps is not. Float and 1-byte cells, the
+// packets and the scalar loop, and RGB cells refused by name.
+#include "kiln_test.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "kiln/core/error.h"
+#include "kiln/render/raycast.h"
+#include "kiln/render/renderer.h"
+
+namespace kiln::render {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr int kCells = 32;
+constexpr double kCell = 2.0 / kCells;
+
+// A narrow opaque band at value 0.5 (16/510 wide at its foot), coloured
+// differently on its two flanks, over faint material that stops short of
+// the volume's faces (so where the lattice starts and ends inside a step
+// does not matter); knots at multiples of 1/510, the segment table's positions.
+TransferFunction bandTransfer() {
+  return TransferFunction({{0, 0.1f, 0.2f, 0.9f}, {0.5f, 1.0f, 0.6f, 0.1f}, {1, 0.9f, 0.9f, 0.9f}},
+                          {{0, 0.0f}, {51.0f / 510, 0.0f}, {200.0f / 510, 0.04f}, {247.0f / 510, 0.04f},
+                           {255.0f / 510, 0.9f}, {263.0f / 510, 0.04f}, {459.0f / 510, 0.04f}, {460.0f / 510, 0.0f},
+                           {1, 0.0f}});
+}
+
+// Values (x + 1) / 2 on [-1, 1]^3 (cell-centred, one ghost layer): linear in
+// x, so trilinear reconstruction is exact and so is the linear change a
+// pre-integrated step assumes.
+struct LinearBrick {
+  static constexpr int a = kCells + 2;
+  std::vector<float> cells = std::vector<float>(static_cast<std::size_t>(a) * a * a);
+  std::vector<std::uint8_t> bytes;
+  TransferFunction transfer = bandTransfer();
+  ColorTable table;
+  LinearBrick() {
+    for (int k = 0; k < a; ++k)
+      for (int j = 0; j < a; ++j)
+        for (int i = 0; i < a; ++i) {
+          const double x = -1 + (i - 1 + 0.5) * kCell;
+          cells[static_cast<std::size_t>(i + a * (j + a * k))] = static_cast<float>((x + 1) / 2);
+        }
+    table = bakeColorTable(transfer);
+  }
+  Brick brick() const {
+    Brick b;
+    b.size = {kCells, kCells, kCells};
+    b.ghostWidth = 1;
+    b.grid = {{-1, -1, -1}, {kCell, kCell, kCell}};
+    b.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+    return b;
+  }
+};
+
+// Looking down +x from x = -3: a ray's sample k sits at x = k step - 3, where
+// the value is (k step - 2) / 2; with step a multiple of 1/255 the value of
+// every sample is a multiple of 1/510, a position of the segment table.
+View alongX(double step) {
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {-3, 0, 0};
+  v.camera.lookAt = {0, 0, 0};
+  v.camera.up = {0, 0, 1};
+  v.camera.orthoHeight = 1.0;
+  v.width = v.height = 8;
+  v.step = step;
+  v.opacityUnitLength = kCell;
+  v.earlyTermination = 1;
+  v.integration = Integration::PreIntegrated;
+  return v;
+}
+
+// The emission-absorption integral through the owned box along x, in
+// double, a million midpoint steps: colour c(v) sigma(v) T, sigma = -log(1 -
+// alpha(v)) / unit. The lattice starts at the first sample inside, so the
+// integral starts there too.
+PremultipliedRgba exactIntegral(const TransferFunction& transfer, double step) {
+  const double start = std::ceil((-1 + 3) / step - 1e-9) * step - 3, end = 1;
+  const int n = 1'000'000;
+  const double h = (end - start) / n;
+  double r = 0, g = 0, b = 0, transmit = 1;
+  for (int i = 0; i < n; ++i) {
+    const double x = start + (i + 0.5) * h;
+    const StraightRgba c = transfer.evaluate(static_cast<float>((x + 1) / 2));
+    const double alpha = -std::expm1(h / kCell * std::log1p(-static_cast<double>(c.a)));
+    r += transmit * alpha * c.r, g += transmit * alpha * c.g, b += transmit * alpha * c.b;
+    transmit *= 1 - alpha;
+  }
+  return {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b), static_cast<float>(1 - transmit)};
+}
+
+float worstChannel(const PremultipliedRgba& p, const PremultipliedRgba& q) {
+  return std::max({std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+}
+
+TEST(PreIntegration, EveryStepIsTheExactIntegralOnLinearData) {
+  const LinearBrick data;
+  const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
+  for (int levels : {4, 16, 64}) {  // 1/4 cell to 4 cells
+    const double step = levels / 255.0;
+    const PremultipliedRgba exact = exactIntegral(data.transfer, step);
+    ASSERT_GT(exact.a, 0.6f) << "the band must be crossed";
+    for (const auto* renderer : {packets.get(), scalar.get()}) {
+      RenderStats stats;
+      const PartialPlane pre = renderer->render(data.brick(), alongX(step), 0, {1, &stats});
+      View pointView = alongX(step);
+      pointView.integration = Integration::PointSampled;
+      const PartialPlane point = renderer->render(data.brick(), pointView, 0, {1, nullptr});
+      const std::string what = fmt::format("step {}/255, {}", levels, stats.kernel);
+      // Exact but for the table's quadrature (four midpoints per bin the step crosses).
+      for (const PremultipliedRgba& p : pre.pixels) EXPECT_LT(worstChannel(p, exact), 5e-4f) << what;
+      // Point sampling at 4 cells lands on the band's peak and takes it for the whole step.
+      if (levels == 64) {
+        EXPECT_GT(worstChannel(point.pixels.front(), exact), 0.05f) << what;
+      }
+    }
+  }
+}
+
+TEST(PreIntegration, OneByteCellsIntegrateTheirColourTable) {
+  LinearBrick data;
+  // The linear values rounded to bytes (piecewise linear, not linear):
+  // against the converged point-sampled render of the same cells.
+  for (float v : data.cells) data.bytes.push_back(static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255)));
+  Brick brick = data.brick();
+  brick.cells = ScaledByteCells{data.bytes.data(), &data.table};
+  const View view = alongX(16 / 255.0);
+  const PartialPlane packets = createRaycastRenderer()->render(brick, view);
+  const PartialPlane scalar = createRaycastRenderer({.packets = false})->render(brick, view);
+  View pointView = view;
+  pointView.integration = Integration::PointSampled;
+  pointView.step = view.step / 64;  // the point-sampled limit
+  const PartialPlane converged = createRaycastRenderer({.packets = false})->render(brick, pointView);
+  for (std::size_t i = 0; i < scalar.pixels.size(); ++i) {
+    EXPECT_LT(worstChannel(packets.pixels[i], scalar.pixels[i]), 1e-4f);
+    EXPECT_LT(worstChannel(scalar.pixels[i], converged.pixels[i]), 2e-2f) << "pixel " << i;
+  }
+  EXPECT_GT(scalar.pixels.front().a, 0.5f);
+}
+
+TEST(PreIntegration, RgbCellsAreRefusedByName) {
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(3 * 4 * 4 * 4), 100);
+  Brick brick;
+  brick.id = 7;
+  brick.size = {4, 4, 4};
+  brick.cells = Rgb8Cells{rgb.data(), 0.5f};
+  View view = alongX(0.1);
+  view.name = "sharp";
+  try {
+    createRaycastRenderer()->render(brick, view);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("brick 7"));
+    EXPECT_THAT(e.what(), HasSubstr("'sharp' is pre-integrated"));
+  }
+}
+
+TEST(PreIntegration, NeedsOpacityCorrection) {
+  View view = alongX(0.1);
+  view.opacityCorrection = false;
+  EXPECT_THROW(validate(view), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace kiln::render
