@@ -55,7 +55,11 @@ RgbaImage analyticReference(const Setup& s, double cell) {
   return out;
 }
 
-void errors(const RgbaImage& got, const RgbaImage& reference, AccuracyPoint& p) {
+struct Difference {
+  double rmse = 0, maxAbs = 0;
+};
+
+Difference difference(const RgbaImage& got, const RgbaImage& reference) {
   double sum = 0, worst = 0;
   for (std::size_t i = 0; i < got.pixels.size(); ++i) {
     const PremultipliedRgba &q = got.pixels[i], &r = reference.pixels[i];
@@ -64,9 +68,15 @@ void errors(const RgbaImage& got, const RgbaImage& reference, AccuracyPoint& p) 
       worst = std::max(worst, std::abs(d));
     }
   }
-  p.rmse = std::sqrt(sum / (4.0 * static_cast<double>(got.pixels.size())));
+  return {std::sqrt(sum / (4.0 * static_cast<double>(got.pixels.size()))), worst};
+}
+
+// The point's errors against the analytic field and against the same cells converged.
+void errors(const RgbaImage& got, const RgbaImage& analytic, const RgbaImage& sameCells, AccuracyPoint& p) {
+  const Difference a = difference(got, analytic), c = difference(got, sameCells);
+  p.rmse = a.rmse, p.maxAbs = a.maxAbs;
   p.psnr = p.rmse > 0 ? -20 * std::log10(p.rmse) : 999;
-  p.maxAbs = worst;
+  p.rmseCells = c.rmse, p.maxAbsCells = c.maxAbs;
 }
 
 PixelPrecision precisionOf(const std::string& name) {
@@ -87,6 +97,7 @@ RgbaImage renderPoint(const Setup& s, const SampledBrick& brick, AccuracyPoint& 
                         : p.reconstruction == "cubic-bspline" ? Reconstruction::CubicBSpline
                                                               : Reconstruction::Trilinear;
   view.precision = precisionOf(p.precision);
+  view.integration = p.integration == "pre-integrated" ? Integration::PreIntegrated : Integration::PointSampled;
   const auto renderer = render::createRenderer("raycast");
   PartialPlane decoded;
   p.seconds = 1e30;
@@ -106,6 +117,54 @@ RgbaImage renderPoint(const Setup& s, const SampledBrick& brick, AccuracyPoint& 
   for (int y = decoded.rect.y0; y < decoded.rect.y1; ++y)
     for (int x = decoded.rect.x0; x < decoded.rect.x1; ++x) image.at(x, y) = decoded.at(x, y);
   return image;
+}
+
+// The converged render of the same cells: point-sampled at 1/32 cell, f32
+// partials, with the points' early termination (so only the integration differs).
+RgbaImage sameCellsReference(const Setup& s, const SampledBrick& brick, const std::string& reconstruction = "trilinear") {
+  AccuracyPoint fine;
+  fine.reconstruction = reconstruction;
+  fine.stepCells = 1.0 / 32;
+  fine.precision = "f32";
+  fine.zstdLevel = 0;
+  return renderPoint(s, brick, fine, 1);
+}
+
+// The sharp variant: the scene's colours, opacity only in a narrow band
+// (6 % of the range at its foot) around the middle value.
+render::TransferFunction sharpTransfer(const render::TransferFunction& scene) {
+  std::vector<render::TransferFunction::OpacityPoint> band{{0, 0}, {0.47f, 0}, {0.5f, 0.8f}, {0.53f, 0}, {1, 0}};
+  return render::TransferFunction(scene.colorPoints(), band);
+}
+
+// Point sampling and pre-integration over the step, against the same cells.
+void integrationSweep(const Setup& s, const SampledBrick& brick, const std::string& volume, const RgbaImage& analytic,
+                      const RgbaImage& sameCells, int repeats, std::vector<AccuracyPoint>& points,
+                      const std::function<void(const std::string&)>& say) {
+  for (const char* integration : {"point-sampled", "pre-integrated"})
+    for (double step : {4.0, 2.0, 1.0, 0.5, 0.25, 0.125}) {
+      AccuracyPoint p;
+      p.volume = volume, p.knob = "integration x step", p.reconstruction = "trilinear";
+      p.integration = integration;
+      p.stepCells = step;
+      p.setting = fmt::format("{} {} cell", integration, step);
+      errors(renderPoint(s, brick, p, repeats), analytic, sameCells, p);
+      say(fmt::format("{} {}: {:.2f} ms, RMSE {:.2e} (same cells), {:.2e} (analytic)", volume, p.setting,
+                      1e3 * p.seconds, p.rmseCells, p.rmse));
+      points.push_back(p);
+    }
+}
+
+// The cheapest point of each integration within `budget` of the same cells.
+EqualErrorRow equalError(const std::vector<AccuracyPoint>& points, const std::string& volume, double budget) {
+  EqualErrorRow row{volume, budget};
+  for (const AccuracyPoint& p : points) {
+    if (p.volume != volume || p.knob != "integration x step" || p.rmseCells > budget) continue;
+    double& seconds = p.integration == "pre-integrated" ? row.preSeconds : row.pointSeconds;
+    double& step = p.integration == "pre-integrated" ? row.preStep : row.pointStep;
+    if (seconds == 0 || p.seconds < seconds) seconds = p.seconds, step = p.stepCells;
+  }
+  return row;
 }
 
 }  // namespace
@@ -128,15 +187,18 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
     s.view.opacityUnitLength = cell;  // the scene's opacities are per cell
     // Two ghost layers: the cubic B-spline reads two cells around a sample.
     const SampledBrick brick = sampleBrick(s.field, s.grid, {{0, 0, 0}, {o.cells, o.cells, o.cells}}, 2, 0, s.transfer);
-    say(fmt::format("{}: converged reference (analytic field, 1/64 cell)...", volume));
+    say(fmt::format("{}: converged references (analytic field, 1/64 cell; same cells, 1/32 cell)...", volume));
     const RgbaImage reference = analyticReference(s, cell);
+    const RgbaImage sameCells = sameCellsReference(s, brick);
 
     std::vector<AccuracyPoint> points;
     const auto add = [&](std::string knob, std::string setting, auto&& change) {
       AccuracyPoint p;
       p.volume = volume, p.knob = std::move(knob), p.setting = std::move(setting), p.reconstruction = "trilinear";
       change(p);
-      errors(renderPoint(s, brick, p, o.repeats), reference, p);
+      // Another filter converges to its own reconstruction of the cells.
+      const RgbaImage own = p.reconstruction == "trilinear" ? RgbaImage() : sameCellsReference(s, brick, p.reconstruction);
+      errors(renderPoint(s, brick, p, o.repeats), reference, own.pixels.empty() ? sameCells : own, p);
       say(fmt::format("{} {} {}: {:.2f} ms, RMSE {:.2e}", volume, p.knob, p.setting, 1e3 * p.seconds, p.rmse));
       points.push_back(p);
     };
@@ -159,13 +221,14 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
       const SampledBrick opaqueBrick =
           sampleBrick(opaque.field, opaque.grid, {{0, 0, 0}, {o.cells, o.cells, o.cells}}, 2, 0, opaque.transfer);
       const RgbaImage opaqueReference = analyticReference(opaque, cell);
+      const RgbaImage opaqueCells = sameCellsReference(opaque, opaqueBrick);
       for (double et : {1.0, 0.999, 0.99, 0.95}) {
         AccuracyPoint p;
         p.volume = volume, p.knob = "early termination (opaque variant)";
         p.setting = et >= 1 ? "off" : fmt::format("{}", et);
         p.reconstruction = "trilinear";
         p.earlyTermination = et;
-        errors(renderPoint(opaque, opaqueBrick, p, o.repeats), opaqueReference, p);
+        errors(renderPoint(opaque, opaqueBrick, p, o.repeats), opaqueReference, opaqueCells, p);
         say(fmt::format("{} {} {}: {:.2f} ms, RMSE {:.2e}", volume, p.knob, p.setting, 1e3 * p.seconds, p.rmse));
         points.push_back(p);
       }
@@ -174,6 +237,20 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
       add("partial precision", precision, [&](AccuracyPoint& p) { p.precision = precision; });
     for (int level : {0, 1, 9})
       add("dump compression", fmt::format("zstd {}", level), [&](AccuracyPoint& p) { p.zstdLevel = level; });
+    integrationSweep(s, brick, volume, reference, sameCells, o.repeats, points, say);
+    report.equalError.push_back(equalError(points, volume, 1e-3));
+    {
+      // The sharp variant: a narrow opaque band, at the scene's full opacity.
+      Setup sharp = s;
+      sharp.transfer = sharpTransfer(s.transfer);
+      const SampledBrick sharpBrick =
+          sampleBrick(sharp.field, sharp.grid, {{0, 0, 0}, {o.cells, o.cells, o.cells}}, 2, 0, sharp.transfer);
+      const std::string name = volume + " sharp";
+      say(fmt::format("{}: converged references...", name));
+      integrationSweep(sharp, sharpBrick, name, analyticReference(sharp, cell), sameCellsReference(sharp, sharpBrick),
+                       o.repeats, points, say);
+      report.equalError.push_back(equalError(points, name, 1e-3));
+    }
     report.points.insert(report.points.end(), points.begin(), points.end());
 
     // Convergence in the step for each filter, against the same filter at 1/64 cell.
@@ -188,9 +265,8 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
       for (double step : {1.0, 0.5, 0.25, 0.125}) {
         AccuracyPoint p = fine;
         p.stepCells = step;
-        errors(renderPoint(s, brick, p, 1), converged, p);
         row.steps.push_back(step);
-        row.errors.push_back(p.rmse);
+        row.errors.push_back(difference(renderPoint(s, brick, p, 1), converged).rmse);
       }
       for (std::size_t i = 0; i + 1 < row.errors.size(); ++i)
         row.orders.push_back(std::log2(row.errors[i] / row.errors[i + 1]));
@@ -204,16 +280,30 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
 }
 
 void writeAccuracyReport(const AccuracyReport& report, const std::filesystem::path& folder) {
-  std::string csv = "volume,knob,setting,reconstruction,step_cells,opacity_correction,early_termination,precision,"
-                    "zstd,seconds,rmse,psnr_db,max_abs,partial_bytes\n";
-  std::string md = "| volume | knob | setting | ms / frame | RMSE | PSNR dB | max abs | partial bytes |\n"
-                   "|---|---|---|---:|---:|---:|---:|---:|\n";
+  std::string csv = "volume,knob,setting,reconstruction,integration,step_cells,opacity_correction,early_termination,"
+                    "precision,zstd,seconds,rmse_cells,max_abs_cells,rmse,psnr_db,max_abs,partial_bytes\n";
+  std::string md = "| volume | knob | setting | ms / frame | RMSE vs same cells | max abs | RMSE vs analytic | "
+                   "max abs | partial bytes |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const AccuracyPoint& p : report.points) {
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob, p.setting,
-                       p.reconstruction, p.stepCells, p.opacityCorrection ? 1 : 0, p.earlyTermination, p.precision,
-                       p.zstdLevel, p.seconds, p.rmse, p.psnr, p.maxAbs, p.partialBytes);
-    md += fmt::format("| {} | {} | {} | {:.1f} | {:.2e} | {:.1f} | {:.3f} | {} |\n", p.volume, p.knob, p.setting,
-                      1e3 * p.seconds, p.rmse, p.psnr, p.maxAbs, p.partialBytes);
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.6e},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob,
+                       p.setting, p.reconstruction, p.integration, p.stepCells, p.opacityCorrection ? 1 : 0,
+                       p.earlyTermination, p.precision, p.zstdLevel, p.seconds, p.rmseCells, p.maxAbsCells, p.rmse,
+                       p.psnr, p.maxAbs, p.partialBytes);
+    md += fmt::format("| {} | {} | {} | {:.1f} | {:.2e} | {:.3f} | {:.2e} | {:.3f} | {} |\n", p.volume, p.knob,
+                      p.setting, 1e3 * p.seconds, p.rmseCells, p.maxAbsCells, p.rmse, p.maxAbs, p.partialBytes);
+  }
+  md += "\nTime at equal error: the cheapest measured step of each integration whose RMSE against the same cells "
+        "is at most the budget (steps 4 .. 1/8 cell):\n\n"
+        "| volume | RMSE budget | point-sampled ms (step) | pre-integrated ms (step) | point / pre |\n"
+        "|---|---:|---:|---:|---:|\n";
+  for (const EqualErrorRow& e : report.equalError) {
+    const auto cellOf = [](double seconds, double step) {
+      return seconds > 0 ? fmt::format("{:.1f} ({} cell)", 1e3 * seconds, step) : std::string("none");
+    };
+    md += fmt::format("| {} | {:.0e} | {} | {} | {} |\n", e.volume, e.budget, cellOf(e.pointSeconds, e.pointStep),
+                      cellOf(e.preSeconds, e.preStep),
+                      e.pointSeconds > 0 && e.preSeconds > 0 ? fmt::format("{:.2f}x", e.pointSeconds / e.preSeconds)
+                                                             : std::string("-"));
   }
   md += "\nConvergence in the step (RMSE against the same filter at 1/64 cell; order = log2 of successive ratios). "
         "The samples are a Riemann sum of opacity segments: second order where the integrand is continuous and "

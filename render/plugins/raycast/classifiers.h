@@ -39,7 +39,7 @@ class ScalarClassifier {
       opaque[i + 1] = opaque[i] + (pre ? segments_->samples()[i].a > 0 : table_.at(static_cast<float>(i)).a > 0);
     const float last = static_cast<float>(entries - 1), scale = pre ? segmentScale_ : scale_,
                 offset = pre ? segmentOffset_ : offset_;
-    // A step's ends are looked up at the nearest positions: one more on each side.
+    // A step's ends are interpolated between positions: one more on each side.
     const int margin = pre ? 1 : 0;
     macrocells_.emplace(values, brick.allocatedSize(), [&](float lo, float hi) {
       const float a = std::clamp(lo * scale + offset, 0.0f, last), b = std::clamp(hi * scale + offset, 0.0f, last);
@@ -73,7 +73,7 @@ class ScalarClassifier {
   float segmentPosition(float v) const {
     return std::clamp(v * segmentScale_ + segmentOffset_, 0.0f, static_cast<float>(PreIntegrationTable::kEntries - 1));
   }
-  const PremultipliedRgba& segment(float front, float back) const { return segments_->at(front, back); }
+  PremultipliedRgba segment(float front, float back) const { return segments_->at(front, back); }
   const TrilinearSampler<T, 1>& sampler() const { return sample_; }
   // False when the sample is missing data (NaN): it is skipped.
   bool operator()(const float (&u)[3], PremultipliedRgba& out) const {

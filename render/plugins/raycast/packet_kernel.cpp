@@ -321,10 +321,21 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       count += hn::CountTrue(df, sampling);
       if (hn::AllFalse(df, stepping)) continue;
       const auto stepI = hn::RebindMask(di, stepping);
-      const VI row = hn::Mul(ToIndex(hn::Add(front, half)), hn::Set(di, PreIntegrationTable::kEntries));
-      const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepI, hn::Add(row, ToIndex(hn::Add(segmentPos, half)))));
-      const VF sr = GatherFloats(stepping, c.segments, entry), sg = GatherFloats(stepping, c.segments + 1, entry);
-      const VF sb = GatherFloats(stepping, c.segments + 2, entry), sa = GatherFloats(stepping, c.segments + 3, entry);
+      // Bilinear in the table, as PreIntegrationTable::at.
+      const VF lastBin = hn::Set(df, static_cast<float>(PreIntegrationTable::kEntries - 2));
+      const VF f0 = hn::Min(hn::Floor(front), lastBin), b0 = hn::Min(hn::Floor(segmentPos), lastBin);
+      const VF wf = hn::Sub(front, f0), wb = hn::Sub(segmentPos, b0);
+      const VI e00 = hn::ShiftLeft<2>(hn::IfThenElseZero(
+          stepI, hn::Add(hn::Mul(ToIndex(f0), hn::Set(di, PreIntegrationTable::kEntries)), ToIndex(b0))));
+      const VI e01 = hn::Add(e00, hn::Set(di, 4)), e10 = hn::Add(e00, hn::Set(di, 4 * PreIntegrationTable::kEntries));
+      const VI e11 = hn::Add(e10, hn::Set(di, 4));
+      const auto channel = [&](int k) {
+        const float* t = c.segments + k;
+        const VF near = Lerp(GatherFloats(stepping, t, e00), GatherFloats(stepping, t, e01), wb);
+        const VF far = Lerp(GatherFloats(stepping, t, e10), GatherFloats(stepping, t, e11), wb);
+        return Lerp(near, far, wf);
+      };
+      const VF sr = channel(0), sg = channel(1), sb = channel(2), sa = channel(3);
       front = hn::IfThenElse(stepping, segmentPos, front);
       Accumulate<Effect>(stepping, sr, sg, sb, sa, j, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg, cb);
       j = hn::IfThenElse(stepI, hn::Add(j, one_i), j);

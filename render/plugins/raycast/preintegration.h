@@ -7,6 +7,8 @@
 // step crosses is then integrated, not stepped over.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -33,9 +35,22 @@ class PreIntegrationTable {
   const float* data() const { return &entries_.front().r; }
   const std::vector<StraightRgba>& samples() const { return samples_; }
   double exponent() const { return exponent_; }
-  // The nearest entry to positions in [0, kEntries - 1].
-  const PremultipliedRgba& at(float front, float back) const {
-    return entries_[static_cast<std::size_t>(static_cast<int>(front + 0.5f) * kEntries + static_cast<int>(back + 0.5f))];
+  // Bilinear between the four entries around positions in [0, kEntries - 1]:
+  // the nearest entry would move a narrow band's crossing by up to half a
+  // position at each end (and, for short steps, its weight by 1/d).
+  PremultipliedRgba at(float front, float back) const {
+    const float f0 = std::min(std::floor(front), static_cast<float>(kEntries - 2));
+    const float b0 = std::min(std::floor(back), static_cast<float>(kEntries - 2));
+    const float wf = front - f0, wb = back - b0;
+    const std::size_t i = static_cast<std::size_t>(f0) * kEntries + static_cast<std::size_t>(b0);
+    const PremultipliedRgba &p = entries_[i], &q = entries_[i + 1], &u = entries_[i + kEntries],
+                            &v = entries_[i + kEntries + 1];
+    const auto mix = [&](float PremultipliedRgba::*c) {
+      const float near = p.*c + wb * (q.*c - p.*c), far = u.*c + wb * (v.*c - u.*c);
+      return near + wf * (far - near);
+    };
+    return {mix(&PremultipliedRgba::r), mix(&PremultipliedRgba::g), mix(&PremultipliedRgba::b),
+            mix(&PremultipliedRgba::a)};
   }
 
  private:

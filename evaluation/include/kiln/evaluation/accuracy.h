@@ -3,8 +3,13 @@
 // scene's analytic volumes are rendered while one knob at a time moves away
 // from the default (trilinear, half a cell, opacity correction, early
 // termination at 0.999, f16 partials, zstd 1); each point gets its best-of-N
-// time per frame and its error against a converged render of the analytic
-// field itself (RMSE, PSNR, max abs, linear premultiplied RGBA).
+// time per frame and two errors (RMSE, max abs, linear premultiplied RGBA):
+// against a converged render of the same cells (the renderer's own
+// integration error: the main axis) and against the analytic field itself
+// (what the grid adds: the data's own error). The integration sweep runs
+// point sampling and pre-integration over the step on each volume's thin
+// variant and on its sharp variant (a narrow opaque band at the middle of
+// the range, an isosurface-like peak).
 #pragma once
 
 #include <filesystem>
@@ -32,8 +37,10 @@ struct AccuracyPoint {
   double earlyTermination = 0.999;
   std::string precision = "f16";
   int zstdLevel = 1;
+  std::string integration = "point-sampled";
   double seconds = 0;          // per frame, best of the repeats (render + partial encode/decode)
-  double rmse = 0, psnr = 0, maxAbs = 0;
+  double rmse = 0, psnr = 0, maxAbs = 0;  // against the analytic field
+  double rmseCells = 0, maxAbsCells = 0;  // against the converged render of the same cells
   std::uint64_t partialBytes = 0;  // the frame's partial, encoded
 };
 
@@ -43,9 +50,18 @@ struct ConvergenceRow {
   std::vector<double> orders;         // log2(e(h) / e(h / 2))
 };
 
+// The cheapest measured point of each integration that meets an error.
+struct EqualErrorRow {
+  std::string volume;
+  double budget = 1e-3;                  // RMSE against the same cells
+  double pointSeconds = 0, preSeconds = 0;  // 0: no point met it
+  double pointStep = 0, preStep = 0;
+};
+
 struct AccuracyReport {
   std::vector<AccuracyPoint> points;
   std::vector<ConvergenceRow> convergence;
+  std::vector<EqualErrorRow> equalError;
 };
 
 AccuracyReport runAccuracySweep(const AccuracyOptions& options);
