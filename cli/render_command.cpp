@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
   app.add_option("--volume", scene.volume, "The scene's volume: a raw file in its layout, or ml / star (analytic)");
   app.add_option("--opacity-scale", scene.opacityScale, "Scene opacity factor (the 'thin' variant is 0.05)")->capture_default_str();
   app.add_option("--repeat", scene.repeat, "Render the scene R times; print one JSON line with the best time");
+  std::string integration = "point-sampled";
+  app.add_option("--integration", integration, "With --scene: point-sampled or pre-integrated (views files: integration = ...)")
+      ->capture_default_str();
+  app.add_option("--step-cells", scene.stepCells, "With --scene: the step in cells instead of the scene's");
   app.add_option("--out", dumpRoot, "Dump folder for kiln finish");
   app.add_option("--image", image, "Also finish the first view straight into this image");
   app.add_option("--bricks", bricks, "Split NXxNYxNZ as solver ranks would (default: bricks of ~96 cells)");
@@ -72,6 +76,8 @@ int main(int argc, char** argv) {
   return cli::runCommand("render", [&]() -> int {
     if (!scene.scene.empty()) {
       if (!bricks.empty()) scene.bricks = scenes::parseBrickCounts(bricks);
+      if (const auto i = integrationFromString(integration)) scene.integration = *i;
+      else throw InvalidArgument(fmt::format("--integration '{}': expected point-sampled or pre-integrated", integration));
       scene.threads = threads;
       scene.image = image;
       scene.dumpRoot = dumpRoot;

@@ -15,25 +15,27 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 rows = list(csv.DictReader(open(sys.argv[1])))
 volumes = sorted({r["volume"] for r in rows})
-fig, axes = plt.subplots(1, len(volumes), figsize=(6.2 * len(volumes), 4.6), squeeze=False)
+columns = 2
+rows_ = (len(volumes) + columns - 1) // columns
+fig, axes = plt.subplots(rows_, columns, figsize=(6.2 * columns, 4.6 * rows_), squeeze=False)
 markers = {"step x filter": "o", "opacity correction off": "x", "early termination (opaque variant)": "^",
-           "partial precision": "s", "dump compression": "D"}
-for ax, volume in zip(axes[0], volumes):
+           "partial precision": "s", "dump compression": "D", "integration x step": "P"}
+for ax, volume in zip(axes.flat, volumes):
     mine = [r for r in rows if r["volume"] == volume and "opaque" not in r["knob"]]  # one reference per panel
     groups = defaultdict(list)
     for r in mine:
-        key = r["knob"] if r["knob"] != "step x filter" else r["reconstruction"]
+        key = {"step x filter": r["reconstruction"], "integration x step": r["integration"]}.get(r["knob"], r["knob"])
         groups[key].append(r)
     for key, group in groups.items():
         knob = group[0]["knob"]
-        ax.scatter([1e3 * float(r["seconds"]) for r in group], [float(r["rmse"]) for r in group],
+        ax.scatter([1e3 * float(r["seconds"]) for r in group], [float(r["rmse_cells"]) for r in group],
                    marker=markers.get(knob, "o"), label=key, s=28)
-        if knob == "step x filter":
+        if knob in ("step x filter", "integration x step"):
             for r in group:
-                ax.annotate(f'{float(r["step_cells"]):g}', (1e3 * float(r["seconds"]), float(r["rmse"])),
+                ax.annotate(f'{float(r["step_cells"]):g}', (1e3 * float(r["seconds"]), float(r["rmse_cells"])),
                             textcoords="offset points", xytext=(3, 3), fontsize=7)
     # Pareto front: no other point is both faster and more accurate.
-    points = sorted((1e3 * float(r["seconds"]), float(r["rmse"])) for r in mine)
+    points = sorted((1e3 * float(r["seconds"]), float(r["rmse_cells"])) for r in mine)
     front, best = [], float("inf")
     for t, e in points:
         if e < best:
@@ -44,7 +46,7 @@ for ax, volume in zip(axes[0], volumes):
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("ms per frame (best of runs)")
-    ax.set_ylabel("RMSE vs converged analytic render (linear RGBA)")
+    ax.set_ylabel("RMSE vs the same cells converged (linear RGBA)")
     ax.set_title(f"{volume}: what accuracy costs (labels: step in cells)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="upper right")

@@ -21,7 +21,9 @@ namespace kiln::pipelines {
 using namespace kiln::scenes;
 
 SceneRenderSummary renderScene(const SceneRenderOptions& o) {
-  const ReferenceScene scene = loadReferenceScene(o.scene, o.opacityScale);
+  ReferenceScene scene = loadReferenceScene(o.scene, o.opacityScale);
+  scene.view.integration = o.integration;
+  if (o.stepCells > 0) scene.view.step = o.stepCells * scene.grid.cellSize[0];
   const int n = scene.cellsPerSide;
   const std::size_t cells = static_cast<std::size_t>(n) * n * n;
   // The volume: analytic, or a raw little-endian file in the scene's layout ([z][y][x], x fastest).

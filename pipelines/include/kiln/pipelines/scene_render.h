@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <string>
 
+#include "kiln/core/view.h"
+
 namespace kiln::pipelines {
 
 struct SceneRenderOptions {
@@ -20,6 +22,8 @@ struct SceneRenderOptions {
   std::filesystem::path image;   // finished image
   std::filesystem::path dumpRoot;  // or/and dumps (dump 0)
   int repeat = 0;                // > 0: render that many times and time the best
+  Integration integration = Integration::PointSampled;
+  double stepCells = 0;          // > 0: the step in cells instead of the scene's
 };
 
 struct SceneRenderSummary {
