@@ -48,6 +48,8 @@ int main(int argc, char** argv) {
   app.add_option("--integration", integration, "With --scene: point-sampled or pre-integrated (views files: integration = ...)")
       ->capture_default_str();
   app.add_option("--step-cells", scene.stepCells, "With --scene: the step in cells instead of the scene's");
+  app.add_option("--max-error", scene.maxError,
+                 "With --scene: the error budget (each pixel within it of the converged render; views files: error = ...)");
   app.add_option("--out", dumpRoot, "Dump folder for kiln finish");
   app.add_option("--image", image, "Also finish the first view straight into this image");
   app.add_option("--bricks", bricks, "Split NXxNYxNZ as solver ranks would (default: bricks of ~96 cells)");

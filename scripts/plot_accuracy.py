@@ -19,7 +19,7 @@ columns = 2
 rows_ = (len(volumes) + columns - 1) // columns
 fig, axes = plt.subplots(rows_, columns, figsize=(6.2 * columns, 4.6 * rows_), squeeze=False)
 markers = {"step x filter": "o", "opacity correction off": "x", "early termination (opaque variant)": "^",
-           "partial precision": "s", "dump compression": "D", "integration x step": "P"}
+           "partial precision": "s", "dump compression": "D", "integration x step": "P", "error budget": "*"}
 for ax, volume in zip(axes.flat, volumes):
     mine = [r for r in rows if r["volume"] == volume and "opaque" not in r["knob"]]  # one reference per panel
     groups = defaultdict(list)
@@ -34,6 +34,10 @@ for ax, volume in zip(axes.flat, volumes):
             for r in group:
                 ax.annotate(f'{float(r["step_cells"]):g}', (1e3 * float(r["seconds"]), float(r["rmse_cells"])),
                             textcoords="offset points", xytext=(3, 3), fontsize=7)
+        if knob == "error budget":
+            for r in group:
+                ax.annotate(f'{float(r["max_error"]):g}', (1e3 * float(r["seconds"]), float(r["rmse_cells"])),
+                            textcoords="offset points", xytext=(3, -9), fontsize=7)
     # Pareto front: no other point is both faster and more accurate.
     points = sorted((1e3 * float(r["seconds"]), float(r["rmse_cells"])) for r in mine)
     front, best = [], float("inf")

@@ -22,7 +22,7 @@ kiln_add_test(dump_test SOURCES formats/dump/dump_test.cpp formats/dump/dump_wri
   LIBS kiln::dump)
 # The codec test reaches the private pixel codec.
 target_include_directories(dump_test PRIVATE ${PROJECT_SOURCE_DIR}/formats/dump/src)
-kiln_add_test(render_test SOURCES render/raycast_test.cpp render/packet_kernel_test.cpp render/effects_test.cpp render/preintegration_test.cpp
+kiln_add_test(render_test SOURCES render/raycast_test.cpp render/packet_kernel_test.cpp render/effects_test.cpp render/preintegration_test.cpp render/error_budget_test.cpp
   render/accuracy_test.cpp render/partition_invariance_test.cpp render/grids_test.cpp
   LIBS kiln::render kiln::finish kiln::scenes kiln::dump)
 kiln_add_test(hard_case_test SOURCES render/hard_cases_test.cpp LIBS kiln::render kiln::finish kiln::scenes LABEL hard)

@@ -89,6 +89,7 @@ module kiln
     real(c_double) :: highlight_width         ! > 0: half-space planes highlighted
     real(c_float) :: highlight(4)
     integer(c_int32_t) :: integration         ! API 3: KILN_POINT_SAMPLED (default), KILN_PRE_INTEGRATED
+    real(c_double) :: max_error               ! API 3: 0 (default) or the error budget per pixel
   end type
 
   ! Mirrors struct kiln_brick (kiln.h). size excludes ghosts.

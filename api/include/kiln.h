@@ -35,7 +35,7 @@ extern "C" {
 
 /* 1: the first round; 2: struct_size, accuracy and effects, double cells,
  * node-centred and rectilinear bricks, ghost exchange, views from files;
- * 3: pre-integration (kiln_view.integration). */
+ * 3: pre-integration and the error budget (kiln_view.integration, .max_error). */
 #define KILN_API_VERSION 3
 
 typedef enum kiln_status {
@@ -100,6 +100,9 @@ typedef struct kiln_view {
   /* API 3. */
   int32_t integration;           /* KILN_POINT_SAMPLED (default), KILN_PRE_INTEGRATED: each step's exact
                                     integral for a linear change of value (scalar cells only) */
+  double max_error;              /* 0 (default): every lattice sample. > 0: the error budget, each pixel's
+                                    premultiplied channels within it of the converged render of the same
+                                    cells; kiln steps 2, 4 or 8 samples where its per-block estimate allows */
 } kiln_view;
 
 /* The brick one rank owns, as a view of its cell array: x fastest (Fortran

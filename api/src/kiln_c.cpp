@@ -104,6 +104,7 @@ View toView(const kiln_view& given) {
   view.reconstruction = static_cast<Reconstruction>(v.reconstruction);
   view.opacityCorrection = flag(v.opacity_correction, "opacity_correction", v.id, view.name);
   view.integration = static_cast<Integration>(v.integration);
+  view.maxError = v.max_error;
   Effects& fx = view.effects;
   fx.shading = flag(v.shading, "shading", v.id, view.name);
   fx.headlight = flag(v.headlight, "headlight", v.id, view.name);
@@ -168,6 +169,7 @@ kiln_view fromView(const View& view) {
   v.reconstruction = static_cast<std::int32_t>(view.reconstruction);
   v.opacity_correction = view.opacityCorrection;
   v.integration = static_cast<std::int32_t>(view.integration);
+  v.max_error = view.maxError;
   const Effects& fx = view.effects;
   v.shading = fx.shading;
   v.headlight = fx.headlight;

@@ -68,6 +68,8 @@ void validate(const View& view) {
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   if (const std::string problem = outputPatternProblem(view.outputPattern, layerCount(view)); !problem.empty())
     fail(view, problem);
+  if (!(view.maxError >= 0) || !std::isfinite(view.maxError))
+    fail(view, fmt::format("error budget {}; expected 0 (none) or a positive finite error", view.maxError));
   if (static_cast<unsigned>(view.integration) > 1)
     fail(view, fmt::format("integration {}; expected point-sampled or pre-integrated",
                            static_cast<unsigned>(view.integration)));

@@ -98,12 +98,15 @@ RgbaImage renderPoint(const Setup& s, const SampledBrick& brick, AccuracyPoint& 
                                                               : Reconstruction::Trilinear;
   view.precision = precisionOf(p.precision);
   view.integration = p.integration == "pre-integrated" ? Integration::PreIntegrated : Integration::PointSampled;
+  view.maxError = p.maxError;
   const auto renderer = render::createRenderer("raycast");
   PartialPlane decoded;
   p.seconds = 1e30;
   for (int r = 0; r < repeats; ++r) {
     const auto t0 = Clock::now();
-    const PartialPlane partial = renderer->render(brick.brick, view);
+    render::RenderStats stats;
+    const PartialPlane partial = renderer->render(brick.brick, view, 0, {0, &stats});
+    p.blocksOverBudget = stats.blocksOverBudget;
     formats::EncodeOptions encode;
     encode.zstdLevel = p.zstdLevel;
     const std::vector<std::byte> record = formats::encodePartialRecord(partial, view, encode);
@@ -153,13 +156,29 @@ void integrationSweep(const Setup& s, const SampledBrick& brick, const std::stri
                       1e3 * p.seconds, p.rmseCells, p.rmse));
       points.push_back(p);
     }
+  // The error budget over lattices of 1/4 and 1/8 cell (steps up to 2 and 1 cells).
+  for (const auto& [budget, lattice] : {std::pair{1e-1, 0.25}, {3e-2, 0.25}, {1e-2, 0.25}, {3e-3, 0.25}, {1e-3, 0.25},
+                                        {3e-3, 0.125}, {1e-3, 0.125}, {3e-4, 0.125}}) {
+    AccuracyPoint p;
+    p.volume = volume, p.knob = "error budget", p.reconstruction = "trilinear";
+    p.stepCells = lattice;
+    p.maxError = budget;
+    p.setting = fmt::format("budget {:g} (lattice {} cell)", budget, lattice);
+    errors(renderPoint(s, brick, p, repeats), analytic, sameCells, p);
+    say(fmt::format("{} {}: {:.2f} ms, max abs {:.2e} = {:.2f} x budget, RMSE {:.2e} (same cells); {} blocks over", volume,
+                    p.setting, 1e3 * p.seconds, p.maxAbsCells, p.maxAbsCells / budget, p.rmseCells, p.blocksOverBudget));
+    points.push_back(p);
+  }
 }
 
 // The cheapest point of each integration within `budget` of the same cells.
 EqualErrorRow equalError(const std::vector<AccuracyPoint>& points, const std::string& volume, double budget) {
   EqualErrorRow row{volume, budget};
   for (const AccuracyPoint& p : points) {
-    if (p.volume != volume || p.knob != "integration x step" || p.rmseCells > budget) continue;
+    if (p.volume != volume || p.rmseCells > budget) continue;
+    if (p.knob == "error budget" && (row.budgetSeconds == 0 || p.seconds < row.budgetSeconds))
+      row.budgetSeconds = p.seconds, row.budgetAsked = p.maxError;
+    if (p.knob != "integration x step") continue;
     double& seconds = p.integration == "pre-integrated" ? row.preSeconds : row.pointSeconds;
     double& step = p.integration == "pre-integrated" ? row.preStep : row.pointStep;
     if (seconds == 0 || p.seconds < seconds) seconds = p.seconds, step = p.stepCells;
@@ -252,6 +271,9 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
       report.equalError.push_back(equalError(points, name, 1e-3));
     }
     report.points.insert(report.points.end(), points.begin(), points.end());
+    for (const AccuracyPoint& p : points)
+      if (p.maxError > 0 && p.blocksOverBudget == 0)
+        report.worstBudgetRatio = std::max(report.worstBudgetRatio, p.maxAbsCells / p.maxError);
 
     // Convergence in the step for each filter, against the same filter at 1/64 cell.
     for (const char* filter : {"nearest", "trilinear", "cubic-bspline"}) {
@@ -280,13 +302,13 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
 }
 
 void writeAccuracyReport(const AccuracyReport& report, const std::filesystem::path& folder) {
-  std::string csv = "volume,knob,setting,reconstruction,integration,step_cells,opacity_correction,early_termination,"
+  std::string csv = "volume,knob,setting,reconstruction,integration,max_error,step_cells,opacity_correction,early_termination,"
                     "precision,zstd,seconds,rmse_cells,max_abs_cells,rmse,psnr_db,max_abs,partial_bytes\n";
   std::string md = "| volume | knob | setting | ms / frame | RMSE vs same cells | max abs | RMSE vs analytic | "
                    "max abs | partial bytes |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const AccuracyPoint& p : report.points) {
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.6e},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob,
-                       p.setting, p.reconstruction, p.integration, p.stepCells, p.opacityCorrection ? 1 : 0,
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.6e},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob,
+                       p.setting, p.reconstruction, p.integration, p.maxError, p.stepCells, p.opacityCorrection ? 1 : 0,
                        p.earlyTermination, p.precision, p.zstdLevel, p.seconds, p.rmseCells, p.maxAbsCells, p.rmse,
                        p.psnr, p.maxAbs, p.partialBytes);
     md += fmt::format("| {} | {} | {} | {:.1f} | {:.2e} | {:.3f} | {:.2e} | {:.3f} | {} |\n", p.volume, p.knob,
@@ -294,17 +316,25 @@ void writeAccuracyReport(const AccuracyReport& report, const std::filesystem::pa
   }
   md += "\nTime at equal error: the cheapest measured step of each integration whose RMSE against the same cells "
         "is at most the budget (steps 4 .. 1/8 cell):\n\n"
-        "| volume | RMSE budget | point-sampled ms (step) | pre-integrated ms (step) | point / pre |\n"
-        "|---|---:|---:|---:|---:|\n";
+        "| volume | RMSE | point-sampled ms (step) | pre-integrated ms (step) | error budget ms (budget) | "
+        "best fixed / budget |\n|---|---:|---:|---:|---:|---:|\n";
   for (const EqualErrorRow& e : report.equalError) {
     const auto cellOf = [](double seconds, double step) {
       return seconds > 0 ? fmt::format("{:.1f} ({} cell)", 1e3 * seconds, step) : std::string("none");
     };
-    md += fmt::format("| {} | {:.0e} | {} | {} | {} |\n", e.volume, e.budget, cellOf(e.pointSeconds, e.pointStep),
+    double fixed = e.pointSeconds > 0 ? e.pointSeconds : e.preSeconds;
+    if (e.preSeconds > 0 && e.preSeconds < fixed) fixed = e.preSeconds;
+    md += fmt::format("| {} | {:.0e} | {} | {} | {} | {} |\n", e.volume, e.budget, cellOf(e.pointSeconds, e.pointStep),
                       cellOf(e.preSeconds, e.preStep),
-                      e.pointSeconds > 0 && e.preSeconds > 0 ? fmt::format("{:.2f}x", e.pointSeconds / e.preSeconds)
-                                                             : std::string("-"));
+                      e.budgetSeconds > 0 ? fmt::format("{:.1f} ({:g})", 1e3 * e.budgetSeconds, e.budgetAsked)
+                                          : std::string("none"),
+                      fixed > 0 && e.budgetSeconds > 0 ? fmt::format("{:.2f}x", fixed / e.budgetSeconds)
+                                                       : std::string("-"));
   }
+  md += fmt::format("\nError budget: over every budgeted point whose render found no block over the budget at its "
+                    "lattice step (RenderStats::blocksOverBudget 0; the others are flagged, the budget being below "
+                    "what the lattice itself reaches there), the largest per-channel error against the same cells is "
+                    "{:.2f} x its budget (1 or less: met).\n", report.worstBudgetRatio);
   md += "\nConvergence in the step (RMSE against the same filter at 1/64 cell; order = log2 of successive ratios). "
         "The samples are a Riemann sum of opacity segments: second order where the integrand is continuous and "
         "fades to zero at the volume's faces (the star), first order where the lattice's arbitrary start inside the "

@@ -23,6 +23,7 @@ using namespace kiln::scenes;
 SceneRenderSummary renderScene(const SceneRenderOptions& o) {
   ReferenceScene scene = loadReferenceScene(o.scene, o.opacityScale);
   scene.view.integration = o.integration;
+  scene.view.maxError = o.maxError;
   if (o.stepCells > 0) scene.view.step = o.stepCells * scene.grid.cellSize[0];
   const int n = scene.cellsPerSide;
   const std::size_t cells = static_cast<std::size_t>(n) * n * n;

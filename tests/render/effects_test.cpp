@@ -155,6 +155,7 @@ TEST(Effects, TheyTravelInTheViewRecord) {
   v.effects.shading = true, v.effects.headlight = false, v.effects.lightDirection = {1, 2, 3};
   v.effects.depthCue = 0.4f, v.effects.cueNear = 1, v.effects.cueFar = 5;
   v.effects.maximumIntensity = true, v.effects.highlightWidth = 0.1, v.effects.highlight = {0.1f, 0.2f, 0.3f, 0.4f};
+  v.maxError = 2e-3;
   formats::DumpContents c;
   c.views = {v};
   View pre = front();

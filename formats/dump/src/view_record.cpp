@@ -70,6 +70,7 @@ View decodeViewPayload(ByteReader& r) {
     const auto integration = r.get<std::uint8_t>("integration");
     if (integration > 1) r.fail(fmt::format("integration {}; expected 0 (point-sampled) or 1 (pre-integrated)", integration));
     v.integration = static_cast<Integration>(integration);
+    v.maxError = r.get<double>("error budget");
   }
   return v;
 }
@@ -122,6 +123,7 @@ std::vector<std::byte> encodeViewRecord(const View& v) {
     w.put(e.highlightWidth);
     w.put(e.highlight);
     w.put(static_cast<std::uint8_t>(v.integration));  // format 1.4
+    w.put(v.maxError);
   });
 }
 

@@ -61,7 +61,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
   static const std::set<std::string> known{"name",  "projection", "eye",       "look_at",    "up",
                                            "fov",   "height_fraction", "width", "height",   "step",
                                            "precision", "background", "near", "half_spaces", "sphere",
-                                           "shells", "output", "reconstruction", "opacity_correction", "integration",
+                                           "shells", "output", "reconstruction", "opacity_correction", "integration", "error",
                                            "effects"};
   std::vector<View> views;
   for (std::size_t i = 0; i < list->size(); ++i) {
@@ -129,9 +129,10 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
       throw InvalidArgument(fmt::format("{}: reconstruction '{}'; expected trilinear, nearest or cubic-bspline", where,
                                         reconstruction));
     v.opacityCorrection = (*t)["opacity_correction"].value_or(true);
-    // integration = "point-sampled" | "pre-integrated"
+    // error = 1e-3 (the budget: each pixel within it of the converged render); integration = "point-sampled" | "pre-integrated"
+    v.maxError = (*t)["error"].value_or(0.0);
     const std::string integration = (*t)["integration"].value_or(std::string("point-sampled"));
-    if (const auto i = integrationFromString(integration)) v.integration = *i;
+    if (const auto chosen = integrationFromString(integration)) v.integration = *chosen;
     else
       throw InvalidArgument(fmt::format("{}: integration '{}'; expected point-sampled or pre-integrated", where,
                                         integration));

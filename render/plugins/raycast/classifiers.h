@@ -3,6 +3,7 @@
 // colour and opacity. Each owns its sampler, table and (scalar cells) empty-space blocks.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -11,6 +12,7 @@
 #include "plugins/raycast/opacity_table.h"
 #include "plugins/raycast/preintegration.h"
 #include "plugins/raycast/sampler.h"
+#include "plugins/raycast/step_levels.h"
 
 namespace kiln::render::raycast {
 
@@ -23,10 +25,13 @@ class ScalarClassifier {
  public:
   // `segments` (may be null): the view is pre-integrated; blocks are then
   // empty only where the segment table is exactly zero around their range.
-  ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax, CorrectedTable table,
-                   Reconstruction mode, std::shared_ptr<const PreIntegrationTable> segments = nullptr)
-      : sample_(values, brick, valueMin, valueMax), table_(std::move(table)), mode_(mode), valueMin_(valueMin),
-        valueRange_(valueMax - valueMin), segments_(std::move(segments)) {
+  // `levelTables`: the table corrected for steps of 1, 2, 4, ... lattice
+  // samples, as many as `budget` allows (one without a budget).
+  ScalarClassifier(const T* values, const Brick& brick, float valueMin, float valueMax,
+                   std::vector<CorrectedTable> levelTables, Reconstruction mode,
+                   std::shared_ptr<const PreIntegrationTable> segments = nullptr, const StepBudget& budget = {})
+      : sample_(values, brick, valueMin, valueMax), table_(std::move(levelTables.front())), mode_(mode),
+        valueMin_(valueMin), valueRange_(valueMax - valueMin), segments_(std::move(segments)) {
     scale_ = static_cast<float>(table_.size() - 1) / (valueMax - valueMin);
     offset_ = -valueMin * scale_;
     segmentScale_ = static_cast<float>(PreIntegrationTable::kEntries - 1) / (valueMax - valueMin);
@@ -41,12 +46,42 @@ class ScalarClassifier {
                 offset = pre ? segmentOffset_ : offset_;
     // A step's ends are interpolated between positions: one more on each side.
     const int margin = pre ? 1 : 0;
+    const bool budgeted = budget.active() && levelTables.size() > 1;
+    std::optional<IntegrandVariation> variation;
+    if (budgeted) {
+      variation.emplace(table_.data(), table_.size(), budget.step);
+      levels_ = static_cast<int>(levelTables.size()) - 1;
+      stepTables_.assign(table_.data(), table_.data() + 4 * table_.size());
+      for (std::size_t m = 1; m < levelTables.size(); ++m)
+        stepTables_.insert(stepTables_.end(), levelTables[m].data(), levelTables[m].data() + 4 * levelTables[m].size());
+    }
+    std::atomic<std::uint64_t> overBudget{0};
     macrocells_.emplace(values, brick.allocatedSize(), [&](float lo, float hi) {
       const float a = std::clamp(lo * scale + offset, 0.0f, last), b = std::clamp(hi * scale + offset, 0.0f, last);
       const auto i = static_cast<std::size_t>(std::max(0.0f, std::floor(a) - static_cast<float>(margin)));
       const auto j = static_cast<std::size_t>(std::min(last, std::ceil(b) + static_cast<float>(margin)));
-      return opaque[j + 1] == opaque[i];
+      const bool empty = opaque[j + 1] == opaque[i];
+      int level = 0;
+      if (budgeted) {
+        bool over = false;
+        const float pa = std::clamp(lo * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
+        const float pb = std::clamp(hi * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
+        level = empty ? levels_ : std::min(levels_, budgetLevel(budget, variation->over(pa, pb), over));
+        if (over) overBudget.fetch_add(1, std::memory_order_relaxed);
+      }
+      return static_cast<std::uint8_t>((empty ? MacrocellGrid::kEmpty : 0) | (level << MacrocellGrid::kLevelShift));
     });
+    blocksOverBudget_ = overBudget.load();
+  }
+  // Budgeted views: the tables of every step level back to back (level m's
+  // entry i at (m * table().size() + i) * 4), and how many levels above 0.
+  const float* stepTables() const { return stepTables_.empty() ? nullptr : stepTables_.data(); }
+  int stepLevels() const { return levels_; }
+  std::uint64_t blocksOverBudget() const { return blocksOverBudget_; }
+  PremultipliedRgba classifyAtLevel(float v, int level) const {
+    const float pos = std::clamp(v * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
+    const float* e = stepTables_.data() + 4 * (static_cast<std::size_t>(level) * table_.size() + static_cast<std::size_t>(pos + 0.5f));
+    return {e[0], e[1], e[2], e[3]};
   }
   // A cubic B-spline reads a cell beyond the blocks' value ranges: no skipping.
   const MacrocellGrid* macrocells() const { return mode_ == Reconstruction::CubicBSpline ? nullptr : &*macrocells_; }
@@ -91,6 +126,9 @@ class ScalarClassifier {
   float scale_, offset_;
   std::shared_ptr<const PreIntegrationTable> segments_;
   float segmentScale_ = 1, segmentOffset_ = 0;
+  std::vector<float> stepTables_;
+  int levels_ = 0;
+  std::uint64_t blocksOverBudget_ = 0;
   std::optional<MacrocellGrid> macrocells_;
 };
 

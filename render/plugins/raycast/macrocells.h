@@ -17,6 +17,9 @@ namespace kiln::render::raycast {
 // (one more cell per axis, as trilinear reads it), marked empty when the
 // classification gives alpha 0 over the whole range. A sample whose cell
 // lies in an empty block contributes exactly nothing, so skipping it is exact.
+// Each block's flag byte also holds its step level (step_levels.h) in bits
+// 1-2: what the classifier's callback returns for the block's range,
+// lowered to the least of the 27 blocks around it.
 class MacrocellGrid {
  public:
   static constexpr int kShift = 2;
@@ -27,8 +30,12 @@ class MacrocellGrid {
   // about 5/4 times instead of (5/4)^3, into small per-thread buffers (one
   // slab of blocks at a time). NaN (missing) cells are ignored: `v < lo` is
   // false for them.
-  template <class T, class Transparent>
-  MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const Transparent& transparent) {
+  static constexpr std::uint8_t kEmpty = 1;
+  static constexpr int kLevelShift = 1;
+
+  // `flagsOf(lo, hi)`: kEmpty | level << kLevelShift for a block's value range.
+  template <class T, class FlagsOf>
+  MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const FlagsOf& flagsOf) {
     for (int a = 0; a < 3; ++a) count_[a] = std::max<std::int64_t>(1, (alloc[a] - 1 + kSize - 1) / kSize);
     const std::int64_t nx = alloc[0], ny = alloc[1], nz = alloc[2], bx = count_[0], by = count_[1], bz = count_[2];
     const auto span = [](std::int64_t block, std::int64_t cells) {
@@ -73,9 +80,10 @@ class MacrocellGrid {
           }
         }
         for (std::size_t i = 0; i < lo.size(); ++i)
-          empty_[static_cast<std::size_t>(mz * bx * by) + i] = lo[i] > hi[i] || transparent(lo[i], hi[i]);
+          empty_[static_cast<std::size_t>(mz * bx * by) + i] = lo[i] > hi[i] ? kEmpty : flagsOf(lo[i], hi[i]);
       }
     }
+    lowerLevelsToNeighbours();
   }
 
   const std::uint8_t* flags() const { return empty_.data(); }  // padded: 4-byte gathers stay inside
@@ -88,8 +96,10 @@ class MacrocellGrid {
       if (static_cast<float>(i) > u[a]) --i;
       m[a] = std::clamp<std::int64_t>(i < 0 ? 0 : i / kSize, 0, count_[a] - 1);
     }
-    return empty_[static_cast<std::size_t>(m[0] + count_[0] * (m[1] + count_[1] * m[2]))];
+    return empty_[index(m)] & kEmpty;
   }
+  // Block m's step level (0 without an error budget).
+  int levelOf(const std::int64_t (&m)[3]) const { return empty_[index(m)] >> kLevelShift; }
 
   // Samples u + j du, j = 0, 1, ..., that surely stay in block m (at least 1).
   std::int64_t stepsInside(const float (&u)[3], const float (&du)[3], const std::int64_t (&m)[3]) const {
@@ -103,6 +113,27 @@ class MacrocellGrid {
   }
 
  private:
+  std::size_t index(const std::int64_t (&m)[3]) const {
+    return static_cast<std::size_t>(m[0] + count_[0] * (m[1] + count_[1] * m[2]));
+  }
+
+  void lowerLevelsToNeighbours() {
+    if (std::none_of(empty_.begin(), empty_.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
+    const std::vector<std::uint8_t> raw = empty_;
+    const std::int64_t bx = count_[0], by = count_[1], bz = count_[2];
+    for (std::int64_t z = 0; z < bz; ++z)
+      for (std::int64_t y = 0; y < by; ++y)
+        for (std::int64_t x = 0; x < bx; ++x) {
+          int level = raw[static_cast<std::size_t>(x + bx * (y + by * z))] >> kLevelShift;
+          for (std::int64_t k = std::max<std::int64_t>(z - 1, 0); k <= std::min(z + 1, bz - 1); ++k)
+            for (std::int64_t j = std::max<std::int64_t>(y - 1, 0); j <= std::min(y + 1, by - 1); ++j)
+              for (std::int64_t i = std::max<std::int64_t>(x - 1, 0); i <= std::min(x + 1, bx - 1); ++i)
+                level = std::min(level, raw[static_cast<std::size_t>(i + bx * (j + by * k))] >> kLevelShift);
+          std::uint8_t& f = empty_[static_cast<std::size_t>(x + bx * (y + by * z))];
+          f = static_cast<std::uint8_t>((f & kEmpty) | (level << kLevelShift));
+        }
+  }
+
   std::int64_t count_[3];
   std::vector<std::uint8_t> empty_;
 };

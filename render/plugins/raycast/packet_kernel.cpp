@@ -16,6 +16,7 @@
 #include "plugins/raycast/macrocells.h"
 #include "plugins/raycast/packet_kernel.h"
 #include "plugins/raycast/preintegration.h"
+#include "plugins/raycast/step_levels.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace kiln::render::raycast {
@@ -172,15 +173,17 @@ HWY_NOINLINE void NextLayer(const PacketContext& c, const PacketLane* lanes, int
 // Segments: pre-integrated steps (PacketContext::segments); each lane first
 // reads the value at its run's start (and after each jump over empty space)
 // as the front of its next step, then per iteration the back.
-template <bool Bytes, PacketEffect Effect, bool Layered = false, bool Segments = false>
+// Budget: error-budget steps (PacketContext::stepLevels).
+template <bool Bytes, PacketEffect Effect, bool Layered = false, bool Segments = false, bool Budget = false>
 HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes, PremultipliedRgba* out,
                                std::uint64_t& taken, int layers = 1) {
   const DF df;
   const DI di;
   const std::size_t n = hn::Lanes(df);
   HWY_ALIGN float u0[3][kMaxPacketLanes], du[3][kMaxPacketLanes], runStart[kMaxPacketLanes];
-  HWY_ALIGN std::int32_t steps[kMaxPacketLanes], live[kMaxPacketLanes];
+  HWY_ALIGN std::int32_t steps[kMaxPacketLanes], live[kMaxPacketLanes], phases[kMaxPacketLanes];
   for (std::size_t l = 0; l < n; ++l) {
+    phases[l] = lanes[l].phase;
     for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
     runStart[l] = lanes[l].t0;
     steps[l] = lanes[l].active ? static_cast<std::int32_t>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
@@ -208,6 +211,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
   [[maybe_unused]] MF needFront = running;  // Segments: lanes whose front is still to be read
   [[maybe_unused]] const VF lastX = hn::Set(df, c.lastPosition[0]), lastY = hn::Set(df, c.lastPosition[1]),
                             lastZ = hn::Set(df, c.lastPosition[2]);
+  [[maybe_unused]] const VI phase = hn::Load(di, phases);
   std::uint64_t count = 0;
   [[maybe_unused]] LayerLanes lanesState;
   if constexpr (Layered) {
@@ -250,13 +254,14 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     VF fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
     VI ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     MF sampling = running;
+    [[maybe_unused]] VI flags = hn::Zero(di);
     if (c.empty) {
       // The lane's block; empty ones are jumped over, lane by lane.
       const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
       const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
       const VI safe = hn::IfThenElseZero(hn::RebindMask(di, running), flat);
-      const VI flags = hn::And(GatherWords(running, c.empty, safe), hn::Set(di, 0xff));
-      const MF skipping = hn::And(running, hn::RebindMask(df, hn::Gt(flags, hn::Zero(di))));
+      flags = hn::And(GatherWords(running, c.empty, safe), hn::Set(di, 0xff));
+      const MF skipping = hn::And(running, hn::RebindMask(df, hn::Gt(hn::And(flags, one_i), hn::Zero(di))));
       if (!hn::AllFalse(df, skipping)) {
         // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
         VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx), StepsToFace(uy, duy, by)), StepsToFace(uz, duz, bz));
@@ -350,11 +355,26 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       continue;
     }
     // Classify: the nearest entry of the premultiplied, step-corrected table.
-    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, ToIndex(hn::Add(pos, half))));
+    VI tablePos = ToIndex(hn::Add(pos, half));
+    [[maybe_unused]] VI stride = one_i;
+    if constexpr (Budget) {
+      // min(2^level, the largest power of two dividing k (at most 8), the
+      // largest power of two within the run), and that step's table.
+      const VI k = hn::Or(hn::Add(phase, j), hn::Set(di, 1 << kMaxStepLevel));
+      const VI lowest = hn::And(k, hn::Neg(k));
+      const VI cap = one_i << hn::ShiftRight<MacrocellGrid::kLevelShift>(flags);
+      const VI exponentBits = hn::Set(di, 0x7F800000);
+      const VI fits = hn::ConvertTo(di, hn::BitCast(df, hn::And(hn::BitCast(di, hn::ConvertTo(df, hn::Sub(len, j))),
+                                                                    exponentBits)));
+      stride = hn::Min(hn::Min(lowest, cap), fits);
+      const VI level = hn::Sub(hn::ShiftRight<23>(hn::BitCast(di, hn::ConvertTo(df, stride))), hn::Set(di, 127));
+      tablePos = hn::Add(tablePos, hn::Mul(level, hn::Set(di, c.tableLast + 1)));
+    }
+    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, tablePos));
     const VF sr = GatherFloats(sampling, c.table, entry), sg = GatherFloats(sampling, c.table + 1, entry);
     const VF sb = GatherFloats(sampling, c.table + 2, entry), sa = GatherFloats(sampling, c.table + 3, entry);
     Accumulate<Effect>(sampling, sr, sg, sb, sa, j, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg, cb);
-    j = hn::IfThenElse(stepMask, hn::Add(j, one_i), j);
+    j = hn::IfThenElse(stepMask, hn::Add(j, Budget ? stride : one_i), j);
     count += hn::CountTrue(df, sampling);
   }
   HWY_ALIGN float rr[kMaxPacketLanes], gg[kMaxPacketLanes], bb[kMaxPacketLanes], aa[kMaxPacketLanes];
@@ -390,6 +410,13 @@ std::uint64_t MarchPacketImpl(const PacketContext& c, const PacketLane* lanes, P
                      : March<false, PacketEffect::DepthCue, false, true>(c, lanes, out, taken);
     return c.bytes ? March<true, PacketEffect::Plain, false, true>(c, lanes, out, taken)
                    : March<false, PacketEffect::Plain, false, true>(c, lanes, out, taken);
+  }
+  if (c.stepLevels > 0 && c.effect != PacketEffect::MaximumIntensity) {  // error-budget steps
+    if (c.effect == PacketEffect::DepthCue)
+      return c.bytes ? March<true, PacketEffect::DepthCue, false, false, true>(c, lanes, out, taken)
+                     : March<false, PacketEffect::DepthCue, false, false, true>(c, lanes, out, taken);
+    return c.bytes ? March<true, PacketEffect::Plain, false, false, true>(c, lanes, out, taken)
+                   : March<false, PacketEffect::Plain, false, false, true>(c, lanes, out, taken);
   }
   switch (c.effect) {
     case PacketEffect::DepthCue:

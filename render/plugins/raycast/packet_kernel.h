@@ -27,6 +27,7 @@ struct PacketLane {
   std::int64_t steps = 0;  // samples in the lane's run
   float u0[3]{}, du[3]{};  // first sample and step, in local cell coordinates
   float t0 = 0;            // ray parameter of the run's first sample (depth cueing)
+  std::int32_t phase = 0;  // the run's first lattice index mod 8 (error-budget steps stay aligned)
   // marchPacketLayers: where each layer's samples end, as a count from the
   // run's start (exclusive; a layer without samples ends where the one
   // before it did); the last is `steps`.
@@ -41,6 +42,10 @@ struct PacketContext {
   int strideY = 0, strideZ = 0;
   const float* table = nullptr;  // premultiplied r, g, b, a per entry
   int tableLast = 0;
+  // Error budget: `table` holds stepLevels + 1 tables of tableLast + 1
+  // entries (for steps of 1, 2, 4, ... samples), each block's level in bits
+  // 1-2 of its `empty` flag; a lane steps budgetStep() samples (step_levels.h).
+  int stepLevels = 0;
   float scale = 1, offset = 0;  // value -> table position
   const std::uint8_t* empty = nullptr;  // empty-block flags (may be null), padded for 4-byte gathers
   int blocks[3] = {1, 1, 1};

@@ -14,6 +14,7 @@
 #include "kiln/render/sample_lattice.h"
 #include "plugins/raycast/accumulation.h"
 #include "plugins/raycast/macrocells.h"
+#include "plugins/raycast/step_levels.h"
 
 namespace kiln::render::raycast {
 
@@ -124,7 +125,9 @@ inline PremultipliedRgba terminated(PremultipliedRgba acc, float stopAt) {
 }
 
 // The scalar march of one planned ray: empty blocks skipped, samples
-// classified and accumulated front to back until the ray is opaque enough.
+// classified and accumulated front to back until the ray is opaque enough;
+// with an error budget, each sample stands for the step its block's level
+// allows (budgetStep) and is classified for that step's length.
 // WithEffects instantiates the optional effects (maximum intensity included);
 // the plain instantiation has none of them.
 template <bool WithEffects, class Classifier>
@@ -137,6 +140,8 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
   Compensation compensation;
   float brightest = -1;  // maximum-intensity projection
   const bool mip = WithEffects && kScalarCells && maximumIntensity;
+  bool budgeted = false;
+  if constexpr (requires { classify.stepTables(); }) budgeted = classify.stepTables() && empty && !mip;
   const float(&du)[3] = plan.du;
   for (int piece = 0; piece < plan.pieces && acc.a < stopAt; ++piece) {
     const std::int64_t kA = plan.kA[piece], kB = plan.kB[piece];
@@ -144,6 +149,7 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
     float u[3];
     std::int64_t block[3];
     std::int64_t recheck = kA;  // blocks are looked up only when the ray may have left one
+    int level = 0;
     for (std::int64_t k = kA; k <= kB;) {
       const auto i = static_cast<float>(k - kA);
       u[0] = u0[0] + i * du[0], u[1] = u0[1] + i * du[1], u[2] = u0[2] + i * du[2];
@@ -155,8 +161,18 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
           continue;
         }
         recheck = k + inside;
+        level = empty->levelOf(block);
       }
-      ++k;
+      const std::int64_t sampleK = k;
+      int stepLevel = 0;
+      (void)stepLevel;  // classifiers without step tables
+      if (budgeted) {
+        const std::int64_t samples = budgetStep(k, level, kB - k + 1);
+        stepLevel = std::countr_zero(static_cast<std::uint64_t>(samples));
+        k += samples;
+      } else {
+        ++k;
+      }
       ++taken;
       PremultipliedRgba sample;
       if constexpr (WithEffects && kScalarCells) {
@@ -166,8 +182,18 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
           continue;
         }
       }
-      if (!classify(u, sample)) continue;  // missing data is transparent
-      if constexpr (WithEffects) shader.apply(u, plan, k - 1, sample);
+      if constexpr (requires { classify.stepTables(); }) {
+        if (budgeted) {
+          const float v = classify.value(u);
+          if (std::isnan(v)) continue;  // missing data is transparent
+          sample = classify.classifyAtLevel(v, stepLevel);
+        } else if (!classify(u, sample)) {
+          continue;
+        }
+      } else if (!classify(u, sample)) {
+        continue;
+      }
+      if constexpr (WithEffects) shader.apply(u, plan, sampleK, sample);
       accumulate(acc, transmittance, compensation, sample);
       if (acc.a >= stopAt) break;
     }

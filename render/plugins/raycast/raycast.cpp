@@ -81,6 +81,33 @@ std::vector<StraightRgba> segmentSamples(const Brick& brick) {
   return samples;
 }
 
+// What the error budget's level choice needs (step_levels.h). Stretched
+// axes, cubic B-splines and maximum intensity take every lattice sample.
+StepBudget stepBudget(const Brick& brick, const View& view) {
+  StepBudget b;
+  if (!(view.maxError > 0) || brick.stretched() || view.reconstruction == Reconstruction::CubicBSpline ||
+      view.effects.maximumIntensity)
+    return b;
+  const Vec3 cell = brick.cellSize();
+  b.blockLength = MacrocellGrid::kSize * std::min({cell.x, cell.y, cell.z});
+  b.maxLevel = std::clamp(static_cast<int>(std::floor(std::log2(b.blockLength / view.step))), 0, kMaxStepLevel);
+  b.maxError = view.maxError;
+  b.step = view.step;
+  // The longest ray through the domain: from the whole grid where the brick
+  // knows it, else the brick (its bound then holds per brick); never more
+  // than the view's clip box.
+  const Box3 own = brick.worldBox();
+  double diagonal = length(own.hi - own.lo);
+  if (brick.domainCells[0] > 0 && brick.domainCells[1] > 0 && brick.domainCells[2] > 0)
+    diagonal = length(Vec3{static_cast<double>(brick.domainCells[0]) * brick.grid.cellSize.x,
+                           static_cast<double>(brick.domainCells[1]) * brick.grid.cellSize.y,
+                           static_cast<double>(brick.domainCells[2]) * brick.grid.cellSize.z});
+  const Vec3 clip = view.clipBox.hi - view.clipBox.lo;
+  if (std::isfinite(length(clip))) diagonal = std::min(diagonal, length(clip));
+  b.domainDiagonal = diagonal;
+  return b;
+}
+
 AnyClassifier makeClassifier(const Brick& brick, const View& view, const std::vector<float>& normalized) {
   // Without opacity correction each sample uses the table alpha as is.
   const double exponent = view.opacityCorrection ? view.step / view.opacityUnitLength : 1.0;
@@ -91,25 +118,41 @@ AnyClassifier makeClassifier(const Brick& brick, const View& view, const std::ve
                                       "cells carry their colour, there is no transfer function to integrate)",
                                       brick.id, view.id, view.name));
   const auto segments = pre ? PreIntegrationTable::get(segmentSamples(brick), exponent) : nullptr;
+  const StepBudget budget = stepBudget(brick, view);
+  if (pre && budget.active())
+    throw InvalidArgument(fmt::format("view {} '{}': an error budget with pre-integration; expected one of them "
+                                      "(pre-integrated steps of several lattice samples are not built yet)",
+                                      view.id, view.name));
+  const int levels = budget.active() ? budget.maxLevel + 1 : 1;
   return std::visit(
       [&](const auto& cells) -> AnyClassifier {
         using T = std::decay_t<decltype(cells)>;
         if constexpr (std::is_same_v<T, ScaledByteCells>) {
-          CorrectedTable table;
-          for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent);
-          return ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, table.refined(8), mode, segments);
+          std::vector<CorrectedTable> tables(static_cast<std::size_t>(levels));
+          for (int m = 0; m < levels; ++m) {
+            CorrectedTable table;
+            for (const StraightRgba& c : *cells.colorTable) table.add(c, exponent * (1 << m));
+            tables[static_cast<std::size_t>(m)] = table.refined(8);
+          }
+          return ScalarClassifier<std::uint8_t>(cells.values, brick, 0.0f, 255.0f, std::move(tables), mode, segments,
+                                                budget);
         } else if constexpr (std::is_same_v<T, Float32Cells> || std::is_same_v<T, Float64Cells>) {
           // 1024 exact evaluations (expm1/log1p each), refined 8x by interpolation:
           // a render call of a small brick must not pay for 8192 of them.
           constexpr int kEntries = 1024;
-          CorrectedTable table;
-          for (int i = 0; i < kEntries; ++i)
-            table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent);
+          std::vector<CorrectedTable> tables(static_cast<std::size_t>(levels));
+          for (int m = 0; m < levels; ++m) {
+            CorrectedTable table;
+            for (int i = 0; i < kEntries; ++i)
+              table.add(cells.transfer->evaluate(static_cast<float>(i) / (kEntries - 1)), exponent * (1 << m));
+            tables[static_cast<std::size_t>(m)] = table.refined(8);
+          }
           if constexpr (std::is_same_v<T, Float64Cells>)
-            return ScalarClassifier<float>(normalized.data(), brick, 0.0f, 1.0f, table.refined(8), mode, segments);
+            return ScalarClassifier<float>(normalized.data(), brick, 0.0f, 1.0f, std::move(tables), mode, segments,
+                                           budget);
           else
-            return ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, table.refined(8), mode,
-                                           segments);
+            return ScalarClassifier<float>(cells.values, brick, cells.valueMin, cells.valueMax, std::move(tables), mode,
+                                           segments, budget);
         } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
           return ColorClassifier<3>(cells.values, brick, cells.opacity, exponent, mode);
         } else {
@@ -165,6 +208,10 @@ std::optional<PacketContext> packetContext(const Classifier& classify, const Vie
     // Maximum intensity ignores the classification, so blocks it calls empty are not.
     c.empty = empty && !(KILN_RAYCAST_EFFECTS && fx.maximumIntensity) ? empty->flags() : nullptr;
     for (int a = 0; a < 3; ++a) c.blocks[a] = empty ? static_cast<int>(empty->counts()[a]) : 1;
+    if (classify.stepTables() && c.empty) {  // the error budget's steps
+      c.table = classify.stepTables();
+      c.stepLevels = classify.stepLevels();
+    }
     if (KILN_RAYCAST_EFFECTS && fx.maximumIntensity) {
       c.effect = PacketEffect::MaximumIntensity;
     } else if (KILN_RAYCAST_EFFECTS && fx.depthCue > 0) {
@@ -219,7 +266,8 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
     RayPlan plan;
     planRay(laneRays[l], ranges[l], view, firstLayer, sampler, plan);
     lanes[l] = {true, next - first, {plan.u0[0][0], plan.u0[0][1], plan.u0[0][2]}, {plan.du[0], plan.du[1], plan.du[2]},
-                static_cast<float>(static_cast<double>(first) * view.step), ends};
+                static_cast<float>(static_cast<double>(first) * view.step),
+                static_cast<std::int32_t>(first & ((1 << kMaxStepLevel) - 1)), ends};
   }
   // A layer the march jumps over (empty space) is not written: clear.
   f.out.resize(layers * kMaxPacketLanes);
@@ -336,6 +384,8 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
                     length(view.camera.eye - view.sphereClip.centre) < view.shellRadii.front();
   for (std::size_t k = 0; k < partials.size(); ++k) fuseLayers = fuseLayers && partials[k].layer == k;
   fuseLayers = fuseLayers && !segments;  // pre-integrated layers march one by one
+  if constexpr (requires { classify.stepTables(); })
+    fuseLayers = fuseLayers && !classify.stepTables();  // and so do layers with an error budget
   std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
   for (int y = rect.y0; y < rect.y1; ++y) {
@@ -380,7 +430,8 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
           planRay(laneRays[l], ranges[l], view, partial.layer, classify.sampler(), p);
           if (p.pieces == 1)
             lanes[l] = {true, p.kB[0] - p.kA[0] + 1, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},
-                        static_cast<float>(static_cast<double>(p.kA[0]) * view.step)};
+                        static_cast<float>(static_cast<double>(p.kA[0]) * view.step),
+                        static_cast<std::int32_t>(p.kA[0] & ((1 << kMaxStepLevel) - 1))};
           else if (p.pieces == 2)
             scalar |= std::uint64_t{1} << l;
         }
@@ -421,8 +472,13 @@ class RaycastRenderer final : public Renderer {
                         std::span<PartialPlane> partials) const override {
     const auto& p = static_cast<const PreparedRaycast&>(prepared);
     const bool packets = options_.packets && std::getenv("KILN_SCALAR") == nullptr;
-    std::visit([&](const auto& classify) { castRays(classify, p.view(), p.brick(), packets, options, partials); },
-               p.classifier);
+    std::visit(
+        [&](const auto& classify) {
+          castRays(classify, p.view(), p.brick(), packets, options, partials);
+          if constexpr (requires { classify.blocksOverBudget(); })
+            if (options.stats) options.stats->blocksOverBudget += classify.blocksOverBudget();
+        },
+        p.classifier);
   }
 
  private:

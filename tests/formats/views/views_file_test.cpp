@@ -22,7 +22,7 @@ TEST(ViewsFile, CarriesAccuracyEffectsAndOutputPatterns) {
     out << "[[view]]\nname = \"shaded\"\nreconstruction = \"cubic-bspline\"\nopacity_correction = false\n"
            "output = \"frames/{view}.{dump}\"\n"
            "effects = {shading = true, light = [1, 0, 1], depth_cue = 0.5, mip = false, highlight = 0.01}\n"
-           "[[view]]\nname = \"mip\"\nintegration = \"pre-integrated\"\neffects = {mip = true, sparkle = 1}\n";
+           "[[view]]\nname = \"mip\"\nintegration = \"pre-integrated\"\nerror = 1e-3\neffects = {mip = true, sparkle = 1}\n";
   }
   std::vector<std::string> warnings;
   const Box3 domain{{0, 0, 0}, {10, 10, 5}};
@@ -41,6 +41,8 @@ TEST(ViewsFile, CarriesAccuracyEffectsAndOutputPatterns) {
   EXPECT_DOUBLE_EQ(v.effects.highlightWidth, 0.1);  // a fraction of the largest side
   EXPECT_TRUE(views[1].effects.maximumIntensity);
   EXPECT_EQ(views[1].integration, Integration::PreIntegrated);
+  EXPECT_EQ(views[1].maxError, 1e-3);
+  EXPECT_EQ(views[0].maxError, 0.0);
   EXPECT_EQ(views[0].integration, Integration::PointSampled);
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_THAT(warnings[0], HasSubstr("unknown key 'sparkle'"));

@@ -153,6 +153,15 @@ struct View {
   Reconstruction reconstruction = Reconstruction::Trilinear;
   bool opacityCorrection = true;  // false: table alphas are used per sample whatever the step (the common shortcut)
   Integration integration = Integration::PointSampled;  // format 1.4
+  // Error budget (format 1.4): 0 takes every sample of the lattice. Above 0,
+  // each pixel's premultiplied channels are to stay within this of the
+  // converged render of the same cells (the step -> 0 limit), and the
+  // renderer steps 2, 4 or 8 lattice samples at a time where its estimate of
+  // the error per block of cells allows (render/plugins/raycast/step_levels.h;
+  // the steps stay on the view's lattice, so bricks still agree). The
+  // lattice step is the finest it takes: a budget below that step's own
+  // error is not met (RenderStats counts such blocks).
+  double maxError = 0;
   Effects effects;
   // Finished image names, without extension: `{view}`, `{dump}` (6 digits),
   // `{layer}` (2 digits), may hold subfolders. Empty: "{view}.{dump}", or

@@ -38,6 +38,8 @@ struct AccuracyPoint {
   std::string precision = "f16";
   int zstdLevel = 1;
   std::string integration = "point-sampled";
+  double maxError = 0;         // the view's error budget (0: none)
+  std::uint64_t blocksOverBudget = 0;
   double seconds = 0;          // per frame, best of the repeats (render + partial encode/decode)
   double rmse = 0, psnr = 0, maxAbs = 0;  // against the analytic field
   double rmseCells = 0, maxAbsCells = 0;  // against the converged render of the same cells
@@ -56,10 +58,12 @@ struct EqualErrorRow {
   double budget = 1e-3;                  // RMSE against the same cells
   double pointSeconds = 0, preSeconds = 0;  // 0: no point met it
   double pointStep = 0, preStep = 0;
+  double budgetSeconds = 0, budgetAsked = 0;  // the error budget's cheapest point that met it, and its budget
 };
 
 struct AccuracyReport {
   std::vector<AccuracyPoint> points;
+  double worstBudgetRatio = 0;  // over every budgeted point: max abs error against the same cells / budget
   std::vector<ConvergenceRow> convergence;
   std::vector<EqualErrorRow> equalError;
 };

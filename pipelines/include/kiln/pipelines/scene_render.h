@@ -24,6 +24,7 @@ struct SceneRenderOptions {
   int repeat = 0;                // > 0: render that many times and time the best
   Integration integration = Integration::PointSampled;
   double stepCells = 0;          // > 0: the step in cells instead of the scene's
+  double maxError = 0;           // > 0: the view's error budget
 };
 
 struct SceneRenderSummary {

@@ -29,6 +29,9 @@ struct RenderStats {
   std::uint64_t samplesTaken = 0;     // classified samples (skipped empty space and terminated rays excluded)
   std::uint64_t nonFinitePixels = 0;  // pixels a plugin produced non-finite or outside premultiplied range; made transparent
   std::string kernel;                 // the inner loop that ran, e.g. "packets AVX3 x16" or "scalar"
+  // Error budget: blocks of cells where even the lattice step is estimated
+  // over the budget (they take every sample; the budget may not be met there).
+  std::uint64_t blocksOverBudget = 0;
 };
 
 struct RenderOptions {
