@@ -251,14 +251,19 @@ TEST(CApi, ViewsComeFromAViewsFileWithEveryField) {
   {
     std::ofstream out(file);
     out << "[[view]]\nname = \"side\"\nwidth = 320\nheight = 200\nreconstruction = \"cubic-bspline\"\n"
-           "effects = {shading = true}\n[[view]]\nname = \"top\"\nprojection = \"orthographic\"\n";
+           "effects = {shading = true}\n[[view]]\nname = \"top\"\nprojection = \"orthographic\"\n"
+           "integration = \"pre-integrated\"\n[[view]]\nname = \"budget\"\nerror = 0.002\n";
   }
   const double lo[3] = {0, 0, 0}, hi[3] = {2, 1, 1};
   kiln_view views[4];
   std::int32_t count = 0;
   ASSERT_EQ(kiln_views_from_file(file.c_str(), lo, hi, 0.01, views, 4, &count), KILN_OK) << kiln_last_error();
-  ASSERT_EQ(count, 2);
+  ASSERT_EQ(count, 3);
   EXPECT_STREQ(views[0].name, "side");
+  EXPECT_EQ(views[0].integration, KILN_POINT_SAMPLED);
+  EXPECT_EQ(views[1].integration, KILN_PRE_INTEGRATED);
+  EXPECT_EQ(views[0].max_error, 0.0);
+  EXPECT_EQ(views[2].max_error, 0.002);
   EXPECT_EQ(views[0].width, 320);
   EXPECT_EQ(views[0].reconstruction, KILN_CUBIC_BSPLINE);
   EXPECT_EQ(views[0].shading, 1);
@@ -266,7 +271,7 @@ TEST(CApi, ViewsComeFromAViewsFileWithEveryField) {
   EXPECT_EQ(views[1].projection, KILN_ORTHOGRAPHIC);
   EXPECT_EQ(views[1].id, 1u);
   EXPECT_EQ(kiln_views_from_file(file.c_str(), lo, hi, 0.01, views, 1, &count), KILN_ERROR_INVALID_ARGUMENT);
-  EXPECT_THAT(kiln_last_error(), HasSubstr("2 views; the array holds 1"));
+  EXPECT_THAT(kiln_last_error(), HasSubstr("3 views; the array holds 1"));
   {
     std::ofstream out(file);
     out << "[[view]]\nname = \"x\"\nprojection = \"fisheye\"\n";

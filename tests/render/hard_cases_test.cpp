@@ -297,6 +297,44 @@ TEST(HardCases, ErrorFallsMonotonicallyAsTheStepShrinks) {
   }
 }
 
+// The sharp case: a narrow opaque band (an isosurface-like peak of the
+// transfer function) on a radial field, a sphere of radius 0.5 seen along z.
+// Pre-integrated, every ray through the sphere's middle finds the surface at
+// every step up to 4 cells (a step whose ends straddle the band integrates
+// it); point sampling at 2 and 4 cells steps over it on some rays (holes).
+TEST(HardCases, ANarrowBandIsNeverSteppedOverWhenPreIntegrated) {
+  constexpr int n = 32;
+  const scenes::ScalarField radius = [](Vec3 p) { return static_cast<float>(std::min(length(p), 1.0)); };
+  const TransferFunction band({{0, 1, 1, 1}, {1, 1, 1, 1}}, {{0, 0}, {0.48f, 0}, {0.5f, 0.95f}, {0.52f, 0}, {1, 0}});
+  const scenes::SampledBrick s = scenes::sampleBrick(radius, scenes::unitCubeGrid(n), {{0, 0, 0}, {n, n, n}}, 1, 0, band);
+  View v;
+  v.camera.projection = Projection::Orthographic;
+  v.camera.eye = {0.013, 0.007, 3};
+  v.camera.lookAt = {0.013, 0.007, 0};
+  v.camera.up = {0, 1, 0};
+  v.camera.orthoHeight = 0.5;  // the middle of the sphere (corners at r 0.35): every ray crosses the band twice
+  v.width = v.height = 32;
+  v.opacityUnitLength = 2.0 / n;
+  v.earlyTermination = 1;
+  for (double cells : {0.5, 1.0, 2.0, 4.0}) {
+    v.step = cells * 2.0 / n;
+    v.integration = Integration::PreIntegrated;
+    const PartialPlane pre = createRenderer("raycast")->render(s.brick, v);
+    v.integration = Integration::PointSampled;
+    const PartialPlane point = createRenderer("raycast")->render(s.brick, v);
+    float faintest = 1;
+    std::size_t holes = 0;
+    for (std::size_t i = 0; i < pre.pixels.size(); ++i) {
+      faintest = std::min(faintest, pre.pixels[i].a);
+      holes += point.pixels[i].a < 0.5f;
+    }
+    EXPECT_GT(faintest, 0.5f) << "pre-integrated at " << cells << " cells";
+    if (cells >= 2) {
+      EXPECT_GT(holes, pre.pixels.size() / 10) << "point sampling at " << cells << " cells";
+    }
+  }
+}
+
 TEST(HardCases, BricksOfMoreThanTwoBillionCellsIndexCorrectly) {
   // 2048 x 1024 x 1102 one-byte cells (2.3e9 with ghosts): a bright cell
   // block placed beyond index 2^31 must show at the pixel it projects to.

@@ -56,7 +56,23 @@ class ScalarClassifier {
         stepTables_.insert(stepTables_.end(), levelTables[m].data(), levelTables[m].data() + 4 * levelTables[m].size());
     }
     std::atomic<std::uint64_t> overBudget{0};
-    macrocells_.emplace(values, brick.allocatedSize(), [&](float lo, float hi) {
+    // Blocks on a face of the domain (every face of the brick where the brick
+    // does not know the domain): the lattice's first sample inside lies up
+    // to a step from the face, and what comes before it is never taken, at
+    // any level; over the budget when that sliver alone may be.
+    const auto alloc = brick.allocatedSize();
+    const auto onDomainFace = [&](const std::int64_t (&block)[3]) {
+      for (int a = 0; a < 3; ++a) {
+        const std::int64_t lastBlock = (alloc[static_cast<std::size_t>(a)] - 2) / MacrocellGrid::kSize;
+        const bool known = brick.domainCells[static_cast<std::size_t>(a)] > 0 && brick.amrFactor == 1;
+        const bool low = !known || brick.cellOrigin[static_cast<std::size_t>(a)] == 0;
+        const bool high = !known || brick.cellOrigin[static_cast<std::size_t>(a)] + brick.size[static_cast<std::size_t>(a)] >=
+                                        brick.domainCells[static_cast<std::size_t>(a)];
+        if ((low && block[a] == 0) || (high && block[a] >= lastBlock)) return true;
+      }
+      return false;
+    };
+    macrocells_.emplace(values, alloc, [&](float lo, float hi, const std::int64_t (&block)[3]) {
       const float a = std::clamp(lo * scale + offset, 0.0f, last), b = std::clamp(hi * scale + offset, 0.0f, last);
       const auto i = static_cast<std::size_t>(std::max(0.0f, std::floor(a) - static_cast<float>(margin)));
       const auto j = static_cast<std::size_t>(std::min(last, std::ceil(b) + static_cast<float>(margin)));
@@ -67,6 +83,7 @@ class ScalarClassifier {
         const float pa = std::clamp(lo * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
         const float pb = std::clamp(hi * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
         level = empty ? levels_ : std::min(levels_, budgetLevel(budget, variation->over(pa, pb), over));
+        if (!empty && onDomainFace(block) && budget.step * variation->largest(pa, pb) > budget.maxError) over = true;
         if (over) overBudget.fetch_add(1, std::memory_order_relaxed);
       }
       return static_cast<std::uint8_t>((empty ? MacrocellGrid::kEmpty : 0) | (level << MacrocellGrid::kLevelShift));

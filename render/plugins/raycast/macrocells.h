@@ -33,7 +33,8 @@ class MacrocellGrid {
   static constexpr std::uint8_t kEmpty = 1;
   static constexpr int kLevelShift = 1;
 
-  // `flagsOf(lo, hi)`: kEmpty | level << kLevelShift for a block's value range.
+  // `flagsOf(lo, hi, block)`: kEmpty | level << kLevelShift for block
+  // (x, y, z indices) and its value range.
   template <class T, class FlagsOf>
   MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const FlagsOf& flagsOf) {
     for (int a = 0; a < 3; ++a) count_[a] = std::max<std::int64_t>(1, (alloc[a] - 1 + kSize - 1) / kSize);
@@ -80,7 +81,12 @@ class MacrocellGrid {
           }
         }
         for (std::size_t i = 0; i < lo.size(); ++i)
-          empty_[static_cast<std::size_t>(mz * bx * by) + i] = lo[i] > hi[i] ? kEmpty : flagsOf(lo[i], hi[i]);
+          if (lo[i] > hi[i]) {
+            empty_[static_cast<std::size_t>(mz * bx * by) + i] = kEmpty;
+          } else {
+            const std::int64_t block[3] = {static_cast<std::int64_t>(i) % bx, static_cast<std::int64_t>(i) / bx, mz};
+            empty_[static_cast<std::size_t>(mz * bx * by) + i] = flagsOf(lo[i], hi[i], block);
+          }
       }
     }
     lowerLevelsToNeighbours();

@@ -280,6 +280,24 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
         if (hn::AllFalse(df, sampling)) continue;
       }
     }
+    [[maybe_unused]] VI stride = one_i, stepLevel = hn::Zero(di);
+    if constexpr (Budget) {
+      // min(2^level, the largest power of two dividing k (at most 8), the
+      // largest power of two within the run), and that step's table; the
+      // sample stands at the step's middle (budgetSamplePosition).
+      const VI k = hn::Or(hn::Add(phase, j), hn::Set(di, 1 << kMaxStepLevel));
+      const VI lowest = hn::And(k, hn::Neg(k));
+      const VI cap = one_i << hn::ShiftRight<MacrocellGrid::kLevelShift>(flags);
+      const VI exponentBits = hn::Set(di, 0x7F800000);
+      const VI fits = hn::ConvertTo(di, hn::BitCast(df, hn::And(hn::BitCast(di, hn::ConvertTo(df, hn::Sub(len, j))),
+                                                                    exponentBits)));
+      stride = hn::Min(hn::Min(lowest, cap), fits);
+      stepLevel = hn::Sub(hn::ShiftRight<23>(hn::BitCast(di, hn::ConvertTo(df, stride))), hn::Set(di, 127));
+      const VF jm = hn::ConvertTo(df, hn::Add(j, hn::ShiftRight<1>(stride)));
+      ux = hn::MulAdd(jm, dux, ux0), uy = hn::MulAdd(jm, duy, uy0), uz = hn::MulAdd(jm, duz, uz0);
+      fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
+      ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
+    }
     if constexpr (Segments) {
       // Lanes holding a front read their step's back end, one sample on.
       const VF jb = hn::IfThenElse(needFront, jf, hn::Add(jf, one));
@@ -356,20 +374,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     }
     // Classify: the nearest entry of the premultiplied, step-corrected table.
     VI tablePos = ToIndex(hn::Add(pos, half));
-    [[maybe_unused]] VI stride = one_i;
-    if constexpr (Budget) {
-      // min(2^level, the largest power of two dividing k (at most 8), the
-      // largest power of two within the run), and that step's table.
-      const VI k = hn::Or(hn::Add(phase, j), hn::Set(di, 1 << kMaxStepLevel));
-      const VI lowest = hn::And(k, hn::Neg(k));
-      const VI cap = one_i << hn::ShiftRight<MacrocellGrid::kLevelShift>(flags);
-      const VI exponentBits = hn::Set(di, 0x7F800000);
-      const VI fits = hn::ConvertTo(di, hn::BitCast(df, hn::And(hn::BitCast(di, hn::ConvertTo(df, hn::Sub(len, j))),
-                                                                    exponentBits)));
-      stride = hn::Min(hn::Min(lowest, cap), fits);
-      const VI level = hn::Sub(hn::ShiftRight<23>(hn::BitCast(di, hn::ConvertTo(df, stride))), hn::Set(di, 127));
-      tablePos = hn::Add(tablePos, hn::Mul(level, hn::Set(di, c.tableLast + 1)));
-    }
+    if constexpr (Budget) tablePos = hn::Add(tablePos, hn::Mul(stepLevel, hn::Set(di, c.tableLast + 1)));
     const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, tablePos));
     const VF sr = GatherFloats(sampling, c.table, entry), sg = GatherFloats(sampling, c.table + 1, entry);
     const VF sb = GatherFloats(sampling, c.table + 2, entry), sa = GatherFloats(sampling, c.table + 3, entry);

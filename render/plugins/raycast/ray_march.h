@@ -163,12 +163,15 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
         recheck = k + inside;
         level = empty->levelOf(block);
       }
-      const std::int64_t sampleK = k;
+      std::int64_t sampleK = k;
       int stepLevel = 0;
       (void)stepLevel;  // classifiers without step tables
       if (budgeted) {
         const std::int64_t samples = budgetStep(k, level, kB - k + 1);
         stepLevel = std::countr_zero(static_cast<std::uint64_t>(samples));
+        sampleK = budgetSamplePosition(k, samples);
+        const auto m = static_cast<float>(sampleK - kA);
+        u[0] = u0[0] + m * du[0], u[1] = u0[1] + m * du[1], u[2] = u0[2] + m * du[2];
         k += samples;
       } else {
         ++k;

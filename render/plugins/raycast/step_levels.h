@@ -9,19 +9,23 @@
 // within the budget). Levels are lowered to their neighbours' least, so a
 // step that leaves its block lands where that step is allowed too.
 //
-// The estimate: along a ray the renderer's integration error is second
-// order in the step H (the Riemann sum of a smooth integrand telescopes, as
-// kiln bench accuracy measures), the step squared times the integrand's
-// curvature. A block whose integrand (extinction sigma and emission sigma *
-// colour, per world length) varies by V over its values (total variation
-// through the transfer function, an upper bound of the range along any ray)
-// and whose edge is L is taken to curve by V / L^2; its error per world
-// length is then kErrorDensity H^2 V / L^2, and a ray through a domain of
-// diagonal D gathers at most D times the largest: a block takes the largest
-// power-of-two step with D kErrorDensity H^2 V / L^2 <= budget. This is an
-// estimate (cancellation along the ray makes the true error smaller, the
-// first sample's offset at the volume's faces is not in it): kiln bench
-// accuracy reports the largest measured error / budget over its sweep.
+// The estimate. Along a ray the renderer's integration error is second
+// order in the step H (the Riemann sum of a smooth integrand telescopes, and
+// a budgeted step is sampled at its middle, which needs no telescoping). A
+// block whose integrand (extinction sigma and emission sigma * colour, per
+// world length) varies by V over its values (total variation through the
+// transfer function: an upper bound of the change along any ray through it)
+// and whose edge is L is taken to cost c (H / L)^2 sqrt(V L) per crossing,
+// and a ray through a domain of diagonal D crosses at most D / L of them: a
+// block takes the largest power-of-two step with (D / L) c (H / L)^2
+// sqrt(V L) <= budget. The square root and c are measured, not derived:
+// errors proportional to V itself spent samples where the error is not
+// (kiln bench accuracy: on the reference star a budget then needed more
+// samples than one uniform step for the same RMSE; with the square root, on
+// Marschner-Lobb at 256^3 half the samples of the uniform step of the same
+// RMSE). It is an estimate: the sweep reports the largest measured error /
+// budget; the first sample's offset at the volume's faces is not in it (the
+// blocks there are reported when it alone may exceed the budget).
 #pragma once
 
 #include <algorithm>
@@ -33,11 +37,9 @@
 namespace kiln::render::raycast {
 
 inline constexpr int kMaxStepLevel = 3;
-// The estimate's constant (see above): measured, not derived. The error
-// density of a block taken as kErrorDensity H^2 V / L^2 per world length;
-// 0.05 keeps the reference star (256^3, thin, budget 1e-2) at a quarter of
-// its budget, 0.005 exceeds it 1.8x (kiln compare against 1/32 cell).
-inline constexpr double kErrorDensity = 0.05;
+// The estimate's constant c (see above), measured: on the reference star at
+// 256^3 (thin) a budget of 1e-2 then keeps the largest error under half of it.
+inline constexpr double kErrorDensity = 0.0035;
 
 // The step from lattice sample k with a block's level, `remaining` samples
 // (>= 1) left in the run: a power of two, at most 2^level.
@@ -47,6 +49,13 @@ inline std::int64_t budgetStep(std::int64_t k, int level, std::int64_t remaining
   const auto fits = static_cast<std::int64_t>(std::bit_floor(static_cast<std::uint64_t>(remaining)));
   return std::min({std::int64_t{1} << level, lowest, fits});
 }
+
+// The lattice sample that stands for a step of `samples` from k: its
+// middle (k itself for one sample). Left ends would leave a first-order
+// error wherever two step lengths meet (a left Riemann sum is second order
+// only while its step is constant, by telescoping); middles are second
+// order whatever the steps, and stay on the lattice (k + samples / 2).
+inline std::int64_t budgetSamplePosition(std::int64_t k, std::int64_t samples) { return k + samples / 2; }
 
 // What the level choice needs from the view and brick.
 struct StepBudget {
@@ -63,7 +72,7 @@ struct StepBudget {
 class IntegrandVariation {
  public:
   // `entries`: r, g, b, a per table position; `step`: what they are corrected for.
-  IntegrandVariation(const float* entries, std::size_t count, double step) : prefix_(count, 0.0) {
+  IntegrandVariation(const float* entries, std::size_t count, double step) : prefix_(count, 0.0), first_(count, 0.0) {
     double previous[4] = {0, 0, 0, 0};
     for (std::size_t i = 0; i < count; ++i) {
       const float* e = entries + 4 * i;
@@ -75,7 +84,13 @@ class IntegrandVariation {
       double change = 0;
       for (int c = 0; c < 4; ++c) change = std::max(change, i ? std::abs(q[c] - previous[c]) : 0.0), previous[c] = q[c];
       prefix_[i] = (i ? prefix_[i - 1] : 0.0) + change;
+      first_[i] = std::max({q[0], q[1], q[2], q[3]});
     }
+  }
+  // An upper bound of the integrand (largest channel, per world length) over positions lo <= hi.
+  double largest(float lo, float hi) const {
+    const auto last = static_cast<float>(prefix_.size() - 1);
+    return first_[static_cast<std::size_t>(std::clamp(std::floor(lo), 0.0f, last))] + over(lo, hi);
   }
   // Between table positions lo <= hi (clamped into the table).
   double over(float lo, float hi) const {
@@ -87,6 +102,7 @@ class IntegrandVariation {
 
  private:
   std::vector<double> prefix_;
+  std::vector<double> first_;
 };
 
 // The level of a block whose integrand varies by `variation`; `short` set
@@ -95,8 +111,8 @@ inline int budgetLevel(const StepBudget& b, double variation, bool& overBudget) 
   overBudget = false;
   if (!b.active()) return 0;
   if (!(variation > 0)) return b.maxLevel;
-  const double L = b.blockLength;
-  const double largest = L * std::sqrt(b.maxError / (kErrorDensity * std::max(b.domainDiagonal, L) * variation));
+  const double L = b.blockLength, crossings = std::max(b.domainDiagonal, L) / L;
+  const double largest = L * std::sqrt(b.maxError / (crossings * kErrorDensity * std::sqrt(variation * L)));
   if (largest < b.step) {
     overBudget = true;
     return 0;
