@@ -28,6 +28,7 @@ module kiln_namelist
                                                        'north-pole', 'south-pole', 'sphere']
   character(16), parameter :: PRECISION_WORDS(0:3) = [character(16) :: 'u8', 'u16', 'f16', 'f32']
   character(16), parameter :: RECONSTRUCTION_WORDS(0:2) = [character(16) :: 'trilinear', 'nearest', 'cubic-bspline']
+  character(16), parameter :: INTEGRATION_WORDS(0:1) = [character(16) :: 'point-sampled', 'pre-integrated']
 
   interface
     subroutine c_report(message) bind(C, name="kiln_fortran_report")
@@ -48,7 +49,7 @@ contains
     ! the enumerations as words.
     character(63) :: name, renderer
     character(127) :: output_pattern
-    character(16) :: projection, precision, reconstruction
+    character(16) :: projection, precision, reconstruction, integration
     integer :: width, height
     real(c_double) :: eye(3), look_at(3), up(3), vertical_fov_degrees, ortho_height, step, opacity_unit_length
     real(c_double) :: near_distance, far_distance, clip_lo(3), clip_hi(3), early_termination
@@ -56,14 +57,14 @@ contains
     real(c_double) :: half_space_normal(3, KILN_MAX_HALF_SPACES), half_space_point(3, KILN_MAX_HALF_SPACES)
     real(c_double) :: sphere_centre(3), sphere_inner, sphere_outer, shell_radii(KILN_MAX_SHELL_RADII)
     logical :: opacity_correction, shading, headlight, maximum_intensity
-    real(c_double) :: light_direction(3), cue_near, cue_far, highlight_width
+    real(c_double) :: light_direction(3), cue_near, cue_far, highlight_width, max_error
     real(c_float) :: ambient, diffuse, specular, shininess, depth_cue, highlight(4)
     namelist /kiln_view/ name, renderer, output_pattern, projection, precision, reconstruction, width, height, &
       eye, look_at, up, vertical_fov_degrees, ortho_height, step, opacity_unit_length, near_distance, &
       far_distance, clip_lo, clip_hi, early_termination, background, half_space_normal, half_space_point, &
       sphere_centre, sphere_inner, sphere_outer, shell_radii, opacity_correction, shading, headlight, &
       maximum_intensity, light_direction, cue_near, cue_far, highlight_width, ambient, diffuse, specular, &
-      shininess, depth_cue, highlight
+      shininess, depth_cue, highlight, integration, max_error
 
     type(view_type) :: v
     integer :: unit, ios, i
@@ -121,6 +122,8 @@ contains
       projection = PROJECTION_WORDS(d%projection)
       precision = PRECISION_WORDS(d%precision)
       reconstruction = RECONSTRUCTION_WORDS(d%reconstruction)
+      integration = INTEGRATION_WORDS(d%integration)
+      max_error = d%max_error
       width = d%width
       height = d%height
       eye = d%eye
@@ -184,6 +187,13 @@ contains
         return
       end if
       d%reconstruction = code
+      code = word_index(integration, INTEGRATION_WORDS)
+      if (code < 0) then
+        error = "integration '" // trim(integration) // "'; expected point-sampled or pre-integrated"
+        return
+      end if
+      d%integration = code
+      d%max_error = max_error
       call kiln_view_set_name(d, name)
       call kiln_view_set_output_pattern(d, output_pattern)
       call set_chars(renderer, d%renderer)

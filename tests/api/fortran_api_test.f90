@@ -87,13 +87,15 @@ program fortran_api_test
   call expect(listed(1)%width == 320 .and. listed(2)%projection == KILN_ORTHOGRAPHIC, 'views file fields')
   open (newunit=unit, file=trim(root) // '/views.nml', status='replace', action='write')
   write (unit, '(a)') "&kiln_view name = 'side', width = 320, eye = 0.5, -2.0, 0.6, shading = .true.,", &
-    "  reconstruction = 'cubic-bspline', shell_radii = 0.1, 0.2, 0.3 /", &
+    "  reconstruction = 'cubic-bspline', shell_radii = 0.1, 0.2, 0.3, integration = 'pre-integrated', max_error = 0.002 /", &
     "&kiln_view name = 'top', projection = 'orthographic', ortho_height = 1.5 /"
   close (unit)
   call kiln_read_view_namelists(trim(root) // '/views.nml', listed, count, ierr)
   call expect(ierr == 0 .and. count == 2, 'namelist groups')
   call expect(listed(1)%width == 320 .and. listed(1)%shading == 1 .and. listed(1)%eye(2) == -2d0, 'namelist fields')
   call expect(listed(1)%reconstruction == KILN_CUBIC_BSPLINE .and. listed(1)%shell_count == 3, 'namelist words, radii')
+  call expect(listed(1)%integration == KILN_PRE_INTEGRATED .and. listed(1)%max_error == 0.002d0, &
+              'namelist integration and error budget')
   call expect(listed(2)%projection == KILN_ORTHOGRAPHIC .and. listed(2)%id == 1 .and. &
               listed(2)%ortho_height == 1.5d0 .and. listed(2)%shading == 0, 'second group keeps defaults')
   open (newunit=unit, file=trim(root) // '/views.nml', status='replace', action='write')

@@ -15,17 +15,15 @@
 // block whose integrand (extinction sigma and emission sigma * colour, per
 // world length) varies by V over its values (total variation through the
 // transfer function: an upper bound of the change along any ray through it)
-// and whose edge is L is taken to cost c (H / L)^2 sqrt(V L) per crossing,
-// and a ray through a domain of diagonal D crosses at most D / L of them: a
-// block takes the largest power-of-two step with (D / L) c (H / L)^2
-// sqrt(V L) <= budget. The square root and c are measured, not derived:
-// errors proportional to V itself spent samples where the error is not
-// (kiln bench accuracy: on the reference star a budget then needed more
-// samples than one uniform step for the same RMSE; with the square root, on
-// Marschner-Lobb at 256^3 half the samples of the uniform step of the same
-// RMSE). It is an estimate: the sweep reports the largest measured error /
-// budget; the first sample's offset at the volume's faces is not in it (the
-// blocks there are reported when it alone may exceed the budget).
+// and whose edge is L is taken to curve by V / L^2, so its error per world
+// length is c H^2 V / L^2; a ray through a domain of diagonal D gathers at
+// most D times the largest: a block takes the largest power-of-two step with
+// D c H^2 V / L^2 <= budget. c is measured, not derived. It is an estimate:
+// kiln bench accuracy reports the largest measured error / budget; the first
+// sample's offset at the volume's faces is not in it (the blocks there are
+// reported when it alone may exceed the budget). Measured and rejected: the
+// variation under a square root (half the samples of the uniform step of
+// equal RMSE on Marschner-Lobb at 256^3, but 5x over budget at 64^3).
 #pragma once
 
 #include <algorithm>
@@ -37,9 +35,10 @@
 namespace kiln::render::raycast {
 
 inline constexpr int kMaxStepLevel = 3;
-// The estimate's constant c (see above), measured: on the reference star at
-// 256^3 (thin) a budget of 1e-2 then keeps the largest error under half of it.
-inline constexpr double kErrorDensity = 0.0035;
+// The estimate's constant c (see above), measured: the reference star and
+// Marschner-Lobb stay within their budgets at 64^3 (kiln bench accuracy) and
+// the star at 256^3 (a budget of 1e-2: a quarter of it; c = 0.005 exceeds it 1.8x).
+inline constexpr double kErrorDensity = 0.05;
 
 // The step from lattice sample k with a block's level, `remaining` samples
 // (>= 1) left in the run: a power of two, at most 2^level.
@@ -111,8 +110,8 @@ inline int budgetLevel(const StepBudget& b, double variation, bool& overBudget) 
   overBudget = false;
   if (!b.active()) return 0;
   if (!(variation > 0)) return b.maxLevel;
-  const double L = b.blockLength, crossings = std::max(b.domainDiagonal, L) / L;
-  const double largest = L * std::sqrt(b.maxError / (crossings * kErrorDensity * std::sqrt(variation * L)));
+  const double L = b.blockLength;
+  const double largest = L * std::sqrt(b.maxError / (kErrorDensity * std::max(b.domainDiagonal, L) * variation));
   if (largest < b.step) {
     overBudget = true;
     return 0;
