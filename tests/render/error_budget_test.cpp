@@ -80,8 +80,12 @@ TEST(ErrorBudget, StaysWithinItsBudgetWithFewerSamples) {
 }
 
 TEST(ErrorBudget, PacketsMatchTheScalarLoop) {
-  const View view = starView(0.25, 1e-2);
+  View view = starView(0.25, 1e-2);
   EXPECT_LE(kiln::testing::maxDifference(render(view, kOne, true).image, render(view, kOne, false).image), 2e-4f);
+  // Depth cueing fades each step by the depth of the sample standing for it (its middle).
+  view.effects.depthCue = 0.9f, view.effects.cueNear = 2.5, view.effects.cueFar = 4.5;
+  EXPECT_LE(kiln::testing::maxDifference(render(view, kOne, true).image, render(view, kOne, false).image), 2e-4f)
+      << "depth-cued";
 }
 
 TEST(ErrorBudget, SplitsAgreeWithOneBrickWithinTwiceTheBudget) {

@@ -378,7 +378,10 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, tablePos));
     const VF sr = GatherFloats(sampling, c.table, entry), sg = GatherFloats(sampling, c.table + 1, entry);
     const VF sb = GatherFloats(sampling, c.table + 2, entry), sa = GatherFloats(sampling, c.table + 3, entry);
-    Accumulate<Effect>(sampling, sr, sg, sb, sa, j, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg, cb);
+    // A budgeted step is faded by the depth of its sample, its middle.
+    const VI sampleJ = Budget ? hn::Add(j, hn::ShiftRight<1>(stride)) : j;
+    Accumulate<Effect>(sampling, sr, sg, sb, sa, sampleJ, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg,
+                       cb);
     j = hn::IfThenElse(stepMask, hn::Add(j, Budget ? stride : one_i), j);
     count += hn::CountTrue(df, sampling);
   }
