@@ -114,8 +114,11 @@ TEST(ErrorBudget, OnUniformMaterialLongStepsAreExactForEverySplit) {
 }
 
 TEST(ErrorBudget, ABudgetBelowTheLatticeStepsOwnErrorIsReported) {
-  // Two cells per step and a budget of 1e-6: no block can meet it.
-  const Rendered r = render(starView(2.0, 1e-6), kOne);
+  // Two cells per step and a budget of 1e-6: no block can meet it. The star
+  // shrunk away from the volume's faces, so the blocks are reported for their
+  // own step, not for the faces' first-sample offset.
+  const ScalarField inner = [](Vec3 p) { return StarField{1.3}(1.5 * p); };
+  const Rendered r = render(starView(2.0, 1e-6), kOne, true, inner);
   EXPECT_GT(r.overBudget, 0u);
   EXPECT_EQ(render(starView(2.0, 0), kOne).overBudget, 0u) << "no budget, nothing to report";
 }
