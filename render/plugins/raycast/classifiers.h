@@ -80,8 +80,7 @@ class ScalarClassifier {
       int level = 0;
       if (budgeted) {
         bool over = false;
-        const float pa = std::clamp(lo * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
-        const float pb = std::clamp(hi * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
+        const float pa = position(lo), pb = position(hi);
         level = empty ? levels_ : std::min(levels_, budgetLevel(budget, variation->over(pa, pb), over));
         if (!empty && onDomainFace(block) && budget.step * variation->largest(pa, pb) > budget.maxError) over = true;
         if (over) overBudget.fetch_add(1, std::memory_order_relaxed);
@@ -96,8 +95,8 @@ class ScalarClassifier {
   int stepLevels() const { return levels_; }
   std::uint64_t blocksOverBudget() const { return blocksOverBudget_; }
   PremultipliedRgba classifyAtLevel(float v, int level) const {
-    const float pos = std::clamp(v * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1));
-    const float* e = stepTables_.data() + 4 * (static_cast<std::size_t>(level) * table_.size() + static_cast<std::size_t>(pos + 0.5f));
+    const float* e = stepTables_.data() +
+                     4 * (static_cast<std::size_t>(level) * table_.size() + static_cast<std::size_t>(position(v) + 0.5f));
     return {e[0], e[1], e[2], e[3]};
   }
   // A cubic B-spline reads a cell beyond the blocks' value ranges: no skipping.
@@ -112,9 +111,9 @@ class ScalarClassifier {
     return v[0];
   }
   float normalized(float v) const { return std::clamp((v - valueMin_) / valueRange_, 0.0f, 1.0f); }
-  PremultipliedRgba classify(float v) const {
-    return table_.at(std::clamp(v * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)));
-  }
+  // A value's place in the point-sampled table, and its entry there.
+  float position(float v) const { return std::clamp(v * scale_ + offset_, 0.0f, static_cast<float>(table_.size() - 1)); }
+  PremultipliedRgba classify(float v) const { return table_.at(position(v)); }
   float scale() const { return scale_; }
   float offset() const { return offset_; }
   // Pre-integration (null: point sampling): a value's position in the
