@@ -42,17 +42,31 @@ RayClip clipRay(const Ray& ray, const View& view) {
   return c;
 }
 
-// Where the ray is within radius r of the centre: [tA, tB).
+constexpr std::int64_t kUnsolved = std::numeric_limits<std::int64_t>::min();
+
+// A clip parameter and the first lattice index at or after it, solved when a
+// layer first needs it: a radius two layers share, or the near plane, is
+// solved once per ray (or once per view, see LayeredSampleRuns).
+struct Bound {
+  double t = 0;
+  mutable std::int64_t k = kUnsolved;
+  std::int64_t first(double step) const {
+    if (k == kUnsolved) k = firstAtOrAfter(t, step);
+    return k;
+  }
+};
+
+// Where the ray is within radius r of the centre: [enter, exit).
 struct Ball {
   bool hit = false;
-  double tA = 0, tB = 0;
+  Bound enter, exit;
 };
 
 Ball ballOf(const RayClip& c, double r) {
   const double disc = c.b * c.b - (c.c0 - r * r);
   if (!(disc > 0)) return {};
   const double root = std::sqrt(disc);
-  return {true, -c.b - root, -c.b + root};
+  return {true, {-c.b - root}, {-c.b + root}};
 }
 
 double innerRadius(const View& view, std::uint32_t layer) {
@@ -63,102 +77,179 @@ double outerRadius(const View& view, std::uint32_t layer) {
   return view.shellRadii.size() >= 2 ? std::min(view.sphereClip.outerRadius, view.shellRadii[layer + 1])
                                      : view.sphereClip.outerRadius;
 }
+bool innerNeeded(double inner) { return inner > 0; }
+bool outerNeeded(double outer) { return outer < Box3::kInf; }
 
-// The intervals between two spheres (balls computed by the caller, so a
-// radius two layers share is solved once).
-int clipShell(const RayClip& c, double inner, const Ball& innerBall, double outer, const Ball& outerBall, double (&t0)[2],
-              double (&t1)[2]) {
+// A parameter interval [from, to) whose ends are bounds held elsewhere.
+struct Piece {
+  const Bound* from;
+  const Bound* to;
+};
+
+// The intervals between two spheres (balls given by the caller, so a radius
+// two layers share is solved once). Comparisons are those of std::max and
+// std::min, so the ends are bit for bit what they pick.
+int clipShell(const RayClip& c, const Bound& near, const Bound& far, double inner, const Ball& innerBall, double outer,
+              const Ball& outerBall, Piece (&pieces)[2]) {
   if (c.none) return 0;
-  double lo = c.lo, hi = c.hi;
-  if (outer < Box3::kInf) {
+  const Bound* lo = &near;
+  const Bound* hi = &far;
+  if (outerNeeded(outer)) {
     if (!outerBall.hit) return 0;
-    lo = std::max(lo, outerBall.tA), hi = std::min(hi, outerBall.tB);
+    if (lo->t < outerBall.enter.t) lo = &outerBall.enter;
+    if (outerBall.exit.t < hi->t) hi = &outerBall.exit;
   }
-  if (!(lo < hi)) return 0;
-  if (inner > 0 && innerBall.hit && innerBall.tA < hi && innerBall.tB > lo) {
+  if (!(lo->t < hi->t)) return 0;
+  if (innerNeeded(inner) && innerBall.hit && innerBall.enter.t < hi->t && innerBall.exit.t > lo->t) {
     int n = 0;
-    if (lo < innerBall.tA) t0[n] = lo, t1[n] = innerBall.tA, ++n;
-    if (innerBall.tB < hi) t0[n] = innerBall.tB, t1[n] = hi, ++n;
+    if (lo->t < innerBall.enter.t) pieces[n++] = {lo, &innerBall.enter};
+    if (innerBall.exit.t < hi->t) pieces[n++] = {&innerBall.exit, hi};
     return n;
   }
-  t0[0] = lo, t1[0] = hi;
+  pieces[0] = {lo, hi};
   return 1;
 }
 
 Ball ballIfNeeded(const RayClip& c, double r, bool needed) { return needed ? ballOf(c, r) : Ball{}; }
 
-// firstAtOrAfter, remembering the last boundary solved: one layer's far end
-// is the next one's near end.
-struct LatticeCache {
-  double step, inverse = 1.0 / step;
-  double t = std::numeric_limits<double>::quiet_NaN();
-  std::int64_t k = 0;
-  std::int64_t first(double at) {
-    if (!(at == t)) t = at, k = firstAtOrAfter(at, step, std::max(at, -1e300) * inverse);
-    return k;
-  }
-};
-
-// latticeRange with the first-k function given (solved, or remembered).
-template <class FirstAtOrAfter>
-bool latticeRangeWith(FirstAtOrAfter first, double lo, double hi, std::int64_t& kA, std::int64_t& kB) {
-  if (!(hi > lo)) return false;
-  kA = first(lo);
-  if (hi >= Box3::kInf) {
+// First and last k with from <= k * step < to: latticeRange on bounds.
+bool latticeRangeOf(const Piece& piece, double step, std::int64_t& kA, std::int64_t& kB) {
+  if (!(piece.to->t > piece.from->t)) return false;
+  kA = piece.from->first(step);
+  if (piece.to->t >= Box3::kInf) {
     kB = std::numeric_limits<std::int64_t>::max() / 2;
     return true;
   }
-  kB = first(hi) - 1;  // the last k with k * step < hi
+  kB = piece.to->first(step) - 1;  // the last k with k * step < to
   return kA <= kB;
 }
 
-SampleRuns runsOf(int pieces, const double (&c0)[2], const double (&c1)[2], double step, OwnedRange owned,
-                  LatticeCache* cache = nullptr) {
-  SampleRuns runs;
-  for (int piece = 0; piece < pieces; ++piece) {
+// Written in place: a SampleRuns returned and then copied whole is read
+// before its separate stores can be forwarded, a stall as long as the rest.
+void runsOf(int count, const Piece (&pieces)[2], double step, OwnedRange owned, SampleRuns& runs) {
+  runs.count = 0;
+  for (int piece = 0; piece < count; ++piece) {
     std::int64_t kA, kB;
-    const bool any = cache ? latticeRangeWith([&](double t) { return cache->first(t); }, c0[piece], c1[piece], kA, kB)
-                           : latticeRange(c0[piece], c1[piece], step, kA, kB);
-    if (!any) continue;
+    if (!latticeRangeOf(pieces[piece], step, kA, kB)) continue;
     kA = std::max(kA, owned.first), kB = std::min(kB, owned.last);
     if (kA > kB) continue;
     runs.first[runs.count] = kA, runs.last[runs.count] = kB;
     ++runs.count;
   }
-  return runs;
+}
+
+// One layer's pieces for a ray, with its balls solved here.
+int layerPieces(const RayClip& c, const Bound& near, const Bound& far, const View& view, std::uint32_t layer,
+                Ball (&balls)[2], Piece (&pieces)[2]) {
+  const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
+  balls[0] = ballIfNeeded(c, inner, innerNeeded(inner)), balls[1] = ballIfNeeded(c, outer, outerNeeded(outer));
+  return clipShell(c, near, far, inner, balls[0], outer, balls[1], pieces);
 }
 
 }  // namespace
 
 int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]) {
   const RayClip c = clipRay(ray, view);
-  const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
-  return clipShell(c, inner, ballIfNeeded(c, inner, inner > 0), outer, ballIfNeeded(c, outer, outer < Box3::kInf), t0, t1);
-}
-
-void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::span<SampleRuns> runs) {
-  for (SampleRuns& r : runs) r = {};
-  if (owned.empty()) return;
-  const RayClip c = clipRay(ray, view);
-  // Each layer's outer sphere is the next one's inner: solved once.
-  double previousRadius = -1;
-  Ball previous;
-  LatticeCache lattice{view.step};
-  const auto ball = [&](double r, bool needed) {
-    if (!needed) return Ball{};
-    if (r != previousRadius) previous = ballOf(c, r), previousRadius = r;
-    return previous;
-  };
-  for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
-    const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
-    const Ball innerBall = ball(inner, inner > 0), outerBall = ball(outer, outer < Box3::kInf);
-    double c0[2], c1[2];
-    runs[layer] = runsOf(clipShell(c, inner, innerBall, outer, outerBall, c0, c1), c0, c1, view.step, owned, &lattice);
-  }
+  const Bound near{c.lo}, far{c.hi};
+  Ball balls[2];
+  Piece pieces[2];
+  const int n = layerPieces(c, near, far, view, layer, balls, pieces);
+  for (int i = 0; i < n; ++i) t0[i] = pieces[i].from->t, t1[i] = pieces[i].to->t;
+  return n;
 }
 
 bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
-  return latticeRangeWith([step](double t) { return firstAtOrAfter(t, step); }, lo, hi, kA, kB);
+  const Bound from{lo}, to{hi};
+  return latticeRangeOf({&from, &to}, step, kA, kB);
+}
+
+LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
+  // A ray that starts at the centre has b = 0 and c0 = 0 (b may be -0, which
+  // gives the same roots): its balls are these whatever its direction.
+  RayClip fromCentre;
+  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) {
+    const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
+    Ball balls[2] = {ballIfNeeded(fromCentre, inner, innerNeeded(inner)),
+                     ballIfNeeded(fromCentre, outer, outerNeeded(outer))};
+    Sphere spheres[2];
+    for (int i = 0; i < 2; ++i)
+      if (balls[i].hit)
+        spheres[i] = {true, balls[i].enter.t, balls[i].exit.t, balls[i].enter.first(view.step), balls[i].exit.first(view.step)};
+    layers_.push_back({inner, outer, spheres[0], spheres[1]});
+  }
+}
+
+namespace {
+
+// The runs of one layer for a ray from the centre, in lattice indices: the
+// samples of an intersection of intervals are the intersection of their
+// samples (k * step is monotone in k), so the maxima and minima of the
+// bounds' first indices give exactly what clipShell and runsOf give.
+void centredLayerRuns(std::int64_t from, std::int64_t to, bool innerNeeded, bool outerNeeded,
+                      const LayeredSampleRuns::Sphere& inner, const LayeredSampleRuns::Sphere& outer, OwnedRange owned,
+                      SampleRuns& runs) {
+  runs.count = 0;
+  if (outerNeeded) {
+    if (!outer.hit) return;
+    from = std::max(from, outer.kEnter), to = std::min(to, outer.kExit);
+  }
+  // [from, to) less the inner ball [kEnter, kExit): at most two pieces.
+  std::int64_t a[2] = {from, from}, b[2] = {to, to};
+  int pieces = 1;
+  if (innerNeeded && inner.hit) b[0] = std::min(to, inner.kEnter), a[1] = std::max(from, inner.kExit), pieces = 2;
+  for (int i = 0; i < pieces; ++i) {
+    const std::int64_t kA = std::max(a[i], owned.first), kB = std::min(b[i] - 1, owned.last);
+    if (kA > kB) continue;
+    runs.first[runs.count] = kA, runs.last[runs.count] = kB;
+    ++runs.count;
+  }
+}
+
+}  // namespace
+
+void LayeredSampleRuns::operator()(const Ray& ray, OwnedRange owned, std::span<SampleRuns> runs) const {
+  for (SampleRuns& r : runs) r = {};
+  if (owned.empty()) return;
+  const View& view = *view_;
+  const RayClip c = clipRay(ray, view);
+  if (c.none) return;
+  const Bound near{c.lo}, far{c.hi};
+  if (ray.origin == view.sphereClip.centre) {
+    // Samples at or after the near bound, and before the far one (none past
+    // the largest index a run may end at when the far bound is infinite).
+    const std::int64_t from = near.first(view.step);
+    const std::int64_t to = c.hi >= Box3::kInf ? std::numeric_limits<std::int64_t>::max() / 2 + 1 : far.first(view.step);
+    for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
+      const Layer& l = layers_[layer];
+      centredLayerRuns(from, to, innerNeeded(l.inner), outerNeeded(l.outer), l.innerFromCentre, l.outerFromCentre, owned,
+                       runs[layer]);
+    }
+    return;
+  }
+  // Otherwise each layer's outer sphere is the next one's inner: the last
+  // two balls are kept, each with its lattice indices once solved.
+  Ball balls[2];
+  double radii[2] = {-1, -1};
+  int nextSlot = 0;
+  const Ball none;
+  const auto ball = [&](double r, bool needed) -> const Ball& {
+    if (!needed) return none;
+    for (int i = 0; i < 2; ++i)
+      if (radii[i] == r) {
+        nextSlot = i ^ 1;  // the one found is kept for the other end of the layer
+        return balls[i];
+      }
+    const int slot = nextSlot;
+    balls[slot] = ballOf(c, r), radii[slot] = r, nextSlot ^= 1;
+    return balls[slot];
+  };
+  for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
+    const Layer& l = layers_[layer];
+    const Ball& innerBall = ball(l.inner, innerNeeded(l.inner));
+    const Ball& outerBall = ball(l.outer, outerNeeded(l.outer));
+    Piece pieces[2];
+    runsOf(clipShell(c, near, far, l.inner, innerBall, l.outer, outerBall, pieces), pieces, view.step, owned, runs[layer]);
+  }
 }
 
 OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
@@ -178,9 +269,13 @@ OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
 
 SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned) {
   if (owned.empty()) return {};
-  double c0[2], c1[2];
-  const int pieces = clipIntervals(ray, view, layer, c0, c1);
-  return runsOf(pieces, c0, c1, view.step, owned);
+  const RayClip c = clipRay(ray, view);
+  const Bound near{c.lo}, far{c.hi};
+  Ball balls[2];
+  Piece pieces[2];
+  SampleRuns runs;
+  runsOf(layerPieces(c, near, far, view, layer, balls, pieces), pieces, view.step, owned, runs);
+  return runs;
 }
 
 }  // namespace kiln::render

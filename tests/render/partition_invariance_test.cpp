@@ -13,6 +13,7 @@
 #include "kiln/scenes/analytic_fields.h"
 #include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
+#include "kiln/render/sample_lattice.h"
 #include "kiln/core/view.h"
 
 namespace kiln::render {
@@ -223,6 +224,48 @@ TEST(ShellLayers, CompositeToTheWholeShell) {
   }
   whole.background = {0, 0, 0, 0};
   EXPECT_LE(kiln::testing::maxDifference(composite, renderSplit(whole, cuts)), 5e-5f);  // float reassociation
+}
+
+// Planning every layer of a ray at once gives each layer's runs exactly as
+// planning it alone does: for rays from the shells' centre (whose spheres are
+// solved once per view) and from elsewhere, with the sphere clip cutting
+// into the shells, near/far and a half-space, on a lattice and off it.
+TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
+  View view = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 32, 16);
+  view.sphereClip.centre = view.camera.eye;
+  view.shellRadii = {0, 0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5};
+  view.step = 0.013;
+  View clipped = view;
+  clipped.sphereClip.innerRadius = 0.3, clipped.sphereClip.outerRadius = 0.9;
+  clipped.nearDistance = 0.12, clipped.farDistance = 1.2;
+  clipped.halfSpaces = {{{0, 1, 0}, {0, -0.2, 0}}};
+  std::vector<SampleRuns> runs(view.shellRadii.size() - 1);
+  int fromCentre = 0, compared = 0, sampled = 0;
+  for (const View* v : {&view, &clipped}) {
+    const LayeredSampleRuns layered(*v);
+    const CameraRays rays(*v);
+    for (const Vec3 shift : {Vec3{0, 0, 0}, Vec3{0.03, -0.2, 0.4}, Vec3{0, 0, 0.5 * 0.013}}) {
+      for (int y = 0; y < v->height; ++y)
+        for (int x = 0; x < v->width; ++x) {
+          Ray ray = rays.throughPixel(x, y);
+          ray.origin = ray.origin + shift;  // off the centre: solved per ray
+          fromCentre += ray.origin == v->sphereClip.centre;
+          const OwnedRange owned = ownedRange(ray, {{-1, -1, -1}, {1, 1, 1}}, v->step);
+          layered(ray, owned, runs);
+          for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
+            const SampleRuns one = layerSampleRuns(ray, *v, layer, owned);
+            ASSERT_EQ(runs[layer].count, one.count) << "layer " << layer << " pixel " << x << "," << y;
+            for (int i = 0; i < one.count; ++i) {
+              EXPECT_EQ(runs[layer].first[i], one.first[i]) << "layer " << layer << " pixel " << x << "," << y;
+              EXPECT_EQ(runs[layer].last[i], one.last[i]) << "layer " << layer << " pixel " << x << "," << y;
+            }
+            ++compared, sampled += one.count;
+          }
+        }
+    }
+  }
+  EXPECT_EQ(fromCentre, 2 * 32 * 16);  // the cached path was taken
+  EXPECT_GT(sampled, compared / 2);    // most layers have samples to compare
 }
 
 RgbaImage asImage(const PartialPlane& p) {

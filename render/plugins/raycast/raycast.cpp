@@ -237,9 +237,10 @@ struct FusedLayers {
 // order (the view from the shells' centre). False (nothing written) when
 // some lane's are not: the caller marches the layers one by one.
 template <class Sampler, class ScalarMarch>
-bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, const View& view, const Ray* laneRays,
-                         const OwnedRange* ranges, int width, int x0, int y, std::span<PartialPlane> partials,
-                         const ScalarMarch& march, FusedLayers& f, std::uint64_t& taken) {
+bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, const View& view,
+                         const LayeredSampleRuns& layeredRuns, const Ray* laneRays, const OwnedRange* ranges, int width,
+                         int x0, int y, std::span<PartialPlane> partials, const ScalarMarch& march, FusedLayers& f,
+                         std::uint64_t& taken) {
   const std::size_t layers = partials.size();
   f.runs.resize(layers * static_cast<std::size_t>(width));
   f.ends.assign(layers * static_cast<std::size_t>(width), 0);
@@ -247,7 +248,7 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
   for (int l = 0; l < width; ++l) {
     lanes[l] = {};
     const std::span<SampleRuns> runs(f.runs.data() + static_cast<std::size_t>(l) * layers, layers);
-    layeredSampleRuns(laneRays[l], view, ranges[l], runs);
+    layeredRuns(laneRays[l], ranges[l], runs);
     std::int64_t first = -1, next = 0;
     std::uint32_t firstLayer = 0;
     std::int32_t* ends = f.ends.data() + static_cast<std::size_t>(l) * layers;
@@ -386,6 +387,7 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
   fuseLayers = fuseLayers && !segments;  // pre-integrated layers march one by one
   if constexpr (requires { classify.stepTables(); })
     fuseLayers = fuseLayers && !classify.stepTables();  // and so do layers with an error budget
+  const LayeredSampleRuns layeredRuns(view);
   std::uint64_t taken = 0;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) reduction(+ : taken)
   for (int y = rect.y0; y < rect.y1; ++y) {
@@ -417,8 +419,8 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
         anyRay |= !ranges[l].empty();
       }
       if (!anyRay) continue;
-      if (fuseLayers && marchLayersTogether(*context, classify.sampler(), view, laneRays, ranges, width, x0, y, partials,
-                                            march, fused, taken))
+      if (fuseLayers && marchLayersTogether(*context, classify.sampler(), view, layeredRuns, laneRays, ranges, width, x0,
+                                            y, partials, march, fused, taken))
         continue;
       for (PartialPlane& partial : partials) {
         std::uint64_t scalar = 0;

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "kiln/core/camera_rays.h"
 #include "kiln/core/geometry.h"
@@ -46,7 +47,29 @@ OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step);
 // shell of a layered view computes once, then clips per layer.
 SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned);
 // The runs of every layer (runs.size() of them) at once, each exactly what
-// layerSampleRuns gives; a radius two layers share is solved once.
-void layeredSampleRuns(const Ray& ray, const View& view, OwnedRange owned, std::span<SampleRuns> runs);
+// layerSampleRuns gives. Within a ray a radius two layers share is solved
+// once; a ray that starts at the shells' centre (a view from the centre,
+// the paper's) meets every sphere at its radius whatever its direction, so
+// those spheres and their lattice indices are solved once per view.
+class LayeredSampleRuns {
+ public:
+  explicit LayeredSampleRuns(const View& view);  // keeps a reference to the view
+  void operator()(const Ray& ray, OwnedRange owned, std::span<SampleRuns> runs) const;
+
+ public:
+  // A sphere as a ray from the centre meets it (whatever its direction).
+  struct Sphere {
+    bool hit = false;
+    double enter = 0, exit = 0;
+    std::int64_t kEnter = 0, kExit = 0;  // first lattice index at or after each
+  };
+ private:
+  struct Layer {
+    double inner, outer;
+    Sphere innerFromCentre, outerFromCentre;
+  };
+  const View* view_;
+  std::vector<Layer> layers_;
+};
 
 }  // namespace kiln::render
