@@ -6,6 +6,9 @@
 #include <mutex>
 
 #include <omp.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -96,28 +99,52 @@ PartialPlane blankPartial(const PreparedBrick& prepared, std::uint32_t layer) {
 }
 
 // A plugin's bad pixel must not poison every later composite, and must not
-// pass unseen: it becomes transparent and is counted.
+// pass unseen: it becomes transparent and is counted (true). Rounding may
+// leave a channel a few ulps above alpha: that is clamped silently. A NaN or
+// infinite channel fails one of the bounds. The pixel is stored only where
+// it changes: most are clean, and a partial left unwritten is read from
+// memory once, not written back (16 full-frame shell layers are 134 MB at
+// 1024x512).
+constexpr float kScrubSlack = 1e-5f;
+#if defined(__SSE2__)
+bool scrubPixel(PremultipliedRgba& p) {
+  const __m128 v = _mm_loadu_ps(&p.r), zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+  const __m128 a = _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 3, 3));
+  const __m128 alphaLane = _mm_castsi128_ps(_mm_set_epi32(-1, 0, 0, 0));
+  const auto select = [](__m128 mask, __m128 yes, __m128 no) { return _mm_or_ps(_mm_and_ps(mask, yes), _mm_andnot_ps(mask, no)); };
+  const __m128 lower = _mm_set_ps(0.0f, -kScrubSlack, -kScrubSlack, -kScrubSlack);
+  const __m128 upper = select(alphaLane, _mm_set1_ps(1.0f + kScrubSlack), _mm_add_ps(a, _mm_set1_ps(kScrubSlack)));
+  if (_mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(v, lower), _mm_cmple_ps(v, upper))) != 15) {
+    p = {};
+    return true;
+  }
+  const __m128 clamped = _mm_min_ps(_mm_max_ps(v, zero), select(alphaLane, one, _mm_min_ps(_mm_max_ps(a, zero), one)));
+  if (_mm_movemask_ps(_mm_cmpeq_ps(clamped, v)) != 15) _mm_storeu_ps(&p.r, clamped);
+  return false;
+}
+#else
+bool scrubPixel(PremultipliedRgba& p) {
+  constexpr float s = kScrubSlack;
+  const bool valid = (p.a >= 0) & (p.a <= 1 + s) & (p.r >= -s) & (p.g >= -s) & (p.b >= -s) & (p.r <= p.a + s) &
+                     (p.g <= p.a + s) & (p.b <= p.a + s);
+  if (!valid) {
+    p = {};
+    return true;
+  }
+  const float a = std::min(std::max(p.a, 0.0f), 1.0f);
+  const PremultipliedRgba clamped{std::min(std::max(p.r, 0.0f), a), std::min(std::max(p.g, 0.0f), a),
+                                  std::min(std::max(p.b, 0.0f), a), a};
+  if (!(clamped == p)) p = clamped;
+  return false;
+}
+#endif
+
 void scrubPixels(PartialPlane& partial, const RenderOptions& options) {
   const auto count = static_cast<std::ptrdiff_t>(partial.pixels.size());
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   std::uint64_t bad = 0;
 #pragma omp parallel for num_threads(threads) schedule(static) if (count > 65536) reduction(+ : bad)
-  for (std::ptrdiff_t i = 0; i < count; ++i) {
-    PremultipliedRgba& p = partial.pixels[static_cast<std::size_t>(i)];
-    // Rounding may leave a channel a few ulps above alpha: clamp that silently.
-    constexpr float kSlack = 1e-5f;
-    const bool valid = isFinite(p) && p.a >= 0 && p.a <= 1 + kSlack && p.r >= -kSlack && p.g >= -kSlack &&
-                       p.b >= -kSlack && p.r <= p.a + kSlack && p.g <= p.a + kSlack && p.b <= p.a + kSlack;
-    if (!valid) {
-      p = {};
-      ++bad;
-      continue;
-    }
-    p.a = std::clamp(p.a, 0.0f, 1.0f);
-    p.r = std::clamp(p.r, 0.0f, p.a);
-    p.g = std::clamp(p.g, 0.0f, p.a);
-    p.b = std::clamp(p.b, 0.0f, p.a);
-  }
+  for (std::ptrdiff_t i = 0; i < count; ++i) bad += scrubPixel(partial.pixels[static_cast<std::size_t>(i)]);
   if (options.stats) options.stats->nonFinitePixels += bad;
 }
 

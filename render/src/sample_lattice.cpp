@@ -208,11 +208,12 @@ void centredLayerRuns(std::int64_t from, std::int64_t to, bool innerNeeded, bool
 }  // namespace
 
 void LayeredSampleRuns::operator()(const Ray& ray, OwnedRange owned, std::span<SampleRuns> runs) const {
-  for (SampleRuns& r : runs) r = {};
-  if (owned.empty()) return;
   const View& view = *view_;
   const RayClip c = clipRay(ray, view);
-  if (c.none) return;
+  if (owned.empty() || c.none) {
+    for (SampleRuns& r : runs) r = {};
+    return;
+  }
   const Bound near{c.lo}, far{c.hi};
   if (ray.origin == view.sphereClip.centre) {
     // Samples at or after the near bound, and before the far one (none past

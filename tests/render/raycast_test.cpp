@@ -306,6 +306,71 @@ TEST(Raycast, BrickOffScreenGivesEmptyPartial) {
   EXPECT_EQ(p.brickBox, slab.brick.worldBox());
 }
 
+// Writes fixed pixels: what the renderer's own check makes of a plugin's output.
+class FixedPixelsRenderer final : public Renderer {
+ public:
+  explicit FixedPixelsRenderer(std::vector<PremultipliedRgba> pixels) : pixels_(std::move(pixels)) {}
+  std::string_view name() const override { return "fixed-pixels"; }
+
+ protected:
+  std::unique_ptr<PreparedBrick> prepareBrick(const Brick& b, const View& v, int) const override {
+    return std::make_unique<PreparedBrick>(b, v);
+  }
+  void renderInto(const PreparedBrick&, std::uint32_t, const RenderOptions&, PartialPlane& p) const override {
+    for (std::size_t i = 0; i < pixels_.size() && i < p.pixels.size(); ++i) p.pixels[i] = pixels_[i];
+  }
+
+ private:
+  std::vector<PremultipliedRgba> pixels_;
+};
+
+// Non-finite and out-of-range pixels become transparent and are counted;
+// rounding a few ulps past a bound is clamped; clean pixels are untouched.
+TEST(RendererPixelCheck, BadPixelsBecomeTransparentAndRoundingIsClamped) {
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const float ulpsOver = 0.5f + 4e-6f;  // within the check's slack of 1e-5
+  struct Case {
+    PremultipliedRgba in, out;
+    bool bad;
+  };
+  const std::vector<Case> cases = {
+      {{0.1f, 0.2f, 0.3f, 0.5f}, {0.1f, 0.2f, 0.3f, 0.5f}, false},
+      {{0, 0, 0, 0}, {0, 0, 0, 0}, false},
+      {{0.5f, 0.5f, 0.5f, 1}, {0.5f, 0.5f, 0.5f, 1}, false},
+      {{nan, 0, 0, 0.5f}, {}, true},
+      {{0, 0, 0, nan}, {}, true},
+      {{0, inf, 0, 0.5f}, {}, true},
+      {{0, 0, 0, inf}, {}, true},
+      {{0, 0, -inf, 0.5f}, {}, true},
+      {{0.9f, 0, 0, 0.5f}, {}, true},        // colour above alpha: not premultiplied
+      {{0, 0, 0, 1.01f}, {}, true},          // alpha above one
+      {{0, 0, 0, -0.01f}, {}, true},         // alpha below zero
+      {{0, 0, 0, -4e-6f}, {}, true},         // alpha has no slack below zero
+      {{0, -0.01f, 0, 0.5f}, {}, true},      // a negative colour
+      {{ulpsOver, 0.1f, 0.1f, 0.5f}, {0.5f, 0.1f, 0.1f, 0.5f}, false},
+      {{0.2f, -4e-6f, 0.1f, 0.5f}, {0.2f, 0, 0.1f, 0.5f}, false},
+      {{0.2f, 0.2f, 0.2f, 1 + 4e-6f}, {0.2f, 0.2f, 0.2f, 1}, false},
+      {{1 + 4e-6f, 0.2f, 0.2f, 1 + 4e-6f}, {1, 0.2f, 0.2f, 1}, false},
+  };
+  std::vector<PremultipliedRgba> in;
+  for (const Case& c : cases) in.push_back(c.in);
+  const FixedPixelsRenderer renderer(in);
+  ConstantBrick brick(0.5f);
+  const TransferFunction transfer({{0, 1.0f, 0.5f, 0.25f}}, {{0, 0.5f}});
+  std::get<Float32Cells>(brick.brick.cells).transfer = &transfer;
+  View view = headOnView(0.1);
+  view.width = view.height = 8;
+  RenderStats stats;
+  const PartialPlane p = renderer.render(brick.brick, view, 0, {1, &stats});
+  ASSERT_GE(p.pixels.size(), cases.size());
+  std::uint64_t bad = 0;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    EXPECT_EQ(p.pixels[i], cases[i].out) << "case " << i;
+    bad += cases[i].bad;
+  }
+  EXPECT_EQ(stats.nonFinitePixels, bad);
+}
+
 TEST(RendererRegistry, UnknownNameListsKnownOnes) {
   KILN_EXPECT_THROW_WITH(createRenderer("pathtracer"), InvalidArgument, HasSubstr("'pathtracer' is unknown"),
                          HasSubstr("raycast"));

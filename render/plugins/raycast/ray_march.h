@@ -31,11 +31,9 @@ struct RayPlan {
 // inside a run rays step through local coordinates in float (positions
 // drift by ~1e-5 cells over a thousand steps).
 template <class Sampler>
-void planRay(const Ray& ray, OwnedRange owned, const View& view, std::uint32_t layer, const Sampler& sampler,
-             RayPlan& plan) {
+void planRay(const Ray& ray, const SampleRuns& runs, const View& view, const Sampler& sampler, RayPlan& plan) {
   plan.pieces = 0;
   plan.origin = ray.origin, plan.direction = ray.direction;
-  const SampleRuns runs = layerSampleRuns(ray, view, layer, owned);
   if (runs.count == 0) return;
   double stepLocal[3];
   sampler.localStep(ray.direction, view.step, stepLocal);
@@ -47,6 +45,11 @@ void planRay(const Ray& ray, OwnedRange owned, const View& view, std::uint32_t l
     for (int a = 0; a < 3; ++a) plan.u0[i][a] = static_cast<float>(start[a]);
   }
   plan.pieces = runs.count;
+}
+template <class Sampler>
+void planRay(const Ray& ray, OwnedRange owned, const View& view, std::uint32_t layer, const Sampler& sampler,
+             RayPlan& plan) {
+  planRay(ray, layerSampleRuns(ray, view, layer, owned), view, sampler, plan);
 }
 
 // The per-sample effects of the scalar march: gradient shading, depth

@@ -265,7 +265,7 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
     if (next - first >= (std::int64_t{1} << 30)) return false;
     // The run starts where the first layer with samples does, as planRay would start it.
     RayPlan plan;
-    planRay(laneRays[l], ranges[l], view, firstLayer, sampler, plan);
+    planRay(laneRays[l], runs[firstLayer], view, sampler, plan);
     lanes[l] = {true, next - first, {plan.u0[0][0], plan.u0[0][1], plan.u0[0][2]}, {plan.du[0], plan.du[1], plan.du[2]},
                 static_cast<float>(static_cast<double>(first) * view.step),
                 static_cast<std::int32_t>(first & ((1 << kMaxStepLevel) - 1)), ends};
