@@ -7,11 +7,10 @@
 #include <cstdlib>
 #include <new>
 
-#include <sys/mman.h>
-
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
+#include "kiln/core/huge_pages.h"
 
 namespace kiln::explore {
 namespace {
@@ -30,7 +29,7 @@ RangeCompositor::Stored RangeCompositor::store(const std::vector<PremultipliedRg
   const std::size_t bytes = (values * sizeof(std::uint16_t) + kHuge - 1) / kHuge * kHuge;
   void* memory = nullptr;
   if (posix_memalign(&memory, kHuge, bytes) != 0) throw std::bad_alloc();
-  ::madvise(memory, bytes, MADV_HUGEPAGE);  // a hint: ignored where THP is off
+  adviseHugePages(memory, bytes);
   Stored s{std::shared_ptr<std::uint16_t[]>(static_cast<std::uint16_t*>(memory), [](std::uint16_t* p) { std::free(p); }),
            values};
   std::uint16_t* out = s.values.get();

@@ -15,6 +15,7 @@
 
 #include "kiln/core/camera_rays.h"
 #include "kiln/core/error.h"
+#include "kiln/core/huge_pages.h"
 
 namespace kiln::render {
 
@@ -94,7 +95,9 @@ PartialPlane blankPartial(const PreparedBrick& prepared, std::uint32_t layer) {
   partial.brickId = brick.id;
   partial.brickBox = brick.worldBox();
   partial.rect = CameraRays(view).screenRect(intersect(partial.brickBox, view.clipBox));
-  partial.pixels.assign(static_cast<std::size_t>(partial.rect.area()), PremultipliedRgba{});
+  const auto pixels = static_cast<std::size_t>(partial.rect.area());
+  reserveOnHugePages(partial.pixels, pixels);  // advised before the zeros touch it
+  partial.pixels.assign(pixels, PremultipliedRgba{});
   return partial;
 }
 
