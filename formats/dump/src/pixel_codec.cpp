@@ -8,6 +8,9 @@
 #include <memory>
 
 #include <fmt/format.h>
+// For ZSTD_c_literalCompressionMode, an "experimental" parameter (stable
+// since zstd 1.4.5); a zstd that refuses it just compresses literals.
+#define ZSTD_STATIC_LINKING_ONLY
 #include <zstd.h>
 
 #include "kiln/core/half.h"
@@ -94,6 +97,25 @@ ZSTD_CCtx* compressContext() {
   thread_local std::unique_ptr<ZSTD_CCtx, decltype(&ZSTD_freeCCtx)> context(ZSTD_createCCtx(), ZSTD_freeCCtx);
   return context.get();
 }
+
+// One zstd frame of the planes. Words of two bytes and more have low bytes
+// near noise, which Huffman coding shrinks little and slows to decode: at
+// the fast levels (below 3) their literals are stored raw, as zstd's
+// negative levels store them. Measured at level 1 (f16): decode of jobs
+// plan's partial 975 -> 1208 MB/s, encode 324 -> 365 MB/s; bytes of the
+// reference scene's partials +11 % (the demo's dumps +8 %). One-byte words
+// lose 30 % in size and gain nothing, so they keep Huffman. Any zstd
+// decoder reads either.
+std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_t wordBytes,
+                           std::vector<std::byte>& packed) {
+  ZSTD_CCtx* c = compressContext();
+  ZSTD_CCtx_reset(c, ZSTD_reset_session_and_parameters);
+  ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, level);
+  if (wordBytes > 1 && level > 0 && level < 3)
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, ZSTD_ps_disable);
+  return ZSTD_compress2(c, packed.data(), packed.size(), raw.data(), raw.size());
+}
+
 ZSTD_DCtx* decompressContext() {
   thread_local std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> context(ZSTD_createDCtx(), ZSTD_freeDCtx);
   return context.get();
@@ -281,7 +303,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
 
   if (zstdLevel != 0 && !raw.empty()) {
     std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
-    const std::size_t n = ZSTD_compressCCtx(compressContext(), packed.data(), packed.size(), raw.data(), raw.size(), zstdLevel);
+    const std::size_t n = compressPlanes(raw, zstdLevel, sizeof(Word), packed);
     if (!ZSTD_isError(n) && n < raw.size()) {
       packed.resize(n);
       out.data = std::move(packed);
