@@ -186,8 +186,8 @@ namespace {
 // samples (k * step is monotone in k), so the maxima and minima of the
 // bounds' first indices give exactly what clipShell and runsOf give.
 void centredLayerRuns(std::int64_t from, std::int64_t to, bool innerNeeded, bool outerNeeded,
-                      const LayeredSampleRuns::Sphere& inner, const LayeredSampleRuns::Sphere& outer, OwnedRange owned,
-                      SampleRuns& runs) {
+                      const LayeredSampleRuns::Sphere& inner, const LayeredSampleRuns::Sphere& outer,
+                      std::int64_t ownedFirst, std::int64_t ownedLast, SampleRuns& runs) {
   runs.count = 0;
   if (outerNeeded) {
     if (!outer.hit) return;
@@ -198,7 +198,7 @@ void centredLayerRuns(std::int64_t from, std::int64_t to, bool innerNeeded, bool
   int pieces = 1;
   if (innerNeeded && inner.hit) b[0] = std::min(to, inner.kEnter), a[1] = std::max(from, inner.kExit), pieces = 2;
   for (int i = 0; i < pieces; ++i) {
-    const std::int64_t kA = std::max(a[i], owned.first), kB = std::min(b[i] - 1, owned.last);
+    const std::int64_t kA = std::max(a[i], ownedFirst), kB = std::min(b[i] - 1, ownedLast);
     if (kA > kB) continue;
     runs.first[runs.count] = kA, runs.last[runs.count] = kB;
     ++runs.count;
@@ -207,7 +207,7 @@ void centredLayerRuns(std::int64_t from, std::int64_t to, bool innerNeeded, bool
 
 }  // namespace
 
-void LayeredSampleRuns::operator()(const Ray& ray, OwnedRange owned, std::span<SampleRuns> runs) const {
+void LayeredSampleRuns::operator()(const Ray& ray, const OwnedRange& owned, std::span<SampleRuns> runs) const {
   const View& view = *view_;
   const RayClip c = clipRay(ray, view);
   if (owned.empty() || c.none) {
@@ -220,10 +220,11 @@ void LayeredSampleRuns::operator()(const Ray& ray, OwnedRange owned, std::span<S
     // the largest index a run may end at when the far bound is infinite).
     const std::int64_t from = near.first(view.step);
     const std::int64_t to = c.hi >= Box3::kInf ? std::numeric_limits<std::int64_t>::max() / 2 + 1 : far.first(view.step);
+    const std::int64_t ownedFirst = owned.first, ownedLast = owned.last;
     for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
       const Layer& l = layers_[layer];
-      centredLayerRuns(from, to, innerNeeded(l.inner), outerNeeded(l.outer), l.innerFromCentre, l.outerFromCentre, owned,
-                       runs[layer]);
+      centredLayerRuns(from, to, innerNeeded(l.inner), outerNeeded(l.outer), l.innerFromCentre, l.outerFromCentre,
+                       ownedFirst, ownedLast, runs[layer]);
     }
     return;
   }

@@ -230,6 +230,11 @@ struct FusedLayers {
   std::vector<SampleRuns> runs;       // [lane * layers + layer]
   std::vector<std::int32_t> ends;     // [lane * layers + layer]
   std::vector<PremultipliedRgba> out; // [layer * kMaxPacketLanes + lane]
+  // Kept here, not on the stack: a lane array (3.5 KiB) or a RayPlan is
+  // zeroed where it is declared, per packet or per lane (rep stos, slow to
+  // start for small sizes: a fifth of this function's time).
+  std::vector<PacketLane> lanes = std::vector<PacketLane>(kMaxPacketLanes);
+  RayPlan plan;  // planRay sets what it uses
 };
 
 // One packet of rays across every layer in a single march, when each lane's
@@ -244,7 +249,7 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
   const std::size_t layers = partials.size();
   f.runs.resize(layers * static_cast<std::size_t>(width));
   f.ends.assign(layers * static_cast<std::size_t>(width), 0);
-  PacketLane lanes[kMaxPacketLanes];
+  PacketLane* lanes = f.lanes.data();
   for (int l = 0; l < width; ++l) {
     lanes[l] = {};
     const std::span<SampleRuns> runs(f.runs.data() + static_cast<std::size_t>(l) * layers, layers);
@@ -264,7 +269,7 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
     if (first < 0) continue;
     if (next - first >= (std::int64_t{1} << 30)) return false;
     // The run starts where the first layer with samples does, as planRay would start it.
-    RayPlan plan;
+    RayPlan& plan = f.plan;
     planRay(laneRays[l], runs[firstLayer], view, sampler, plan);
     lanes[l] = {true, next - first, {plan.u0[0][0], plan.u0[0][1], plan.u0[0][2]}, {plan.du[0], plan.du[1], plan.du[2]},
                 static_cast<float>(static_cast<double>(first) * view.step),
@@ -274,18 +279,24 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
   f.out.resize(layers * kMaxPacketLanes);
   for (std::size_t k = 0; k < layers; ++k) std::fill_n(f.out.begin() + static_cast<std::ptrdiff_t>(k * kMaxPacketLanes), width, PremultipliedRgba{});
   const std::uint64_t scalar = marchPacketLayers(context, lanes, static_cast<int>(layers), f.out.data(), taken);
-  const int x1 = partials.front().rect.x1;
-  for (int l = 0; l < width && x0 + l < x1; ++l)
+  // Each layer's lanes are a run of pixels in its row; a lane without
+  // samples in a layer is transparent there, as the partial already is.
+  const auto lanesHere = static_cast<std::size_t>(std::min(width, partials.front().rect.x1 - x0));
+  for (std::size_t k = 0; k < layers; ++k) {
+    const PremultipliedRgba* from = f.out.data() + k * kMaxPacketLanes;
+    PremultipliedRgba* to = &partials[k].at(x0, y);
+    for (std::size_t l = 0; l < lanesHere; ++l) to[l] = from[l];  // a few pixels: no memmove call
+  }
+  for (std::size_t l = 0; scalar != 0 && l < lanesHere; ++l) {
+    if (!((scalar >> l) & 1u)) continue;
+    // A non-finite value: the scalar loop redoes the lane, layer by layer.
     for (std::size_t k = 0; k < layers; ++k) {
-      if (f.runs[static_cast<std::size_t>(l) * layers + k].count == 0) continue;
-      if ((scalar >> l) & 1u) {  // a non-finite value: the scalar loop redoes the lane, layer by layer
-        RayPlan plan;
-        planRay(laneRays[l], ranges[l], view, partials[k].layer, sampler, plan);
-        partials[k].at(x0 + l, y) = march(plan, taken);
-      } else {
-        partials[k].at(x0 + l, y) = f.out[k * kMaxPacketLanes + static_cast<std::size_t>(l)];
-      }
+      if (f.runs[l * layers + k].count == 0) continue;
+      RayPlan plan;
+      planRay(laneRays[l], ranges[l], view, partials[k].layer, sampler, plan);
+      partials[k].at(x0 + static_cast<int>(l), y) = march(plan, taken);
     }
+  }
   return true;
 }
 

@@ -54,7 +54,7 @@ SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer
 class LayeredSampleRuns {
  public:
   explicit LayeredSampleRuns(const View& view);  // keeps a reference to the view
-  void operator()(const Ray& ray, OwnedRange owned, std::span<SampleRuns> runs) const;
+  void operator()(const Ray& ray, const OwnedRange& owned, std::span<SampleRuns> runs) const;
 
  public:
   // A sphere as a ray from the centre meets it (whatever its direction).
