@@ -89,7 +89,7 @@ def main():
         print(f"{name}: reference (kiln, 1/32 cell)...", file=sys.stderr)
         reference = kiln_point("reference", ["--step-cells", "0.03125"], repeat=1)["image"]
         points = []
-        for step in ["8", "4", "2", "1", "0.5", "0.25", "0.125"]:
+        for step in ["8", "6", "4", "3", "2", "1", "0.5", "0.25", "0.125"]:
             points.append(kiln_point(f"fixed {step} cell", ["--step-cells", step]))
             points.append(kiln_point(f"pre-integrated {step} cell",
                                      ["--step-cells", step, "--integration", "pre-integrated"]))

@@ -8,6 +8,7 @@ import json
 import sys
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -35,6 +36,7 @@ for ax, scene in zip(axes[0], scenes):
             best = e
     ax.plot([t for t, _ in front], [e for _, e in front], "k--", lw=0.8, label="Pareto front")
     ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # minor labels crowd a short log axis
     ax.set_yscale("log")
     ax.set_xlabel("s per frame, 1 thread (best of runs)")
     ax.set_ylabel("RMSE vs kiln converged, RGB over black")
