@@ -121,7 +121,8 @@ bool scrubPixel(PremultipliedRgba& p) {
     p = {};
     return true;
   }
-  const __m128 clamped = _mm_min_ps(_mm_max_ps(v, zero), select(alphaLane, one, _mm_min_ps(_mm_max_ps(a, zero), one)));
+  // Operands in std::clamp's order: an equal pair (-0 against 0) keeps the pixel's own value.
+  const __m128 clamped = _mm_min_ps(select(alphaLane, one, _mm_min_ps(one, _mm_max_ps(zero, a))), _mm_max_ps(zero, v));
   if (_mm_movemask_ps(_mm_cmpeq_ps(clamped, v)) != 15) _mm_storeu_ps(&p.r, clamped);
   return false;
 }

@@ -12,7 +12,14 @@ namespace {
 // The first k with k * step >= t, k * step computed as every brick computes
 // it. The guess only starts the search (the loops make it exact), so it may
 // come from a multiplication by 1 / step instead of a division.
+// Bounds 2^62 steps or more away (a sphere of radius 1e17, a far plane of
+// a nearly parallel half-space) saturate: no sample of any brick lies that
+// far, the far end's "none past" index is 2^62 - 1 (latticeRange), and the
+// search below would otherwise run for ever.
 std::int64_t firstAtOrAfter(double t, double step, double guess) {
+  constexpr double kFarthest = 4611686018427387904.0;  // 2^62
+  if (!(guess < kFarthest)) return std::int64_t{1} << 62;
+  if (!(guess > -kFarthest)) return -(std::int64_t{1} << 62);
   auto k = static_cast<std::int64_t>(std::ceil(guess));
   while (static_cast<double>(k) * step < t) ++k;
   while (static_cast<double>(k - 1) * step >= t) --k;
@@ -216,6 +223,10 @@ void LayeredSampleRuns::operator()(const Ray& ray, const OwnedRange& owned, std:
   }
   const Bound near{c.lo}, far{c.hi};
   if (ray.origin == view.sphereClip.centre) {
+    if (!(c.lo < c.hi)) {  // nothing between near and far: clipShell's first test
+      for (SampleRuns& r : runs) r = {};
+      return;
+    }
     // Samples at or after the near bound, and before the far one (none past
     // the largest index a run may end at when the far bound is infinite).
     const std::int64_t from = near.first(view.step);

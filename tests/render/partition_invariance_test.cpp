@@ -239,9 +239,14 @@ TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
   clipped.sphereClip.innerRadius = 0.3, clipped.sphereClip.outerRadius = 0.9;
   clipped.nearDistance = 0.12, clipped.farDistance = 1.2;
   clipped.halfSpaces = {{{0, 1, 0}, {0, -0.2, 0}}};
+  // Bounds 2^62 steps away and more (an outer radius of 1e18, a far plane)
+  // saturate instead of searching for ever.
+  View huge = view;
+  huge.shellRadii = {0, 0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1e18};
+  huge.farDistance = 10;
   std::vector<SampleRuns> runs(view.shellRadii.size() - 1);
   int fromCentre = 0, compared = 0, sampled = 0;
-  for (const View* v : {&view, &clipped}) {
+  for (const View* v : {&view, &clipped, &huge}) {
     const LayeredSampleRuns layered(*v);
     const CameraRays rays(*v);
     for (const Vec3 shift : {Vec3{0, 0, 0}, Vec3{0.03, -0.2, 0.4}, Vec3{0, 0, 0.5 * 0.013}}) {
@@ -264,7 +269,7 @@ TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
         }
     }
   }
-  EXPECT_EQ(fromCentre, 2 * 32 * 16);  // the cached path was taken
+  EXPECT_EQ(fromCentre, 3 * 32 * 16);  // the cached path was taken
   EXPECT_GT(sampled, compared / 2);    // most layers have samples to compare
 }
 

@@ -369,6 +369,11 @@ TEST(RendererPixelCheck, BadPixelsBecomeTransparentAndRoundingIsClamped) {
     bad += cases[i].bad;
   }
   EXPECT_EQ(stats.nonFinitePixels, bad);
+  // A negative zero stays one where another channel is clamped (as std::clamp keeps it).
+  const FixedPixelsRenderer signedZero({{-0.0f, 0.3f + 4e-6f, 0.2f, 0.3f}});
+  const PartialPlane z = signedZero.render(brick.brick, view, 0, {1, nullptr});
+  EXPECT_EQ(z.pixels[0], (PremultipliedRgba{0, 0.3f, 0.2f, 0.3f}));
+  EXPECT_TRUE(std::signbit(z.pixels[0].r));
 }
 
 TEST(RendererRegistry, UnknownNameListsKnownOnes) {

@@ -8,7 +8,7 @@
 #include <memory>
 
 #include <fmt/format.h>
-// For ZSTD_c_literalCompressionMode, an "experimental" parameter (stable
+// For ZSTD_c_literalCompressionMode, an "experimental" parameter (there
 // since zstd 1.4.5); a zstd that refuses it just compresses literals.
 #define ZSTD_STATIC_LINKING_ONLY
 #include <zstd.h>
@@ -111,8 +111,13 @@ std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_
   ZSTD_CCtx* c = compressContext();
   ZSTD_CCtx_reset(c, ZSTD_reset_session_and_parameters);
   ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, level);
+#if ZSTD_VERSION_NUMBER >= 10501
+  constexpr int kRawLiterals = ZSTD_ps_disable;
+#else
+  constexpr int kRawLiterals = ZSTD_lcm_uncompressed;  // its name before zstd 1.5.1
+#endif
   if (wordBytes > 1 && level > 0 && level < 3)
-    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, ZSTD_ps_disable);
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, kRawLiterals);
   return ZSTD_compress2(c, packed.data(), packed.size(), raw.data(), raw.size());
 }
 
