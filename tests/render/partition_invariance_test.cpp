@@ -6,6 +6,8 @@
 // clipped hemisphere, and a shell layer; pre-integrated views too.
 #include "kiln_test.h"
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include "kiln/finish/composite.h"
@@ -297,11 +299,14 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
     faces[i] = -1 + 2.0 * (static_cast<double>(i) - 1) / kGrid * (1 + 0.01 * static_cast<double>(i));
   render::Brick stretched = sampled.brick;
   stretched.coordinates[2] = faces.data();
+  // NaN cells: the packets hand such lanes to the scalar loop, layer by layer.
+  SampledBrick withNan = sampleBrick(StarField{1.3}, unitCubeGrid(kGrid), {{4, 2, 0}, {20, 24, 17}}, 1, 7, transfer);
+  for (std::size_t i = 0; i < withNan.cells.size(); i += 97) withNan.cells[i] = std::numeric_limits<float>::quiet_NaN();
   // The packets on every vector target this CPU has, then the scalar loop.
   std::vector<std::string> targets = render::raycastPacketTargets();
   targets.push_back("scalar");
   for (const std::string& target : targets)
-    for (const render::Brick* brick : {&sampled.brick, static_cast<const render::Brick*>(&stretched)}) {
+    for (const render::Brick* brick : std::initializer_list<const render::Brick*>{&sampled.brick, &stretched, &withNan.brick}) {
       const bool packets = target != "scalar";
       if (packets) {
         ASSERT_TRUE(render::useRaycastPacketTarget(target)) << target;
@@ -313,7 +318,7 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
       float brightest = 0;
       for (std::uint32_t layer = 0; layer < all.size(); ++layer) {
         const std::string what = fmt::format("layer {}, {}{}", layer, target,
-                                             brick == &stretched ? ", stretched" : "");
+                                             brick == &stretched ? ", stretched" : brick == &withNan.brick ? ", NaN cells" : "");
         const PartialPlane one = renderer->render(*prepared, layer);
         View shell = view;
         shell.shellRadii.clear();
