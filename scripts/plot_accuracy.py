@@ -12,6 +12,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from pareto import pareto_front  # noqa: E402  (beside this script)
 
 rows = list(csv.DictReader(open(sys.argv[1])))
 volumes = sorted({r["volume"] for r in rows})
@@ -39,12 +40,7 @@ for ax, volume in zip(axes.flat, volumes):
                 ax.annotate(f'{float(r["max_error"]):g}', (1e3 * float(r["seconds"]), float(r["rmse_cells"])),
                             textcoords="offset points", xytext=(3, -9), fontsize=7)
     # Pareto front: no other point is both faster and more accurate.
-    points = sorted((1e3 * float(r["seconds"]), float(r["rmse_cells"])) for r in mine)
-    front, best = [], float("inf")
-    for t, e in points:
-        if e < best:
-            front.append((t, e))
-            best = e
+    front = pareto_front((1e3 * float(r["seconds"]), float(r["rmse_cells"])) for r in mine)
     ax.plot([t for t, _ in front], [e for _, e in front], "k--", lw=1, label="Pareto front")
     ax.scatter([t for t, _ in front], [e for _, e in front], facecolors="none", edgecolors="k", s=90)
     ax.set_xscale("log")

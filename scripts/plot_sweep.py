@@ -12,6 +12,7 @@ import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from pareto import pareto_front  # noqa: E402  (beside this script)
 
 rows = json.load(open(sys.argv[1]))
 scenes = list(dict.fromkeys(r["scene"] for r in rows))
@@ -28,12 +29,7 @@ for ax, scene in zip(axes[0], scenes):
                         xytext=(3, 3), fontsize=6)
     for r in (r for r in mine if r["tool"] != "kiln"):
         ax.scatter([r["seconds"]], [r["rmse"]], marker="s", s=40, label=r["tool"])
-    points = sorted((r["seconds"], r["rmse"]) for r in mine)
-    front, best = [], float("inf")
-    for t, e in points:
-        if e < best:
-            front.append((t, e))
-            best = e
+    front = pareto_front((r["seconds"], r["rmse"]) for r in mine)
     ax.plot([t for t, _ in front], [e for _, e in front], "k--", lw=0.8, label="Pareto front")
     ax.set_xscale("log")
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # minor labels crowd a short log axis
