@@ -10,14 +10,14 @@ namespace kiln::render {
 namespace {
 
 // The first k with k * step >= t, k * step computed as every brick computes
-// it. The guess only starts the search (the loops make it exact), so it may
-// come from a multiplication by 1 / step instead of a division.
-// Bounds 2^62 steps or more away (a sphere of radius 1e17, a far plane of
-// a nearly parallel half-space) saturate: no sample of any brick lies that
-// far, the far end's "none past" index is 2^62 - 1 (latticeRange), and the
-// search below would otherwise run for ever.
-std::int64_t firstAtOrAfter(double t, double step, double guess) {
+// it. The guess only starts the search (the loops make it exact). Bounds
+// 2^62 steps or more away (a sphere of radius 1e17, a far plane of a nearly
+// parallel half-space) saturate: no sample of any brick lies that far, the
+// index past which an infinite far bound has none is 2^62 - 1, and the
+// search would otherwise run for ever.
+std::int64_t firstAtOrAfter(double t, double step) {
   constexpr double kFarthest = 4611686018427387904.0;  // 2^62
+  const double guess = std::max(t, -1e300) / step;
   if (!(guess < kFarthest)) return std::int64_t{1} << 62;
   if (!(guess > -kFarthest)) return -(std::int64_t{1} << 62);
   auto k = static_cast<std::int64_t>(std::ceil(guess));
@@ -25,7 +25,6 @@ std::int64_t firstAtOrAfter(double t, double step, double guess) {
   while (static_cast<double>(k - 1) * step >= t) --k;
   return k;
 }
-std::int64_t firstAtOrAfter(double t, double step) { return firstAtOrAfter(t, step, std::max(t, -1e300) / step); }
 
 // The ray's clip by near/far and the half-spaces, and what every sphere
 // test of it shares.
@@ -119,7 +118,8 @@ int clipShell(const RayClip& c, const Bound& near, const Bound& far, double inne
 
 Ball ballIfNeeded(const RayClip& c, double r, bool needed) { return needed ? ballOf(c, r) : Ball{}; }
 
-// First and last k with from <= k * step < to: latticeRange on bounds.
+// First and last k with from <= k * step < to (false when there is none);
+// an infinite `to` ends at 2^62 - 1.
 bool latticeRangeOf(const Piece& piece, double step, std::int64_t& kA, std::int64_t& kB) {
   if (!(piece.to->t > piece.from->t)) return false;
   kA = piece.from->first(step);
@@ -154,21 +154,6 @@ int layerPieces(const RayClip& c, const Bound& near, const Bound& far, const Vie
 }
 
 }  // namespace
-
-int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]) {
-  const RayClip c = clipRay(ray, view);
-  const Bound near{c.lo}, far{c.hi};
-  Ball balls[2];
-  Piece pieces[2];
-  const int n = layerPieces(c, near, far, view, layer, balls, pieces);
-  for (int i = 0; i < n; ++i) t0[i] = pieces[i].from->t, t1[i] = pieces[i].to->t;
-  return n;
-}
-
-bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB) {
-  const Bound from{lo}, to{hi};
-  return latticeRangeOf({&from, &to}, step, kA, kB);
-}
 
 LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
   // A ray that starts at the centre has b = 0 and c0 = 0 (b may be -0, which

@@ -19,14 +19,6 @@
 
 namespace kiln::render {
 
-// The parameter intervals [t0, t1) of a ray inside the view's clipping for
-// one shell layer. At most two (a shell cuts a ray through its hole in two).
-int clipIntervals(const Ray& ray, const View& view, std::uint32_t layer, double (&t0)[2], double (&t1)[2]);
-
-// First and last k with lo <= k * step < hi, k * step computed as every
-// brick computes it. False when there is none.
-bool latticeRange(double lo, double hi, double step, std::int64_t& kA, std::int64_t& kB);
-
 // The lattice samples of one ray that one brick takes for one layer: at
 // most two runs first[i]..last[i] (inclusive), front to back.
 struct SampleRuns {
