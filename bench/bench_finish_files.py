@@ -7,7 +7,9 @@ one core. Reported in float partial pixels per second (16 bytes a pixel,
 what is composited; the unit of the paper's finish rate) and as a fraction of
 the memory bandwidth of the same core measured in the same run (STREAM's
 triad, bench_triad). Goal: >= 1 GB/s per core. With --baseline PATH another
-kiln build finishes the same dumps in the same run, for a before/after ratio.
+kiln build finishes the same dumps in the same run, for a before/after ratio,
+and writes the demo's dumps itself, which this kiln finishes beside its own
+(what the dump format costs: bytes and finish time).
 
 Run: python3 bench/bench_finish_files.py [--kiln build/bin/kiln] [--baseline OLD/bin/kiln] [--quick]
 """
@@ -71,6 +73,26 @@ def main():
                           f"{rate / triad:8.0%} {rss:7.1f}")
                 if len(rates) == 2:
                     print(f"  {'':>6} {fmt:>6} {'':>9} kiln is {rates[0] / rates[1]:.2f}x the baseline")
+            if a.baseline:
+                dump_formats(a, work, bricks, count)
+
+
+def folder_bytes(folder):
+    return sum(f.stat().st_size for f in pathlib.Path(folder).rglob("*") if f.is_file())
+
+
+def dump_formats(a, work, bricks, count):
+    """What the dumps themselves cost: the same demo written by the baseline,
+    then both sets finished by this kiln (PPM, so the encoder weighs least)."""
+    old = work / "baseline-demo"
+    timed.run_once([a.baseline, "demo", "--out", old, "--bricks", bricks, "--image", "1024x1024",
+                    "--dumps", "2", "--format", "ppm", "--no-movie"])
+    times = []
+    for name, dumps in [("kiln's", work / "dumps"), ("baseline's", old / "dumps")]:
+        seconds, _, _ = finish(a.kiln, dumps, work / "out-formats", "ppm", a.repeats)
+        times.append(seconds)
+        print(f"  {count:>6}    ppm  kiln on {name} dumps: {folder_bytes(dumps) / 2**20:.1f} MiB, {seconds:.3f} s")
+    print(f"  {'':>6}    ppm  kiln's dumps finish {times[1] / times[0]:.2f}x faster")
 
 
 if __name__ == "__main__":

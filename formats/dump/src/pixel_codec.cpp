@@ -102,8 +102,10 @@ ZSTD_CCtx* compressContext() {
 // near noise, which Huffman coding shrinks little and slows to decode: at
 // the fast levels (below 3) their literals are stored raw, as zstd's
 // negative levels store them. Measured at level 1 (f16): decode of jobs
-// plan's partial 975 -> 1208 MB/s, encode 324 -> 365 MB/s; bytes of the
-// reference scene's partials +11 % (the demo's dumps +8 %). One-byte words
+// plan's partial (`kiln jobs plan --measure`) ~1000 -> 1150-1220 MB/s,
+// encode (bench_dump) 1.12x; the reference scene's partials 11 % larger,
+// the demo's dumps 6-8 %, which finish 1.15x faster (bench_finish_files.py
+// --baseline). One-byte words
 // lose 30 % in size and gain nothing, so they keep Huffman. Any zstd
 // decoder reads either.
 std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_t wordBytes,
