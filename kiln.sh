@@ -17,7 +17,7 @@ PACKAGES=(
   libhdf5-dev libnetcdf-dev libopenmpi-dev openmpi-bin
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libzstd-dev libxxhash-dev nlohmann-json3-dev libtomlplusplus-dev gfortran
+  liblz4-dev libzstd-dev libxxhash-dev nlohmann-json3-dev libtomlplusplus-dev gfortran
   clang libclang-rt-14-dev libomp-14-dev
   slurm-wlm munge  # the Slurm job-array test starts a one-node cluster on localhost
   libcpp-httplib-dev  # kiln explore serve

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // What dumps cost: the reference scene (../shared/bench/scene.json) split into
 // 4x4x4 bricks, one dump file per brick as 64 ranks would write them.
-//  1. bytes on disk per precision, with and without zstd, against raw 8-bit
-//     RGBA of the same screen rectangles (the baseline a naive writer stores);
-//  2. encode throughput of the writer;
+//  1. bytes on disk per precision and compression (none, LZ4, zstd), against
+//     raw 8-bit RGBA of the same screen rectangles (what a naive writer stores);
+//  2. encode throughput of the writer, and decode throughput of a finish
+//     reading the same files (one thread);
 //  3. the solver-visible time of render + hand-over to the background writer
 //     against render alone, measured in the same process, for 1, 8 and 64
 //     bricks (one dump file each, durable: fsync'ed) and for teams of 8
@@ -171,27 +172,38 @@ int main(int argc, char** argv) {
   std::printf("raw 8-bit RGBA of the 64 screen rectangles: %llu bytes\n\n", static_cast<unsigned long long>(raw8));
 
   // 1 + 2. Bytes and encode throughput per precision.
-  std::printf("| precision | zstd | bytes (64 files) | / raw 8-bit RGBA | encode, M pixels/s |\n");
-  std::printf("|---|---|---:|---:|---:|\n");
+  std::printf("| precision | compression | bytes (64 files) | / raw 8-bit RGBA | encode, M pixels/s | decode, M pixels/s |\n");
+  std::printf("|---|---|---:|---:|---:|---:|\n");
   for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
-    for (int level : {0, 1, 3}) {
+    for (const char* compression : {"none", "lz4", "zstd:1", "zstd:3"}) {
       view.precision = precision;
+      const formats::EncodeOptions encode = formats::withCompression({}, compression);
       std::uint64_t bytes = 0;
-      double best = 1e30;
+      std::vector<std::vector<std::byte>> files(partials.size());
+      double encodeBest = 1e30, decodeBest = 1e30;
       for (int r = 0; r < repeat; ++r) {
         bytes = 0;
         const auto t0 = Clock::now();
-        for (const PartialPlane& p : partials) {
+        for (std::size_t i = 0; i < partials.size(); ++i) {
           formats::DumpContents c;
           c.views = {view};
-          c.partials = {p};
-          bytes += formats::encodeDump(c, {level, 16}).size();
+          c.partials = {partials[i]};
+          files[i] = formats::encodeDump(c, encode);
+          bytes += files[i].size();
         }
-        best = std::min(best, since(t0));
+        encodeBest = std::min(encodeBest, since(t0));
+        // As a finish reads: the index checked, then each partial into one buffer.
+        PartialPlane decoded;
+        const auto t1 = Clock::now();
+        for (const std::vector<std::byte>& file : files) {
+          const formats::DumpReader reader(file, "bench");
+          reader.readPartialInto(reader.index().back(), decoded);
+        }
+        decodeBest = std::min(decodeBest, since(t1));
       }
-      std::printf("| %s | %s | %llu | %.3f | %.0f |\n", toString(precision), level ? std::to_string(level).c_str() : "off",
+      std::printf("| %s | %s | %llu | %.3f | %.0f | %.0f |\n", toString(precision), compression,
                   static_cast<unsigned long long>(bytes), static_cast<double>(bytes) / static_cast<double>(raw8),
-                  static_cast<double>(rawF32 / 16) / best * 1e-6);
+                  static_cast<double>(rawF32 / 16) / encodeBest * 1e-6, static_cast<double>(rawF32 / 16) / decodeBest * 1e-6);
     }
 
   // 3 and 4. The hand-over, at several densities of dump files per core.

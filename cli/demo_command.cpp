@@ -27,10 +27,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--format", formats, "Image formats, comma-separated: png, ppm, exr")->capture_default_str();
   app.add_flag("--movie,!--no-movie", demo.movie, "Also encode OUT/star.webm from the images (FFmpeg builds)");
+  std::string compression;
+  app.add_option("--dump-compression", compression,
+                 "Dump pixels: lz4 (the default), zstd, zstd:LEVEL or none; unset: KILN_DUMP_COMPRESSION where set");
   app.add_flag("--gallery", demo.gallery, "Every view kind: lon/lat, polar caps, a cut hemisphere, a stereo pair");
   CLI11_PARSE(app, argc, argv);
 
   return cli::runCommand("demo", [&] {
+    demo.encode = kiln::formats::chooseCompression(compression);
     demo.bricks = scenes::parseBrickCounts(bricks);
     std::tie(demo.width, demo.height) = cli::parseSize(imageSize, "--image");
     demo.extensions = cli::splitList(formats);

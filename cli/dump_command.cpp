@@ -35,7 +35,7 @@ int info(const std::vector<std::string>& files) {
         raw8 += static_cast<std::uint64_t>(f.rect.area()) * 4;
         fmt::print("  partial: view {}, brick {}, layer {}, rect {}, {} of {} tiles stored, {}{}, {} pixel bytes{}\n",
                    e.viewId, e.brickId, e.layer, toString(f.rect), s.tilesStored, s.tilesTotal, toString(s.precision),
-                   s.compressed ? "+zstd" : "", s.storedBytes, f.rect.empty() ? " (empty)" : "");
+                   s.compression == formats::PixelCompression::Zstd ? "+zstd" : s.compression == formats::PixelCompression::Lz4 ? "+lz4" : "", s.storedBytes, f.rect.empty() ? " (empty)" : "");
       }
       if (raw8 > 0)
         fmt::print("  file / raw 8-bit RGBA rectangles ({} bytes): {:.3f}\n", raw8,

@@ -54,6 +54,9 @@ int main(int argc, char** argv) {
   app.add_option("--image", image, "Also finish the first view straight into this image");
   app.add_option("--bricks", bricks, "Split NXxNYxNZ as solver ranks would (default: bricks of ~96 cells)");
   app.add_option("--threads", threads, "Render threads (0: the cores this process may use)")->capture_default_str();
+  std::string compression;
+  app.add_option("--dump-compression", compression,
+                 "Dump pixels: lz4 (the default), zstd, zstd:LEVEL or none; unset: KILN_DUMP_COMPRESSION where set");
 #if KILN_HAVE_SOLVER_IO
   pipelines::SolverRenderOptions render;
   app.add_option("INPUT", render.input, "FILE.nc, or FILE.h5:/group/dataset");
@@ -81,6 +84,7 @@ int main(int argc, char** argv) {
       if (const auto i = integrationFromString(integration)) scene.integration = *i;
       else throw InvalidArgument(fmt::format("--integration '{}': expected point-sampled or pre-integrated", integration));
       scene.threads = threads;
+      scene.encode = formats::chooseCompression(compression);
       scene.image = image;
       scene.dumpRoot = dumpRoot;
       return renderReferenceScene(scene);
@@ -91,6 +95,7 @@ int main(int argc, char** argv) {
     render.image = image;
     render.dumpRoot = dumpRoot;
     render.threads = threads;
+    render.encode = formats::chooseCompression(compression);
     // Under mpirun every rank reads and renders its own brick.
     jobs::MpiSession mpi;
     render.mpi = &mpi;

@@ -1,9 +1,10 @@
 # Every find_package, through imported targets only. The solver side
-# (kiln::core, kiln::dump, kiln::render) needs only fmt, zstd, xxHash and OpenMP.
+# (kiln::core, kiln::dump, kiln::render) needs only fmt, LZ4, zstd, xxHash and OpenMP.
 find_package(fmt CONFIG REQUIRED)
 find_package(zstd CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET GLOBAL libxxhash)  # Debian ships no CMake config for it
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)  # dump pixels (Debian's liblz4-dev; no CMake config)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 find_package(hwy CONFIG REQUIRED)  # the renderer's packet kernels (Debian's libhwy-dev)

@@ -49,7 +49,7 @@ function(kiln_installed_library name output)
   endforeach()
 endfunction()
 
-set(_kiln_link fmt::fmt zstd::libzstd_shared PkgConfig::XXHASH OpenMP::OpenMP_CXX hwy::hwy tomlplusplus::tomlplusplus
+set(_kiln_link fmt::fmt PkgConfig::LZ4 zstd::libzstd_shared PkgConfig::XXHASH OpenMP::OpenMP_CXX hwy::hwy tomlplusplus::tomlplusplus
   Threads::Threads)
 kiln_installed_library(kiln_installed kiln INTERFACE kiln
   OBJECTS kiln_core kiln_dump kiln_render kiln_insitu kiln_view_files kiln_capi LINK ${_kiln_link})

@@ -21,6 +21,6 @@ set(CPACK_COMPONENT_TOOLS_DESCRIPTION "kiln: finish, movie and explore tools for
 set(CPACK_DEBIAN_SOLVER_PACKAGE_NAME kiln-solver)
 set(CPACK_COMPONENT_SOLVER_DESCRIPTION "kiln: the library a solver links (C API, Fortran module, C++ headers)")
 # Building against kiln needs MPI's and the static libraries' headers and pkg-config files.
-set(CPACK_DEBIAN_SOLVER_PACKAGE_DEPENDS "pkg-config, libopenmpi-dev, libfmt-dev, libzstd-dev, libxxhash-dev, libhwy-dev, libtomlplusplus-dev")
+set(CPACK_DEBIAN_SOLVER_PACKAGE_DEPENDS "pkg-config, libopenmpi-dev, libfmt-dev, liblz4-dev, libzstd-dev, libxxhash-dev, libhwy-dev, libtomlplusplus-dev")
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ${PROJECT_BINARY_DIR})
 include(CPack)

@@ -286,6 +286,7 @@ kiln_status kiln_open(kiln_session** session, const char* dump_root, uint32_t wr
     o.root = dump_root;
     o.writerIndex = writer_index;
     o.writerCount = writer_count;
+    o.encode = formats::chooseCompression();  // a solver chooses without a rebuild
     *session = new kiln_session(std::make_unique<formats::DumpWriter>(std::move(o)), threads, nullptr, writer_count == 1);
   });
 }

@@ -19,6 +19,7 @@ extern "C" kiln_status kiln_open_team(kiln_session** session, const char* dump_r
     if (threads < 0) throw InvalidArgument(fmt::format("threads {}; expected >= 0", threads));
     formats::DumpWriterOptions o;
     o.root = dump_root;
+    o.encode = formats::chooseCompression();
     const MPI_Comm c = MPI_Comm_f2c(static_cast<MPI_Fint>(comm));
     *session = new kiln_session(std::make_unique<formats::TeamDumpWriter>(c, team_size, std::move(o)), threads,
                                 insitu::mpiGhostExchange(c), true);

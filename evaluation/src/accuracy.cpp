@@ -107,8 +107,7 @@ RgbaImage renderPoint(const Setup& s, const SampledBrick& brick, AccuracyPoint& 
     render::RenderStats stats;
     const PartialPlane partial = renderer->render(brick.brick, view, 0, {0, &stats});
     p.blocksOverBudget = stats.blocksOverBudget;
-    formats::EncodeOptions encode;
-    encode.zstdLevel = p.zstdLevel;
+    const formats::EncodeOptions encode = formats::withCompression({}, p.compression);
     const std::vector<std::byte> record = formats::encodePartialRecord(partial, view, encode);
     const std::vector<std::byte> file = formats::assembleDump({}, {formats::encodeViewRecord(view), record});
     const formats::DumpReader reader(file, "accuracy");
@@ -129,7 +128,7 @@ RgbaImage sameCellsReference(const Setup& s, const SampledBrick& brick, const st
   fine.reconstruction = reconstruction;
   fine.stepCells = 1.0 / 32;
   fine.precision = "f32";
-  fine.zstdLevel = 0;
+  fine.compression = "none";
   return renderPoint(s, brick, fine, 1);
 }
 
@@ -254,8 +253,8 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
     }
     for (const char* precision : {"u8", "u16", "f16", "f32"})
       add("partial precision", precision, [&](AccuracyPoint& p) { p.precision = precision; });
-    for (int level : {0, 1, 9})
-      add("dump compression", fmt::format("zstd {}", level), [&](AccuracyPoint& p) { p.zstdLevel = level; });
+    for (const char* compression : {"none", "lz4", "zstd:1", "zstd:9"})
+      add("dump compression", compression, [&](AccuracyPoint& p) { p.compression = compression; });
     integrationSweep(s, brick, volume, reference, sameCells, o.repeats, points, say);
     report.equalError.push_back(equalError(points, volume, 1e-3));
     {
@@ -303,13 +302,13 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
 
 void writeAccuracyReport(const AccuracyReport& report, const std::filesystem::path& folder) {
   std::string csv = "volume,knob,setting,reconstruction,integration,max_error,step_cells,opacity_correction,early_termination,"
-                    "precision,zstd,seconds,rmse_cells,max_abs_cells,rmse,psnr_db,max_abs,partial_bytes\n";
+                    "precision,compression,seconds,rmse_cells,max_abs_cells,rmse,psnr_db,max_abs,partial_bytes\n";
   std::string md = "| volume | knob | setting | ms / frame | RMSE vs same cells | max abs | RMSE vs analytic | "
                    "max abs | partial bytes |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const AccuracyPoint& p : report.points) {
     csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.6e},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob,
                        p.setting, p.reconstruction, p.integration, p.maxError, p.stepCells, p.opacityCorrection ? 1 : 0,
-                       p.earlyTermination, p.precision, p.zstdLevel, p.seconds, p.rmseCells, p.maxAbsCells, p.rmse,
+                       p.earlyTermination, p.precision, p.compression, p.seconds, p.rmseCells, p.maxAbsCells, p.rmse,
                        p.psnr, p.maxAbs, p.partialBytes);
     md += fmt::format("| {} | {} | {} | {:.1f} | {:.2e} | {:.3f} | {:.2e} | {:.3f} | {} |\n", p.volume, p.knob,
                       p.setting, 1e3 * p.seconds, p.rmseCells, p.maxAbsCells, p.rmse, p.maxAbs, p.partialBytes);

@@ -29,7 +29,7 @@ DemoSummary runDemo(const DemoOptions& options, const std::function<void(const s
   summary.imageFolder = options.outputFolder / "images";
   for (int d = 0; d < options.dumps; ++d) {
     const auto start = std::chrono::steady_clock::now();
-    renderStarStep(dumpRoot, static_cast<std::uint64_t>(d), options.gridCells, cuts, views, options.threads);
+    renderStarStep(dumpRoot, static_cast<std::uint64_t>(d), options.gridCells, cuts, views, options.threads, options.encode);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     summary.renderSeconds += seconds;
     summary.dumpFiles += summary.bricks;

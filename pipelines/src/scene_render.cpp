@@ -111,6 +111,7 @@ SceneRenderSummary renderScene(const SceneRenderOptions& o) {
       writer.root = o.dumpRoot;
       writer.writerIndex = static_cast<std::uint32_t>(b);
       writer.writerCount = static_cast<std::uint32_t>(bricks.size());
+      writer.encode = o.encode;
       insitu::Session session(std::make_unique<formats::DumpWriter>(writer), {.threads = o.threads});
       session.beginDump(0);
       session.render(scene.view, bricks[b].brick);

@@ -236,6 +236,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
     writer.root = root;
     writer.writerIndex = static_cast<std::uint32_t>(b);
     writer.writerCount = static_cast<std::uint32_t>(extents.size());
+    writer.encode = o.encode;
     sessions.push_back(std::make_unique<insitu::Session>(std::make_unique<formats::DumpWriter>(writer),
                                                          insitu::SessionOptions{.threads = o.threads}));
   }

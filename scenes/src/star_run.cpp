@@ -82,7 +82,7 @@ std::vector<View> starViewGallery(int gridCells, int size) {
 }
 
 void renderStarStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int gridCells, const AxisCuts& cuts,
-                    const std::vector<View>& views, int threads) {
+                    const std::vector<View>& views, int threads, const formats::EncodeOptions& encode) {
   const StarField field{0.4 * static_cast<double>(dumpNumber)};
   const render::TransferFunction transfer = StarField::transferFunction();
   const render::GridFrame grid = unitCubeGrid(gridCells);
@@ -98,6 +98,7 @@ void renderStarStep(const fs::path& dumpRoot, std::uint64_t dumpNumber, int grid
     writer.root = dumpRoot;
     writer.writerIndex = static_cast<std::uint32_t>(b);
     writer.writerCount = static_cast<std::uint32_t>(extents.size());
+    writer.encode = encode;
     ranks.push_back(std::make_unique<insitu::Session>(std::make_unique<formats::DumpWriter>(writer),
                                                       insitu::SessionOptions{.threads = threads}));
     insitu::Session& session = *ranks.back();

@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
   const std::string folder = argv[1];
   int seed = 0;
   for (int precision = 0; precision < 4; ++precision)
-    for (int level : {0, 3}) {
+    for (formats::PixelCompression compression :
+         {formats::PixelCompression::None, formats::PixelCompression::Zstd, formats::PixelCompression::Lz4}) {
       formats::DumpContents c;
       c.header = {static_cast<std::uint64_t>(seed), 0, 2};
       View v;
@@ -52,7 +53,7 @@ int main(int argc, char** argv) {
       empty.brickId = 1;
       c.partials = {p, empty};
       c.team = formats::TeamStatus{3, {{2, std::nullopt, "its render failed"}, {1, 1u, "view 1 refused"}}};
-      const std::vector<std::byte> file = formats::encodeDump(c, {level, 4});
+      const std::vector<std::byte> file = formats::encodeDump(c, {compression, 3, 4});
       writeSeed(folder + "/seed" + std::to_string(seed++), 0, file.data(), file.size());
       const formats::DumpReader reader(file, "seed");
       for (const formats::IndexEntry& e : reader.index()) {

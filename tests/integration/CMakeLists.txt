@@ -5,7 +5,7 @@ set(_kiln $<TARGET_FILE:kiln>)
 
 # `kiln bench accuracy` end to end on a tiny grid, on the built-in reference scene.
 add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
-         COMMAND sh -c "d=$(mktemp -d) && \"$0\" bench accuracy --cells 8 --size 12 --repeats 1 --out \"$d\" >/dev/null 2>&1 && n=$(wc -l < \"$d/accuracy.csv\") && rm -rf \"$d\" && [ \"$n\" -eq 133 ]"
+         COMMAND sh -c "d=$(mktemp -d) && \"$0\" bench accuracy --cells 8 --size 12 --repeats 1 --out \"$d\" >/dev/null 2>&1 && n=$(wc -l < \"$d/accuracy.csv\") && rm -rf \"$d\" && [ \"$n\" -eq 135 ]"
                  ${_kiln})
 set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit")
 

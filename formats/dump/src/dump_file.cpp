@@ -3,6 +3,8 @@
 // (DUMP_FORMAT.md, "File layout"), and the team record.
 #include "kiln/formats/dump_file.h"
 
+#include <charconv>
+#include <cstdlib>
 #include <map>
 
 #include "kiln/core/atomic_file.h"
@@ -175,5 +177,51 @@ void writeDumpFile(const std::filesystem::path& path, const DumpContents& conten
 }
 
 DumpContents readDumpFile(const std::filesystem::path& path) { return DumpReader(path).readAll(); }
+
+EncodeOptions withCompression(EncodeOptions options, std::string_view text) {
+  const auto refuse = [&] {
+    return InvalidArgument(fmt::format("dump compression '{}': expected lz4, zstd, zstd:LEVEL (-7..19) or none", text));
+  };
+  if (text == "lz4") {
+    options.compression = PixelCompression::Lz4;
+  } else if (text == "none") {
+    options.compression = PixelCompression::None;
+  } else if (text.starts_with("zstd")) {
+    int level = 1;
+    if (text.size() > 4) {
+      if (text[4] != ':') throw refuse();
+      const std::string_view digits = text.substr(5);
+      const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), level);
+      // Level 0 is zstd's "default level", not "no compression": refused to avoid the ambiguity.
+      if (ec != std::errc{} || end != digits.data() + digits.size() || level < -7 || level > 19 || level == 0)
+        throw refuse();
+    }
+    options.compression = PixelCompression::Zstd;
+    options.zstdLevel = level;
+  } else {
+    throw refuse();
+  }
+  return options;
+}
+
+std::string compressionName(const EncodeOptions& options) {
+  switch (options.compression) {
+    case PixelCompression::None: return "none";
+    case PixelCompression::Lz4: return "lz4";
+    case PixelCompression::Zstd: return fmt::format("zstd:{}", options.zstdLevel);
+  }
+  return "unknown";
+}
+
+EncodeOptions chooseCompression(std::string_view text) {
+  if (!text.empty()) return withCompression({}, text);
+  const char* variable = std::getenv("KILN_DUMP_COMPRESSION");
+  if (!variable || !*variable) return {};
+  try {
+    return withCompression({}, variable);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(fmt::format("KILN_DUMP_COMPRESSION: {}", e.what()));
+  }
+}
 
 }  // namespace kiln::formats

@@ -231,7 +231,7 @@ void DumpReader::readPartialInto(const IndexEntry& e, PartialPlane& p) const {
   p.rect = pre.rect;
   const std::string problem = decodePixels(
       p, pre.precision, pre.tileSize, {reinterpret_cast<const std::uint8_t*>(mask.data()), mask.size()},
-      pre.tilesStored, pre.rawBytes, pre.compressed, data);
+      pre.tilesStored, pre.rawBytes, pre.compression, data);
   if (!problem.empty())
     throw FormatError(fmt::format("{}: offset {}: {}: {}", source_, e.offset, partialName(e), problem));
 }
@@ -240,7 +240,7 @@ PartialStorage DumpReader::storageOf(const IndexEntry& e) const {
   footprintOf(e);
   ByteReader r = uncheckedPayload(recordBytes(e), e.offset, source_);
   const PartialPrefix pre = decodePartialPrefix(r);
-  return {pre.precision, tileCount(pre.rect, pre.tileSize), pre.tilesStored, pre.compressed, pre.dataBytes};
+  return {pre.precision, tileCount(pre.rect, pre.tileSize), pre.tilesStored, pre.compression, pre.dataBytes};
 }
 
 void DumpReader::releasePages(const IndexEntry& e) const {

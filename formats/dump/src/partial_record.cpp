@@ -25,10 +25,11 @@ PartialPrefix decodePartialPrefix(ByteReader& r) {
   const auto compression = r.get<std::uint8_t>("compression");
   p.tileSize = r.get<std::uint16_t>("tile size");
   if (precision > 3) r.fail(fmt::format("pixel precision {}; expected 0..3 (u8, u16, f16, f32)", precision));
-  if (compression > kZstd) r.fail(fmt::format("compression {}; this build reads 0 (none) and 1 (zstd)", compression));
+  if (compression > static_cast<std::uint8_t>(PixelCompression::Lz4))
+    r.fail(fmt::format("compression {}; this build reads 0 (none), 1 (zstd) and 2 (LZ4)", compression));
   if (p.tileSize < 1) r.fail("tile size 0; expected at least 1");
   p.precision = static_cast<PixelPrecision>(precision);
-  p.compressed = compression == kZstd;
+  p.compression = static_cast<PixelCompression>(compression);
   p.tilesStored = r.get<std::uint32_t>("stored tile count");
   p.maskBytes = r.get<std::uint64_t>("tile mask length");
   p.rawBytes = r.get<std::uint64_t>("raw pixel length");
@@ -51,7 +52,7 @@ std::vector<std::byte> encodePartialRecord(const PartialPlane& p, const View& vi
   if (p.pixels.size() != static_cast<std::size_t>(r.area()))
     throw InvalidArgument(
         fmt::format("{}: {} pixels for rect {}; expected {}", where, p.pixels.size(), toString(r), r.area()));
-  const EncodedPixels pixels = encodePixels(p, view.precision, options.tileSize, options.zstdLevel);
+  const EncodedPixels pixels = encodePixels(p, view.precision, options);
   return makeRecord(RecordType::Partial, [&](ByteWriter& w) {
     w.put(p.viewId);
     w.put(p.brickId);
@@ -64,7 +65,7 @@ std::vector<std::byte> encodePartialRecord(const PartialPlane& p, const View& vi
     w.put(static_cast<std::int32_t>(stored.x1));
     w.put(static_cast<std::int32_t>(stored.y1));
     w.put(static_cast<std::uint8_t>(view.precision));
-    w.put(pixels.compressed ? kZstd : kNoCompression);
+    w.put(static_cast<std::uint8_t>(pixels.compression));
     w.put(static_cast<std::uint16_t>(options.tileSize));
     w.put(pixels.tilesStored);
     w.put(static_cast<std::uint64_t>(pixels.tileMask.size()));

@@ -12,6 +12,7 @@
 // since zstd 1.4.5); a zstd that refuses it just compresses literals.
 #define ZSTD_STATIC_LINKING_ONLY
 #include <zstd.h>
+#include <lz4.h>
 
 #include "kiln/core/half.h"
 
@@ -121,6 +122,19 @@ std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_
   if (wordBytes > 1 && level > 0 && level < 3)
     (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, kRawLiterals);
   return ZSTD_compress2(c, packed.data(), packed.size(), raw.data(), raw.size());
+}
+
+// LZ4's block format: the record's raw length R bounds the output, so the
+// frame format's own headers and checksums (the record has a hash) are not
+// needed. The fast mode at its default acceleration: LZ4's high-compression
+// levels are 8-10x slower to encode for 2-3 % smaller files, too slow for a
+// solver's thread.
+std::size_t compressPlanesLz4(std::span<const std::byte> raw, std::vector<std::byte>& packed) {
+  if (raw.size() > static_cast<std::size_t>(LZ4_MAX_INPUT_SIZE)) return 0;  // over 2 GB: stored raw
+  packed.resize(static_cast<std::size_t>(LZ4_compressBound(static_cast<int>(raw.size()))));
+  const int n = LZ4_compress_default(reinterpret_cast<const char*>(raw.data()), reinterpret_cast<char*>(packed.data()),
+                                     static_cast<int>(raw.size()), static_cast<int>(packed.size()));
+  return n > 0 ? static_cast<std::size_t>(n) : 0;
 }
 
 ZSTD_DCtx* decompressContext() {
@@ -255,7 +269,8 @@ void toWords(const float* in, Word* out, std::size_t n) {
 }
 
 template <class Word, PixelPrecision precision>
-EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel) {
+EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options) {
+  const int tileSize = options.tileSize;
   EncodedPixels out;
   const PixelRect& rect = partial.rect;
   out.tilesTotal = tileCount(rect, tileSize);
@@ -308,15 +323,21 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
   }
   out.rawBytes = raw.size();
 
-  if (zstdLevel != 0 && !raw.empty()) {
-    std::vector<std::byte> packed(ZSTD_compressBound(raw.size()));
-    const std::size_t n = compressPlanes(raw, zstdLevel, sizeof(Word), packed);
-    if (!ZSTD_isError(n) && n < raw.size()) {
-      packed.resize(n);
-      out.data = std::move(packed);
-      out.compressed = true;
-      return out;
-    }
+  // Stored raw where compression saves nothing (noise), as the format allows.
+  std::vector<std::byte> packed;
+  std::size_t n = 0;
+  if (options.compression == PixelCompression::Lz4 && !raw.empty()) {
+    n = compressPlanesLz4(raw, packed);
+  } else if (options.compression == PixelCompression::Zstd && !raw.empty()) {
+    packed.resize(ZSTD_compressBound(raw.size()));
+    n = compressPlanes(raw, options.zstdLevel, sizeof(Word), packed);
+    if (ZSTD_isError(n)) n = 0;
+  }
+  if (n > 0 && n < raw.size()) {
+    packed.resize(n);
+    out.data = std::move(packed);
+    out.compression = options.compression;
+    return out;
   }
   out.data = std::move(raw);
   return out;
@@ -324,7 +345,8 @@ EncodedPixels encodeAs(const PartialPlane& partial, int tileSize, int zstdLevel)
 
 template <class Word, PixelPrecision precision>
 std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::uint8_t> mask,
-                     std::uint32_t tilesStored, std::uint64_t rawBytes, bool compressed, std::span<const std::byte> data) {
+                     std::uint32_t tilesStored, std::uint64_t rawBytes, PixelCompression compression,
+                     std::span<const std::byte> data) {
   const PixelRect& rect = partial.rect;
   const std::uint32_t total = tileCount(rect, tileSize);
   if (mask.size() != (total + 7) / 8) return fmt::format("tile mask has {} bytes; expected {}", mask.size(), (total + 7) / 8);
@@ -339,7 +361,20 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
     return fmt::format("pixel data is {} bytes; {} stored pixels need {}", rawBytes, count, count * 4 * sizeof(Word));
 
   std::span<const std::byte> raw = data;
-  if (compressed) {
+  if (compression == PixelCompression::Lz4) {
+    if (rawBytes > static_cast<std::uint64_t>(LZ4_MAX_INPUT_SIZE) || data.size() > static_cast<std::size_t>(INT32_MAX))
+      return fmt::format("LZ4 block of {} bytes for {} raw bytes; LZ4 blocks hold at most {}", data.size(), rawBytes,
+                         LZ4_MAX_INPUT_SIZE);
+    std::vector<std::byte>& inflated = scratchBuffer<std::byte>();
+    inflated.resize(rawBytes);
+    // The safe decoder: a damaged block never writes past R bytes nor reads past D.
+    const int n = LZ4_decompress_safe(reinterpret_cast<const char*>(data.data()), reinterpret_cast<char*>(inflated.data()),
+                                      static_cast<int>(data.size()), static_cast<int>(rawBytes));
+    if (n < 0) return fmt::format("LZ4 block of {} bytes is damaged (decoding failed at its byte {})", data.size(), -n);
+    if (static_cast<std::uint64_t>(n) != rawBytes)
+      return fmt::format("LZ4 block holds {} bytes; expected {}", n, rawBytes);
+    raw = inflated;
+  } else if (compression == PixelCompression::Zstd) {
     const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
     if (size != rawBytes) return fmt::format("zstd frame holds {} bytes; expected {}", size, rawBytes);
     std::vector<std::byte>& inflated = scratchBuffer<std::byte>();
@@ -385,28 +420,28 @@ std::uint32_t tileCount(const PixelRect& rect, int tileSize) {
   return across * down;
 }
 
-EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision, int tileSize, int zstdLevel) {
+EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision, const EncodeOptions& options) {
   using P = PixelPrecision;
   switch (precision) {
-    case P::U8: return encodeAs<std::uint8_t, P::U8>(partial, tileSize, zstdLevel);
-    case P::U16: return encodeAs<std::uint16_t, P::U16>(partial, tileSize, zstdLevel);
-    case P::F16: return encodeAs<std::uint16_t, P::F16>(partial, tileSize, zstdLevel);
+    case P::U8: return encodeAs<std::uint8_t, P::U8>(partial, options);
+    case P::U16: return encodeAs<std::uint16_t, P::U16>(partial, options);
+    case P::F16: return encodeAs<std::uint16_t, P::F16>(partial, options);
     case P::F32: break;
   }
-  return encodeAs<std::uint32_t, P::F32>(partial, tileSize, zstdLevel);
+  return encodeAs<std::uint32_t, P::F32>(partial, options);
 }
 
 std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int tileSize,
                          std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
-                         bool compressed, std::span<const std::byte> data) {
+                         PixelCompression compression, std::span<const std::byte> data) {
   using P = PixelPrecision;
   switch (precision) {
-    case P::U8: return decodeAs<std::uint8_t, P::U8>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
-    case P::U16: return decodeAs<std::uint16_t, P::U16>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
-    case P::F16: return decodeAs<std::uint16_t, P::F16>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+    case P::U8: return decodeAs<std::uint8_t, P::U8>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
+    case P::U16: return decodeAs<std::uint16_t, P::U16>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
+    case P::F16: return decodeAs<std::uint16_t, P::F16>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
     case P::F32: break;
   }
-  return decodeAs<std::uint32_t, P::F32>(partial, tileSize, tileMask, tilesStored, rawBytes, compressed, data);
+  return decodeAs<std::uint32_t, P::F32>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
 }
 
 }  // namespace kiln::formats::detail

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Compact partial-plane pixels: quantized to the view's precision, fully
 // transparent tiles dropped, channels split into planes, delta-coded and
-// byte-shuffled (so smooth images become long runs of small bytes), then zstd.
+// byte-shuffled (so smooth images become long runs of small bytes), then LZ4
+// or zstd.
 // Lossless at the chosen precision. Private to kiln_dump.
 #pragma once
 
@@ -12,6 +13,7 @@
 
 #include "kiln/core/partial_plane.h"
 #include "kiln/core/view.h"
+#include "kiln/formats/dump_file.h"
 
 namespace kiln::formats::detail {
 
@@ -20,20 +22,20 @@ struct EncodedPixels {
   std::uint32_t tilesTotal = 0;
   std::uint32_t tilesStored = 0;
   std::uint64_t rawBytes = 0;          // pixel bytes before compression
-  bool compressed = false;
+  PixelCompression compression = PixelCompression::None;  // None where compressing saved nothing
   std::vector<std::byte> data;         // what the file holds
 };
 
 std::size_t bytesPerChannel(PixelPrecision precision);
 std::uint32_t tileCount(const PixelRect& rect, int tileSize);
 
-EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision, int tileSize, int zstdLevel);
+EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision, const EncodeOptions& options);
 
 // Fills partial.pixels (sized to partial.rect). Throws FormatError via
 // `fail(message)` semantics: returns an empty string on success, otherwise
 // what is wrong (the caller adds file and offset).
 std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int tileSize,
                          std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
-                         bool compressed, std::span<const std::byte> data);
+                         PixelCompression compression, std::span<const std::byte> data);
 
 }  // namespace kiln::formats::detail

@@ -20,7 +20,7 @@ struct PartialPrefix {
   Box3 brickBox;
   PixelRect rect;
   PixelPrecision precision = PixelPrecision::F16;
-  bool compressed = false;
+  PixelCompression compression = PixelCompression::None;
   int tileSize = 16;
   std::uint32_t tilesStored = 0;
   std::uint64_t maskBytes = 0, rawBytes = 0, dataBytes = 0;
@@ -29,6 +29,5 @@ PartialPrefix decodePartialPrefix(ByteReader& r);
 
 TeamStatus decodeTeamPayload(ByteReader& r);
 
-inline constexpr std::uint8_t kNoCompression = 0, kZstd = 1;
 
 }  // namespace kiln::formats::detail

@@ -5,10 +5,13 @@
 // of damage (truncation, flipped bytes, wrong magic, a newer format).
 #include "kiln_test.h"
 
+#include <cstdlib>
 #include <cstring>
 #include <cmath>
 #include <fstream>
 #include <limits>
+
+#include <fmt/format.h>
 
 #include "kiln/core/error.h"
 #include "kiln/formats/dump.h"
@@ -65,9 +68,9 @@ void writeBytes(const std::filesystem::path& path, const std::vector<std::byte>&
 }
 
 TEST(Dump, RoundTripIsExactAtF32) {
-  for (int level : {0, 3}) {
+  for (PixelCompression compression : {PixelCompression::None, PixelCompression::Zstd, PixelCompression::Lz4}) {
     const DumpContents c = sampleContents();
-    const DumpContents back = decodeDump(encodeDump(c, {level, 16}), "memory");
+    const DumpContents back = decodeDump(encodeDump(c, {compression, 3, 16}), "memory");
     EXPECT_EQ(back.header, c.header);
     EXPECT_EQ(back.views, c.views);
     EXPECT_EQ(back.partials, c.partials);
@@ -125,16 +128,44 @@ TEST(Dump, NonFinitePixelsAreStoredAsZeroAtEveryPrecision) {
 }
 
 TEST(Dump, TransparentTilesAreNotStoredAndCompressionShrinksData) {
-  const DumpContents c = sampleContents(PixelPrecision::U8);
-  const std::vector<std::byte> bytes = encodeDump(c, {3, 8});
-  const DumpReader reader(bytes, "memory");
-  const IndexEntry& entry = reader.index()[2];  // views 0, 5, then the ramp partial
-  ASSERT_EQ(entry.type, RecordType::Partial);
-  const PartialStorage s = reader.storageOf(entry);
-  EXPECT_EQ(s.tilesTotal, 4u * 2u);  // 28x13 pixels in 8x8 tiles
-  EXPECT_EQ(s.tilesStored, 4u);      // x < 18 is transparent: 2 of 4 tile columns
-  EXPECT_TRUE(s.compressed);
-  EXPECT_LT(s.storedBytes, 28u * 13u * 4u / 2u);
+  // LZ4 unless asked otherwise: the default is what every solver writes.
+  for (const EncodeOptions& options : {EncodeOptions{PixelCompression::Zstd, 3, 8}, EncodeOptions{.tileSize = 8}}) {
+    const DumpContents c = sampleContents(PixelPrecision::U8);
+    const std::vector<std::byte> bytes = encodeDump(c, options);
+    const DumpReader reader(bytes, "memory");
+    const IndexEntry& entry = reader.index()[2];  // views 0, 5, then the ramp partial
+    ASSERT_EQ(entry.type, RecordType::Partial);
+    const PartialStorage s = reader.storageOf(entry);
+    EXPECT_EQ(s.tilesTotal, 4u * 2u);  // 28x13 pixels in 8x8 tiles
+    EXPECT_EQ(s.tilesStored, 4u);      // x < 18 is transparent: 2 of 4 tile columns
+    EXPECT_EQ(s.compression, options.compression == PixelCompression::Zstd ? PixelCompression::Zstd : PixelCompression::Lz4);
+    EXPECT_LT(s.storedBytes, 28u * 13u * 4u / 2u);
+  }
+}
+
+TEST(Dump, CompressionIsChosenByNameAndBadNamesAreRefused) {
+  EXPECT_EQ(withCompression({}, "lz4").compression, PixelCompression::Lz4);
+  EXPECT_EQ(withCompression({}, "none").compression, PixelCompression::None);
+  const EncodeOptions zstd = withCompression({}, "zstd");
+  EXPECT_EQ(zstd.compression, PixelCompression::Zstd);
+  EXPECT_EQ(zstd.zstdLevel, 1);
+  EXPECT_EQ(withCompression({}, "zstd:-3").zstdLevel, -3);
+  EXPECT_EQ(compressionName(withCompression({}, "zstd:19")), "zstd:19");
+  EXPECT_EQ(compressionName(EncodeOptions{}), "lz4");
+  for (const char* bad : {"", "LZ4", "zstd:", "zstd:0", "zstd:20", "zstd:-8", "zstd:3x", "zstd3", "gzip"})
+    KILN_EXPECT_THROW_WITH((void)withCompression({}, bad), InvalidArgument,
+                           HasSubstr(fmt::format("dump compression '{}': expected lz4, zstd", bad)));
+}
+
+TEST(Dump, CompressionFromTheEnvironmentIsNamedWhenWrong) {
+  ::setenv("KILN_DUMP_COMPRESSION", "zstd:5", 1);
+  EXPECT_EQ(compressionName(chooseCompression()), "zstd:5");
+  EXPECT_EQ(compressionName(chooseCompression("none")), "none");  // a command's flag wins
+  ::setenv("KILN_DUMP_COMPRESSION", "fast", 1);
+  KILN_EXPECT_THROW_WITH((void)chooseCompression(), InvalidArgument,
+                         HasSubstr("KILN_DUMP_COMPRESSION: dump compression 'fast'"));
+  ::unsetenv("KILN_DUMP_COMPRESSION");
+  EXPECT_EQ(compressionName(chooseCompression()), "lz4");
 }
 
 TEST(Dump, IndexSeeksToOneView) {

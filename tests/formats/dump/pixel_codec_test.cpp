@@ -43,12 +43,12 @@ TEST(PixelCodec, EveryPrecisionRoundTripsWhatItsQuantizationKeeps) {
   std::mt19937 rng(11);
   for (PixelRect rect : {PixelRect{3, 5, 70, 41}, PixelRect{0, 0, 16, 16}, PixelRect{7, 2, 8, 3}, PixelRect{1, 1, 50, 2}})
     for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
-      for (int level : {0, 1}) {
+      for (PixelCompression compression : {PixelCompression::None, PixelCompression::Zstd, PixelCompression::Lz4}) {
         const PartialPlane p = randomPartial(rng, rect);
-        const EncodedPixels e = encodePixels(p, precision, 16, level);
+        const EncodedPixels e = encodePixels(p, precision, {compression, 1, 16});
         PartialPlane back;
         back.rect = rect;
-        ASSERT_EQ(decodePixels(back, precision, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compressed, e.data), "");
+        ASSERT_EQ(decodePixels(back, precision, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compression, e.data), "");
         ASSERT_EQ(back.pixels.size(), p.pixels.size());
         for (std::size_t i = 0; i < p.pixels.size(); ++i) {
           const PremultipliedRgba& a = p.pixels[i];
@@ -67,8 +67,8 @@ TEST(PixelCodec, ANonFiniteHalfIsRefusedWhereverItSits) {
   PartialPlane p;
   p.rect = {0, 0, 13, 1};  // 13 pixels: one 8-pixel block and a 5-pixel tail
   p.pixels.assign(13, {0.25f, 0.25f, 0.25f, 0.5f});
-  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, 16, 0);
-  ASSERT_FALSE(e.compressed);
+  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, {PixelCompression::None, 1, 16});
+  ASSERT_EQ(e.compression, PixelCompression::None);
   const std::size_t words = 13 * 4;
   for (std::size_t at : {std::size_t{0}, std::size_t{5}, std::size_t{8}, std::size_t{12}}) {
     std::vector<std::byte> data = e.data;
@@ -80,12 +80,63 @@ TEST(PixelCodec, ANonFiniteHalfIsRefusedWhereverItSits) {
     if (at + 1 < 13) data[at + 1] = static_cast<std::byte>(next & 0xff), data[words + at + 1] = static_cast<std::byte>(next >> 8);
     PartialPlane back;
     back.rect = p.rect;
-    EXPECT_THAT(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, false, data),
+    EXPECT_THAT(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, PixelCompression::None, data),
                 HasSubstr("non-finite")) << "pixel " << at;
   }
   PartialPlane back;
   back.rect = p.rect;
-  EXPECT_EQ(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, false, e.data), "");
+  EXPECT_EQ(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, PixelCompression::None, e.data), "");
+}
+
+// A smooth partial, as a brick's: it compresses, so the codec asked for is used.
+PartialPlane smoothPartial(PixelRect rect) {
+  PartialPlane p;
+  p.rect = rect;
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      const float a = static_cast<float>(x + 2 * y) / static_cast<float>(rect.x1 + 2 * rect.y1);
+      p.pixels.push_back({a * 0.5f, a * 0.25f, a * 0.75f, a});
+    }
+  return p;
+}
+
+TEST(PixelCodec, EachCodecIsUsedAsAskedAndLz4IsTheDefault) {
+  const PartialPlane p = smoothPartial({0, 0, 64, 48});
+  EXPECT_EQ(encodePixels(p, PixelPrecision::F16, {}).compression, PixelCompression::Lz4);
+  for (PixelCompression compression : {PixelCompression::Zstd, PixelCompression::Lz4}) {
+    const EncodedPixels e = encodePixels(p, PixelPrecision::F16, {compression, 1, 16});
+    EXPECT_EQ(e.compression, compression);
+    EXPECT_LT(e.data.size(), e.rawBytes / 2);
+  }
+  // Noise that compression cannot shrink is stored raw, as the format allows.
+  std::mt19937 rng(5);
+  PartialPlane noise = smoothPartial({0, 0, 16, 16});
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (PremultipliedRgba& px : noise.pixels) px = {unit(rng), unit(rng), unit(rng), unit(rng)};
+  const EncodedPixels e = encodePixels(noise, PixelPrecision::U8, {});  // uniform random bytes
+  EXPECT_EQ(e.compression, PixelCompression::None);
+  EXPECT_EQ(e.data.size(), e.rawBytes);
+}
+
+TEST(PixelCodec, ADamagedOrCutLz4BlockIsRefusedWithoutOverrun) {
+  // The record's hash catches damage on disk first; this is the codec's own
+  // guard, for a block damaged before it was hashed.
+  const PartialPlane p = smoothPartial({0, 0, 40, 40});
+  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, {});
+  ASSERT_EQ(e.compression, PixelCompression::Lz4);
+  const auto decode = [&](std::span<const std::byte> data, std::uint64_t rawBytes) {
+    PartialPlane back;
+    back.rect = p.rect;
+    return decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, rawBytes, PixelCompression::Lz4, data);
+  };
+  EXPECT_EQ(decode(e.data, e.rawBytes), "");
+  EXPECT_THAT(decode(std::span(e.data).first(e.data.size() / 2), e.rawBytes), HasSubstr("LZ4 block"));
+  std::vector<std::byte> wrongTokens = e.data;
+  for (std::size_t i = 0; i < wrongTokens.size(); i += 3) wrongTokens[i] = std::byte{0xff};
+  EXPECT_THAT(decode(wrongTokens, e.rawBytes), HasSubstr("LZ4 block"));
+  // Raw planes handed over as LZ4 (the compression byte damaged) are refused too.
+  const EncodedPixels raw = encodePixels(p, PixelPrecision::F16, {PixelCompression::None, 1, 16});
+  EXPECT_THAT(decode(raw.data, raw.rawBytes), HasSubstr("LZ4 block"));
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ struct AccuracyPoint {
   bool opacityCorrection = true;
   double earlyTermination = 0.999;
   std::string precision = "f16";
-  int zstdLevel = 1;
+  std::string compression = "lz4";  // dump compression, as `--dump-compression` spells it
   std::string integration = "point-sampled";
   double maxError = 0;         // the view's error budget (0: none)
   std::uint64_t blocksOverBudget = 0;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "kiln/core/view.h"
+#include "kiln/formats/dump_file.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/scenes/decomposition.h"
 
@@ -25,6 +26,7 @@ struct DemoOptions {
   int height = 512;
   int dumps = 4;
   int threads = 0;  // 0: all
+  formats::EncodeOptions encode;  // the dumps' compression (kiln demo --dump-compression)
   std::vector<std::string> extensions{"png", "ppm"};
   bool overwrite = true;
   bool movie = true;  // the CLI also encodes OUT/star.webm (FFmpeg builds)

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "kiln/core/view.h"
+#include "kiln/formats/dump_file.h"
 
 namespace kiln::pipelines {
 
@@ -18,6 +19,7 @@ struct SceneRenderOptions {
   std::string volume;            // a raw file in the scene's layout, or "ml" / "star" (analytic, no file)
   double opacityScale = 1;
   int threads = 0;
+  formats::EncodeOptions encode;  // with dumpRoot: the dumps' compression
   std::array<int, 3> bricks{1, 1, 1};  // render as that many ranks would, then composite
   std::filesystem::path image;   // finished image
   std::filesystem::path dumpRoot;  // or/and dumps (dump 0)

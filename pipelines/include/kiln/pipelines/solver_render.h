@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "kiln/core/view.h"
+#include "kiln/formats/dump_file.h"
 #include "kiln/formats/solver_file.h"
 #include "kiln/render/transfer_function.h"
 
@@ -46,6 +47,7 @@ struct SolverRenderOptions {
   double verticalScale = 1;
   int width = 800, height = 600;
   int threads = 0;
+  formats::EncodeOptions encode;  // the dumps' compression
   std::function<void(const std::string&)> progress;
   // Under mpirun: the job's ranks; each renders its own brick. Null: one process.
   const jobs::MpiSession* mpi = nullptr;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "kiln/core/view.h"
+#include "kiln/formats/dump_file.h"
 #include "kiln/scenes/decomposition.h"
 
 namespace kiln::scenes {
@@ -26,6 +27,7 @@ std::vector<View> starViewGallery(int gridCells, int size);
 // Renders every brick of one dump step for every view and writes one dump
 // file per brick under dumpRoot. The star's time is dumpNumber * 0.4.
 void renderStarStep(const std::filesystem::path& dumpRoot, std::uint64_t dumpNumber, int gridCells,
-                    const AxisCuts& cuts, const std::vector<View>& views, int threads);
+                    const AxisCuts& cuts, const std::vector<View>& views, int threads,
+                    const formats::EncodeOptions& encode = {});
 
 }  // namespace kiln::scenes

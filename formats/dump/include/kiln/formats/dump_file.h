@@ -3,7 +3,7 @@
 // ranks) for one dump step, with the view records they need, a footer index
 // and a trailer. The byte layout is formats/dump/DUMP_FORMAT.md.
 //
-// Solver side: kiln::dump links only kiln::core, zstd, xxHash and fmt.
+// Solver side: kiln::dump links only kiln::core, LZ4, zstd, xxHash and fmt.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +11,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -20,7 +21,7 @@
 namespace kiln::formats {
 
 inline constexpr std::uint16_t kDumpFormatMajor = 1;
-inline constexpr std::uint16_t kDumpFormatMinor = 4;
+inline constexpr std::uint16_t kDumpFormatMinor = 5;
 
 struct DumpHeader {
   std::uint64_t dumpNumber = 0;
@@ -70,10 +71,29 @@ struct IndexEntry {
   std::uint64_t length = 0;   // whole record: header, payload and checksum
 };
 
+// How a partial's pixel planes are stored: the partial record's compression
+// byte (DUMP_FORMAT.md). LZ4 is the default because a finish waits on the
+// decode: it decodes 1.7-1.9x faster than zstd and encodes 1.7x faster, for
+// dumps about 10 % larger (`bench/bench_finish_files.py --codecs` measures both).
+enum class PixelCompression : std::uint8_t { None = 0, Zstd = 1, Lz4 = 2 };
+
 struct EncodeOptions {
-  int zstdLevel = 1;   // 0: uncompressed; negative: zstd fast modes; 1 compresses as well as 3 here, faster
+  PixelCompression compression = PixelCompression::Lz4;
+  int zstdLevel = 1;   // with Zstd: negative for zstd's fast modes; 1 compresses as well as 3 here, faster
   int tileSize = 16;   // fully transparent tiles of tileSize^2 pixels are not stored
 };
+
+// "lz4", "zstd" (level 1), "zstd:LEVEL" (-7..19) or "none", as the
+// KILN_DUMP_COMPRESSION variable and the --dump-compression options take it.
+// Throws InvalidArgument naming `text` and what is accepted.
+EncodeOptions withCompression(EncodeOptions options, std::string_view text);
+// The same spelling back ("zstd:3").
+std::string compressionName(const EncodeOptions& options);
+// The compression a writer uses: `text` where given (a command's
+// --dump-compression), else KILN_DUMP_COMPRESSION where set (so a solver
+// chooses without a rebuild), else LZ4. Throws InvalidArgument naming the
+// variable when it is wrong.
+EncodeOptions chooseCompression(std::string_view text = {});
 
 std::vector<std::byte> encodeTeamRecord(const TeamStatus& team);
 

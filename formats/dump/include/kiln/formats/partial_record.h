@@ -22,7 +22,7 @@ struct PartialStorage {
   PixelPrecision precision = PixelPrecision::F16;
   std::uint32_t tilesTotal = 0;
   std::uint32_t tilesStored = 0;  // the others are fully transparent
-  bool compressed = false;
+  PixelCompression compression = PixelCompression::None;
   std::uint64_t storedBytes = 0;  // pixel bytes in the file
 };
 
