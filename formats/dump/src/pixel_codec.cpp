@@ -24,12 +24,13 @@
 namespace kiln::formats::detail {
 namespace {
 
-// Visits the rows of the stored tiles in storage order: f(x0, x1, y).
+// Visits the rows of the stored tiles (or, with `which` false, of the
+// dropped ones) in storage order: f(x0, x1, y).
 template <class F>
-void forEachStoredRow(const PixelRect& rect, int tileSize, const std::vector<bool>& stored, F&& f) {
+void forEachTileRow(const PixelRect& rect, int tileSize, const std::vector<bool>& stored, bool which, F&& f) {
   const int tilesX = (rect.width() + tileSize - 1) / tileSize;
   for (std::size_t t = 0; t < stored.size(); ++t) {
-    if (!stored[t]) continue;
+    if (stored[t] != which) continue;
     const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
     const int x0 = rect.x0 + tx * tileSize, y0 = rect.y0 + ty * tileSize;
     const int x1 = std::min(x0 + tileSize, rect.x1), y1 = std::min(y0 + tileSize, rect.y1);
@@ -356,7 +357,7 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
     if ((stored[t] = (mask[t / 8] >> (t % 8)) & 1u)) ++set;
   if (set != tilesStored) return fmt::format("tile mask marks {} tiles; the record says {}", set, tilesStored);
   std::size_t count = 0;
-  forEachStoredRow(rect, tileSize, stored, [&](int x0, int x1, int) { count += static_cast<std::size_t>(x1 - x0); });
+  forEachTileRow(rect, tileSize, stored, true, [&](int x0, int x1, int) { count += static_cast<std::size_t>(x1 - x0); });
   if (rawBytes != count * 4 * sizeof(Word))
     return fmt::format("pixel data is {} bytes; {} stored pixels need {}", rawBytes, count, count * 4 * sizeof(Word));
 
@@ -391,9 +392,15 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
   rgba.resize(count * 4);
   if (!unshuffle<Word, precision>(raw.data(), count, rgba.data())) return "pixel data holds a non-finite value";
   static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
-  partial.pixels.assign(static_cast<std::size_t>(rect.area()), PremultipliedRgba{});
+  // Every pixel is written once: the dropped tiles' rows zeroed, the stored
+  // ones decoded. (Zeroing the whole buffer first was half of this
+  // function's time in a finish, `perf` on 512 bricks.)
+  partial.pixels.resize(static_cast<std::size_t>(rect.area()));
+  forEachTileRow(rect, tileSize, stored, false, [&](int x0, int x1, int y) {
+    std::fill(&partial.at(x0, y), &partial.at(x0, y) + (x1 - x0), PremultipliedRgba{});
+  });
   const Word* next = rgba.data();
-  forEachStoredRow(rect, tileSize, stored, [&](int x0, int x1, int y) {
+  forEachTileRow(rect, tileSize, stored, true, [&](int x0, int x1, int y) {
     const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;
     toFloats<Word, precision>(next, &partial.at(x0, y).r, n);
     next += n;

@@ -139,5 +139,25 @@ TEST(PixelCodec, ADamagedOrCutLz4BlockIsRefusedWithoutOverrun) {
   EXPECT_THAT(decode(raw.data, raw.rawBytes), HasSubstr("LZ4 block"));
 }
 
+TEST(PixelCodec, DecodingIntoAUsedBufferLeavesNoStalePixels) {
+  // A finish decodes partial after partial into one buffer: the tiles a
+  // partial drops must read back transparent, whatever the buffer held.
+  std::mt19937 rng(3);
+  const PixelRect rect{0, 0, 70, 41};
+  PartialPlane opaque;
+  opaque.rect = rect;
+  opaque.pixels.assign(static_cast<std::size_t>(rect.area()), {0.5f, 0.5f, 0.5f, 1.0f});
+  const PartialPlane banded = randomPartial(rng, rect);  // every third tile column transparent
+  PartialPlane buffer;
+  const std::vector<const PartialPlane*> order{&opaque, &banded};
+  for (const PartialPlane* p : order) {
+    const EncodedPixels e = encodePixels(*p, PixelPrecision::F32, {});
+    if (p == &banded) ASSERT_LT(e.tilesStored, tileCount(rect, 16));
+    buffer.rect = rect;
+    ASSERT_EQ(decodePixels(buffer, PixelPrecision::F32, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compression, e.data), "");
+  }
+  EXPECT_EQ(buffer.pixels, banded.pixels);
+}
+
 }  // namespace
 }  // namespace kiln::formats::detail
