@@ -4,7 +4,8 @@
 # shared libraries (OpenCV, GStreamer, DCMTK, ...), 0.2 s and 130 MB per
 # process, which a `kiln compare` of two PNGs or a finish to PNG never pays.
 set(KILN_IMAGE_MODULE_NAME kiln-image-oiio.so)
-kiln_add_library(kiln_image_io kiln::image_io src/image_io.cpp src/png_codec.cpp src/ppm_codec.cpp src/module_codec.cpp)
+kiln_add_library(kiln_image_io kiln::image_io src/image_io.cpp src/png_codec.cpp src/ppm_codec.cpp src/row_pack.cpp
+  src/module_codec.cpp)
 target_link_libraries(kiln_image_io PUBLIC kiln::core PRIVATE fmt::fmt PkgConfig::SPNG ${CMAKE_DL_LIBS})
 target_compile_definitions(kiln_image_io PRIVATE KILN_IMAGE_MODULE_NAME="${KILN_IMAGE_MODULE_NAME}"
   KILN_IMAGE_MODULE_BUILD_PATH="${PROJECT_BINARY_DIR}/bin/${KILN_IMAGE_MODULE_NAME}")

@@ -66,18 +66,30 @@ MeasuredRates measureRates(PixelPrecision precision) {
   const formats::DumpReader reader(file, "plan");
   const formats::IndexEntry entry = reader.index().back();
   PartialPlane decoded;
-  // As a finish decodes: into the same buffer, partial after partial.
-  r.decodeBytesPerSecond = rawBytes / bestSeconds([&] { reader.readPartialInto(entry, decoded); }, 5);
+  // As a finish decodes: into the same buffer, partial after partial. A
+  // decode takes about a millisecond: the best of many is stable.
+  r.decodeBytesPerSecond = rawBytes / bestSeconds([&] { reader.readPartialInto(entry, decoded); }, 25);
   RgbaImage target(512, 512);
   r.compositeBytesPerSecond =
       512.0 * 512 * 16 * 8 / bestSeconds([&] {
         for (int i = 0; i < 8; ++i)
           for (int y = 0; y < 512; ++y) finish::accumulateBehind(&target.at(0, y), &partial.at(0, y), 512);
       }, 3);
+  // PNG files at two sizes: what each file costs (create, fsync, rename)
+  // apart from what each pixel costs, so a plan of 4096x2048 images is not
+  // charged a 512x512 file's overhead per quarter-megapixel.
   const std::filesystem::path png = std::filesystem::temp_directory_path() / fmt::format("kiln-plan-{}.png", ::getpid());
-  RgbaImage image(512, 512);
-  for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = over(partial.pixels[i], {0, 0, 0, 1});
-  r.pngPixelsPerSecond = 512.0 * 512 / bestSeconds([&] { formats::writeImage(png, image); }, 2);
+  const auto pngSeconds = [&](int side) {
+    const PartialPlane blob = side == 512 ? partial : samplePartial(side);
+    RgbaImage image(side, side);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = over(blob.pixels[i], {0, 0, 0, 1});
+    return bestSeconds([&] { formats::writeImage(png, image); }, 3);
+  };
+  const double small = pngSeconds(512), large = pngSeconds(1536);
+  const double smallPixels = 512.0 * 512, largePixels = 1536.0 * 1536;
+  const double perPixel = std::max((large - small) / (largePixels - smallPixels), large / largePixels / 4);
+  r.pngPixelsPerSecond = 1 / perPixel;
+  r.pngSecondsPerImage = std::max(0.0, small - smallPixels * perPixel);
   std::error_code ec;
   std::filesystem::remove(png, ec);
   return r;
@@ -117,9 +129,10 @@ std::optional<MeasuredRates> readRates(const std::filesystem::path& file, const 
     r.decodeBytesPerSecond = t["decode_bytes_per_second"].value_or(0.0);
     r.compositeBytesPerSecond = t["composite_bytes_per_second"].value_or(0.0);
     r.pngPixelsPerSecond = t["png_pixels_per_second"].value_or(0.0);
+    r.pngSecondsPerImage = t["png_seconds_per_image"].value_or(-1.0);
     r.storedOverRaw = t["stored_over_raw"].value_or(0.0);
     const bool valid = r.encodeBytesPerSecond > 0 && r.decodeBytesPerSecond > 0 && r.compositeBytesPerSecond > 0 &&
-                       r.pngPixelsPerSecond > 0 && r.storedOverRaw > 0;
+                       r.pngPixelsPerSecond > 0 && r.pngSecondsPerImage >= 0 && r.storedOverRaw > 0;
     return valid ? std::optional(r) : std::nullopt;
   } catch (const toml::parse_error&) {
     return std::nullopt;  // damaged: measured again and rewritten
@@ -146,6 +159,7 @@ MeasuredRates cachedRates(PixelPrecision precision, bool remeasure, std::string*
                   {"decode_bytes_per_second", r.decodeBytesPerSecond},
                   {"composite_bytes_per_second", r.compositeBytesPerSecond},
                   {"png_pixels_per_second", r.pngPixelsPerSecond},
+                  {"png_seconds_per_image", r.pngSecondsPerImage},
                   {"stored_over_raw", r.storedOverRaw}};
     std::ostringstream text;
     text << "# kiln jobs plan: per-core rates of this machine and build (kiln jobs plan --measure redoes them)\n" << t
@@ -184,7 +198,7 @@ PlanResult planRun(const RunShape& shape, const MeasuredRates& rates) {
     largestPartial = std::max(largestPartial, std::min(pixels, (side + 16) * (side + 16)) * 16);
     plan.srendBufferBytes = std::max(plan.srendBufferBytes, static_cast<double>(shape.teams) * pixels * 4);
     plan.srendTargetBytes = std::max(plan.srendTargetBytes, static_cast<double>(v.layers) * pixels * 16);
-    plan.cpuSecondsPerDump += layerViews * pixels / rates.pngPixelsPerSecond;
+    plan.cpuSecondsPerDump += layerViews * (pixels / rates.pngPixelsPerSecond + rates.pngSecondsPerImage);
   }
   plan.cpuSecondsPerDump += plan.partialPixels * perPixel / rates.decodeBytesPerSecond +
                             plan.partialPixels * 16 / rates.compositeBytesPerSecond;
@@ -212,9 +226,10 @@ std::string formatPlan(const RunShape& shape, const MeasuredRates& rates, const 
   s += fmt::format("run: {} ranks in {} teams, {} views, {} partials\n", shape.ranks, shape.teams, shape.views.size(),
                    toString(shape.precision));
   s += fmt::format("rates on this machine (one core): encode {:.0f} MB/s, decode {:.0f} MB/s, composite {:.0f} MB/s, "
-                   "PNG {:.1f} Mpixel/s; dump bytes / raw pixel bytes {:.3f}\n",
+                   "PNG {:.1f} Mpixel/s + {:.1f} ms per file; dump bytes / raw pixel bytes {:.3f} (LZ4)\n",
                    rates.encodeBytesPerSecond / 1e6, rates.decodeBytesPerSecond / 1e6,
-                   rates.compositeBytesPerSecond / 1e6, rates.pngPixelsPerSecond / 1e6, rates.storedOverRaw);
+                   rates.compositeBytesPerSecond / 1e6, rates.pngPixelsPerSecond / 1e6, 1e3 * rates.pngSecondsPerImage,
+                   rates.storedOverRaw);
   s += fmt::format("per dump: {:.2f} Gpixel of partials, {:.1f} GiB in {} files, {} images\n", plan.partialPixels / 1e9,
                    gib(plan.dumpBytes), plan.filesPerDump, plan.images);
   s += fmt::format("finish memory per rank: {:.2f} GiB (one target and one partial at a time); a Srend-style finisher "

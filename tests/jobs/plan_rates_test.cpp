@@ -4,6 +4,7 @@
 // damaged file or --measure, never failing because of the cache.
 #include "kiln_test.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 
@@ -36,6 +37,8 @@ TEST(PlanRates, MeasuredOnceThenReadBackUntilTheKeyChanges) {
   EXPECT_EQ(again.decodeBytesPerSecond, first.decodeBytesPerSecond);
   EXPECT_EQ(again.compositeBytesPerSecond, first.compositeBytesPerSecond);
   EXPECT_EQ(again.pngPixelsPerSecond, first.pngPixelsPerSecond);
+  EXPECT_EQ(again.pngSecondsPerImage, first.pngSecondsPerImage);
+  EXPECT_GE(first.pngSecondsPerImage, 0);
   EXPECT_EQ(again.storedOverRaw, first.storedOverRaw);
 
   // Another precision has its own file.
@@ -66,6 +69,32 @@ TEST(PlanRates, MeasuredOnceThenReadBackUntilTheKeyChanges) {
   EXPECT_GT(cachedRates(PixelPrecision::F16, false, &note).decodeBytesPerSecond, 0);
   EXPECT_THAT(note, HasSubstr("not kept"));
   ::unsetenv("KILN_CACHE_DIR");
+}
+
+TEST(PlanRates, APlanAddsDecodeCompositeAndEachImagesPixelsAndFile) {
+  RunShape shape;
+  shape.ranks = 8;
+  shape.teams = 8;
+  shape.precision = PixelPrecision::F16;
+  shape.views = {{1000, 500, 4, 2.0, 3}};  // 3 views of 4 layers, 2 partial pixels per image pixel
+  shape.finishRanks = {1, 4};
+  MeasuredRates rates;
+  rates.encodeBytesPerSecond = 1e8;
+  rates.decodeBytesPerSecond = 1e9;
+  rates.compositeBytesPerSecond = 4e9;
+  rates.pngPixelsPerSecond = 2e7;
+  rates.pngSecondsPerImage = 0.01;
+  rates.storedOverRaw = 0.5;
+  const PlanResult plan = planRun(shape, rates);
+  EXPECT_EQ(plan.images, 12);
+  // Footprints of 1000*500*2/8 pixels in 16^2 tiles, with their edge tiles.
+  const double side = std::sqrt(1000.0 * 500 * 2 / 8);
+  const double partialPixels = 12 * 1000.0 * 500 * 2 * std::pow((side + 16) / side, 2);
+  EXPECT_NEAR(plan.partialPixels, partialPixels, 1e-6 * partialPixels);
+  const double seconds = partialPixels * 8 / 1e9 + partialPixels * 16 / 4e9 + 12 * (1000.0 * 500 / 2e7 + 0.01);
+  EXPECT_NEAR(plan.cpuSecondsPerDump, seconds, 1e-9 * seconds);
+  ASSERT_EQ(plan.secondsPerDump.size(), 2u);
+  EXPECT_NEAR(plan.secondsPerDump[1].second, seconds / 4, 1e-9 * seconds);
 }
 
 }  // namespace

@@ -221,6 +221,54 @@ std::size_t unshuffleWords16(const std::uint8_t* bytes, std::size_t count, std::
 }
 #endif
 
+#if defined(__x86_64__) || defined(__i386__)
+// The f16 planes straight to floats, for n pixels starting at pixel `first`
+// of the `count` stored (one tile row): the SSE2 steps above, then F16C, so
+// the words never go through memory. value[] carries each plane's running
+// sum from row to row; `bad` collects non-finite words.
+__attribute__((target("f16c,avx"))) void unshuffleHalvesToFloats(const std::uint8_t* bytes, std::size_t count,
+                                                                 std::size_t first, std::size_t n, float* out,
+                                                                 std::uint16_t value[4], bool& bad) {
+  const std::size_t words = count * 4;
+  __m128i carry[4], badMask = _mm_setzero_si128();
+  for (int c = 0; c < 4; ++c) carry[c] = _mm_set1_epi16(static_cast<short>(value[c]));
+  const __m128i exponent = _mm_set1_epi16(0x7c00);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    __m128i v[4];
+    for (std::size_t c = 0; c < 4; ++c) {
+      const std::uint8_t* plane = bytes + c * count + first + i;
+      const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
+      const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
+      __m128i d = _mm_unpacklo_epi8(lo, hi);
+      d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
+      d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
+      d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
+      d = _mm_add_epi16(d, carry[c]);
+      carry[c] = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);
+      badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(d, exponent), exponent));
+      v[c] = d;
+    }
+    const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
+    const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
+    float* o = out + 4 * i;
+    _mm256_storeu_ps(o, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgLo, baLo)));
+    _mm256_storeu_ps(o + 8, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgLo, baLo)));
+    _mm256_storeu_ps(o + 16, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgHi, baHi)));
+    _mm256_storeu_ps(o + 24, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgHi, baHi)));
+  }
+  for (int c = 0; c < 4; ++c) value[c] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(carry[c]) & 0xffff);
+  bad = bad || _mm_movemask_epi8(badMask) != 0;
+  for (; i < n; ++i)
+    for (std::size_t c = 0; c < 4; ++c) {
+      const std::uint8_t* plane = bytes + c * count + first + i;
+      value[c] = static_cast<std::uint16_t>(value[c] + (plane[0] | (plane[words] << 8)));
+      out[4 * i + c] = floatFromHalf(value[c]);
+      bad |= nonFinite<std::uint16_t, PixelPrecision::F16>(value[c]);
+    }
+}
+#endif
+
 // Undoes the byte shuffle and the delta code of the four planes at once,
 // into interleaved RGBA words in storage order. Returns false if a word is
 // not finite.
@@ -388,9 +436,6 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
     return fmt::format("pixel data is {} bytes; expected {}", data.size(), rawBytes);
   }
 
-  std::vector<Word>& rgba = scratchBuffer<Word>();
-  rgba.resize(count * 4);
-  if (!unshuffle<Word, precision>(raw.data(), count, rgba.data())) return "pixel data holds a non-finite value";
   static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
   // Every pixel is written once: the dropped tiles' rows zeroed, the stored
   // ones decoded. (Zeroing the whole buffer first was half of this
@@ -399,6 +444,27 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
   forEachTileRow(rect, tileSize, stored, false, [&](int x0, int x1, int y) {
     std::fill(&partial.at(x0, y), &partial.at(x0, y) + (x1 - x0), PremultipliedRgba{});
   });
+#if defined(__x86_64__) || defined(__i386__)
+  if constexpr (precision == PixelPrecision::F16) {
+    // f16 (the default) in one pass, rows straight into the partial.
+    static const bool f16c = cpuHasF16c();
+    if (f16c) {
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(raw.data());
+      std::uint16_t value[4] = {};
+      bool bad = false;
+      std::size_t done = 0;
+      forEachTileRow(rect, tileSize, stored, true, [&](int x0, int x1, int y) {
+        const auto n = static_cast<std::size_t>(x1 - x0);
+        unshuffleHalvesToFloats(bytes, count, done, n, &partial.at(x0, y).r, value, bad);
+        done += n;
+      });
+      return bad ? "pixel data holds a non-finite value" : "";
+    }
+  }
+#endif
+  std::vector<Word>& rgba = scratchBuffer<Word>();
+  rgba.resize(count * 4);
+  if (!unshuffle<Word, precision>(raw.data(), count, rgba.data())) return "pixel data holds a non-finite value";
   const Word* next = rgba.data();
   forEachTileRow(rect, tileSize, stored, true, [&](int x0, int x1, int y) {
     const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;

@@ -69,4 +69,11 @@ inline std::uint16_t quantize(float v, float top) {
   return static_cast<std::uint16_t>(c * top + 0.5f);
 }
 
+// One row of 8-bit pixels: RGB of the premultiplied colour (opaque images,
+// PPM), or with `alpha` straight RGBA (the colour divided by alpha in float,
+// so faint pixels keep their colour), each channel rounded by quantize().
+// packRow8Scalar is the reference the vector path must match byte for byte.
+void packRow8(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out);
+void packRow8Scalar(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out);
+
 }  // namespace kiln::formats::detail

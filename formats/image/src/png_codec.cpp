@@ -49,7 +49,7 @@ class PngEncoder final : public RowEncoder {
       const PremultipliedRgba* in = &rows.at(0, y);
       const auto n = static_cast<std::size_t>(rows.width);
       if (wide_) channels_ == 4 ? pack<4, std::uint16_t>(in, n) : pack<3, std::uint16_t>(in, n);
-      else channels_ == 4 ? pack<4, std::uint8_t>(in, n) : pack<3, std::uint8_t>(in, n);
+      else packRow8(in, n, channels_ == 4, row_.data());
       const int rc = spng_encode_row(ctx_.get(), row_.data(), row_.size());
       if (rc != 0 && rc != SPNG_EOI) fail(spng_strerror(rc));
     }
@@ -68,9 +68,8 @@ class PngEncoder final : public RowEncoder {
     if (rc != 0) fail(spng_strerror(rc));
   }
 
-  // One row in PNG's layout: straight alpha (divided out in float, so faint
-  // pixels keep their colour), rounded once; 16-bit words host-endian
-  // (libspng stores them big-endian).
+  // One 16-bit row in PNG's layout, as packRow8 does 8-bit ones; words
+  // host-endian (libspng stores them big-endian).
   template <int Channels, class Word>
   void pack(const PremultipliedRgba* in, std::size_t n) {
     constexpr float top = sizeof(Word) == 2 ? 65535.0f : 255.0f;

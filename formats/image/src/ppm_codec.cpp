@@ -22,12 +22,7 @@ class PpmEncoder final : public RowEncoder {
 
   void write(const RgbaImage& rows) override {
     buffer_.resize(rows.pixels.size() * 3);
-    std::uint8_t* out = buffer_.data();
-    for (const PremultipliedRgba& p : rows.pixels) {
-      *out++ = static_cast<std::uint8_t>(quantize(p.r, 255.0f));
-      *out++ = static_cast<std::uint8_t>(quantize(p.g, 255.0f));
-      *out++ = static_cast<std::uint8_t>(quantize(p.b, 255.0f));
-    }
+    packRow8(rows.pixels.data(), rows.pixels.size(), false, buffer_.data());
     if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_.get()) != buffer_.size()) fail("write failed (disk full?)");
   }
 

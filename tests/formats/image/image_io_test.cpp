@@ -5,12 +5,16 @@
 // errors that name the file; EXR through the module.
 #include "kiln_test.h"
 
+#include <cmath>
 #include <fstream>
+#include <limits>
+#include <random>
 
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
 #include "kiln/formats/image_io.h"
+#include "codecs.h"
 
 namespace kiln::formats {
 namespace {
@@ -102,6 +106,34 @@ TEST(ImageIo, BandsOfRowsMakeTheWholeImage) {
       EXPECT_LE(maxDifference(back, image), 1.0f / 255);
     }
   }
+}
+
+TEST(ImageIo, VectorRowPackingGivesTheScalarBytes) {
+  // Every special value in every channel, and random pixels, in rows whose
+  // lengths leave every tail (the vector path takes 4 pixels at a time).
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const float specials[] = {0.0f, -0.0f, 1.0f, 0.5f, 1.5f, -0.25f, inf, -inf, nan, 1e-30f, 0.99999f, 0.001961f, 0.498f};
+  std::vector<PremultipliedRgba> pixels;
+  for (float a : specials)
+    for (float c : specials) pixels.push_back({c, 0.25f * a, c * a, a});
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> unit(-0.1f, 1.1f);
+  for (int i = 0; i < 203; ++i) pixels.push_back({unit(rng), unit(rng), unit(rng), unit(rng)});
+  for (bool alpha : {false, true})
+    for (std::size_t n : {pixels.size(), std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{5}, std::size_t{7}}) {
+      std::vector<std::uint8_t> fast(n * 4 + 16, 0xab), slow(n * 4 + 16, 0xab);
+      detail::packRow8(pixels.data(), n, alpha, fast.data());
+      detail::packRow8Scalar(pixels.data(), n, alpha, slow.data());
+      EXPECT_EQ(fast, slow) << (alpha ? "RGBA" : "RGB") << ", " << n << " pixels";  // nothing written past the row either
+    }
+  // And the rounding itself: to nearest, clamped; alpha 0 gives black; the
+  // colour is divided by alpha (0.1 of 0.2 is half).
+  const PremultipliedRgba edge[] = {{0.6f / 255, 0.4f / 255, 2.0f, 1.0f}, {0.25f, 0.25f, 0.25f, 0.0f},
+                                    {0.1f, 0.0f, 0.2f, 0.2f}, {0, 0, 0, 1}};
+  std::uint8_t rgba[16];
+  detail::packRow8(edge, 4, true, rgba);
+  EXPECT_EQ(std::vector<int>(rgba, rgba + 16),
+            (std::vector<int>{1, 0, 255, 255, 0, 0, 0, 0, 128, 0, 255, 51, 0, 0, 0, 255}));
 }
 
 TEST(ImageIo, ErrorsNameTheFile) {

@@ -30,9 +30,10 @@ struct RunShape {
 // Per-core rates, measured by measureRates() in well under a second.
 struct MeasuredRates {
   double encodeBytesPerSecond = 0;     // raw partial pixel bytes (stored precision) encoded per second
-  double decodeBytesPerSecond = 0;     // same bytes decoded (zstd, unshuffle, convert to float)
+  double decodeBytesPerSecond = 0;     // same bytes decoded (LZ4, unshuffle, convert to float)
   double compositeBytesPerSecond = 0;  // float partial bytes composited ("over") per second
-  double pngPixelsPerSecond = 0;       // finished pixels written as PNG per second
+  double pngPixelsPerSecond = 0;       // finished pixels written as PNG per second, beyond the cost per file
+  double pngSecondsPerImage = 0;       // each PNG file's own cost (create, fsync, rename, headers)
   double storedOverRaw = 0;            // dump bytes / raw pixel bytes for a typical partial
 };
 
