@@ -7,11 +7,14 @@ one core. Reported in float partial pixels per second (16 bytes a pixel,
 what is composited; the unit of the paper's finish rate) and as a fraction of
 the memory bandwidth of the same core measured in the same run (STREAM's
 triad, bench_triad). Goal: >= 1 GB/s per core. With --baseline PATH another
-kiln build finishes the same dumps in the same run, for a before/after ratio,
-and writes the demo's dumps itself, which this kiln finishes beside its own
-(what the dump format costs: bytes and finish time).
+kiln build writes the same demo's dumps and finishes them in the same run,
+for a before/after ratio of the whole thing (an older build may not read
+newer dumps), and this kiln finishes the baseline's dumps beside its own
+(what the dump format costs: bytes and finish time). With --codecs this kiln
+writes the demo once per dump compression (LZ4, zstd) and finishes each: the
+codec's cost alone, the rest of the code the same.
 
-Run: python3 bench/bench_finish_files.py [--kiln build/bin/kiln] [--baseline OLD/bin/kiln] [--quick]
+Run: python3 bench/bench_finish_files.py [--kiln build/bin/kiln] [--baseline OLD/bin/kiln] [--codecs] [--quick]
 """
 import argparse
 import pathlib
@@ -48,11 +51,12 @@ def main():
     ap.add_argument("--baseline", help="another kiln to measure on the same dumps")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="64 bricks only, 2 dumps")
+    ap.add_argument("--codecs", action="store_true", help="also compare the dump compressions")
     a = ap.parse_args()
     _, _, triad_text = timed.run_once(timed.pinned([a.triad, "256"]))
     triad = float(triad_text.split()[-1])
     print(f"memory bandwidth, one core (STREAM triad): {triad:.2f} GB/s")
-    print("kiln finish on demo dumps (1024x1024, f16, zstd), one core (taskset -c 0, OMP_NUM_THREADS=1), "
+    print("kiln finish on demo dumps (1024x1024, f16, each build's default compression), one core (taskset -c 0, OMP_NUM_THREADS=1), "
           f"best of {a.repeats}, process included:")
     kilns = [("kiln", a.kiln)] + ([("baseline", a.baseline)] if a.baseline else [])
     print(f"  {'bricks':>6} {'format':>6} {'build':>9} {'M pixels':>9} {'seconds':>8} {'GB/s':>7} {'of triad':>9} "
@@ -61,12 +65,14 @@ def main():
     with tempfile.TemporaryDirectory(prefix="kiln-bench-finish-") as tmp:
         for bricks, count in cases:
             work = pathlib.Path(tmp) / bricks
-            timed.run_once([a.kiln, "demo", "--out", work, "--bricks", bricks, "--image", "1024x1024",
-                            "--dumps", "2", "--format", "ppm", "--no-movie"])
+            demo(a.kiln, work, bricks)
+            if a.baseline:
+                demo(a.baseline, work / "baseline-demo", bricks)
+            own = {"kiln": work / "dumps", "baseline": work / "baseline-demo" / "dumps"}
             for fmt in ["png", "ppm"]:
                 rates = []
                 for name, kiln in kilns:
-                    seconds, rss, pixels = finish(kiln, work / "dumps", work / f"out-{name}", fmt, a.repeats)
+                    seconds, rss, pixels = finish(kiln, own[name], work / f"out-{name}", fmt, a.repeats)
                     rate = pixels * 16 / seconds / 1e9
                     rates.append(rate)
                     print(f"  {count:>6} {fmt:>6} {name:>9} {pixels / 1e6:9.2f} {seconds:8.3f} {rate:7.2f} "
@@ -74,25 +80,47 @@ def main():
                 if len(rates) == 2:
                     print(f"  {'':>6} {fmt:>6} {'':>9} kiln is {rates[0] / rates[1]:.2f}x the baseline")
             if a.baseline:
-                dump_formats(a, work, bricks, count)
+                dump_formats(a, work, count)
+            if a.codecs:
+                codecs(a, work, bricks, count)
+
+
+def demo(kiln, out, bricks, *extra):
+    timed.run_once([kiln, "demo", "--out", out, "--bricks", bricks, "--image", "1024x1024",
+                    "--dumps", "2", "--format", "ppm", "--no-movie", *extra])
 
 
 def folder_bytes(folder):
     return sum(f.stat().st_size for f in pathlib.Path(folder).rglob("*") if f.is_file())
 
 
-def dump_formats(a, work, bricks, count):
+def dump_formats(a, work, count):
     """What the dumps themselves cost: the same demo written by the baseline,
     then both sets finished by this kiln (PPM, so the encoder weighs least)."""
     old = work / "baseline-demo"
-    timed.run_once([a.baseline, "demo", "--out", old, "--bricks", bricks, "--image", "1024x1024",
-                    "--dumps", "2", "--format", "ppm", "--no-movie"])
     times = []
     for name, dumps in [("kiln's", work / "dumps"), ("baseline's", old / "dumps")]:
         seconds, _, _ = finish(a.kiln, dumps, work / "out-formats", "ppm", a.repeats)
         times.append(seconds)
         print(f"  {count:>6}    ppm  kiln on {name} dumps: {folder_bytes(dumps) / 2**20:.1f} MiB, {seconds:.3f} s")
     print(f"  {'':>6}    ppm  kiln's dumps finish {times[1] / times[0]:.2f}x faster")
+
+
+def codecs(a, work, bricks, count):
+    """The dump compression alone: this kiln writes the demo with each and
+    finishes each (PPM)."""
+    results = []
+    for codec in ["lz4", "zstd:1", "zstd:3"]:
+        out = work / f"demo-{codec.replace(':', '')}"
+        demo(a.kiln, out, bricks, "--dump-compression", codec)
+        seconds, _, pixels = finish(a.kiln, out / "dumps", work / "out-codecs", "ppm", a.repeats)
+        results.append((codec, folder_bytes(out / "dumps"), seconds))
+        print(f"  {count:>6}    ppm  {codec:>7} dumps: {folder_bytes(out / 'dumps') / 2**20:.1f} MiB, {seconds:.3f} s, "
+              f"{pixels * 16 / seconds / 1e9:.2f} GB/s")
+    base = results[0]
+    for codec, size, seconds in results[1:]:
+        print(f"  {'':>6}    ppm  lz4 finishes {seconds / base[2]:.2f}x faster than {codec}, "
+              f"dumps {base[1] / size:.2f}x the size")
 
 
 if __name__ == "__main__":
