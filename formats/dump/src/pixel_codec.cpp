@@ -2,6 +2,7 @@
 #include "pixel_codec.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -22,7 +23,22 @@
 #endif
 
 namespace kiln::formats::detail {
+
+std::atomic<bool> gDecodeWithoutAvx2{false};
+
 namespace {
+
+// Visits the stored tiles in storage order: f(x0, x1, y0, y1).
+template <class F>
+void forEachStoredTile(const PixelRect& rect, int tileSize, const std::vector<bool>& stored, F&& f) {
+  const int tilesX = (rect.width() + tileSize - 1) / tileSize;
+  for (std::size_t t = 0; t < stored.size(); ++t) {
+    if (!stored[t]) continue;
+    const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
+    const int x0 = rect.x0 + tx * tileSize, y0 = rect.y0 + ty * tileSize;
+    f(x0, std::min(x0 + tileSize, rect.x1), y0, std::min(y0 + tileSize, rect.y1));
+  }
+}
 
 // Visits the rows of the stored tiles (or, with `which` false, of the
 // dropped ones) in storage order: f(x0, x1, y).
@@ -83,6 +99,13 @@ bool cpuHasF16c() {
   unsigned lo = 0, hi = 0;
   __asm__("xgetbv" : "=a"(lo), "=d"(hi) : "c"(0));
   return (lo & 6u) == 6u;
+}
+
+// AVX2: CPUID leaf 7, ebx bit 5, on top of AVX's checks.
+bool cpuHasAvx2() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!cpuHasF16c() || !__get_cpuid_count(7, 0, &eax, &ebx, &ecx, &edx)) return false;
+  return (ebx >> 5) & 1u;
 }
 #endif
 
@@ -222,50 +245,124 @@ std::size_t unshuffleWords16(const std::uint8_t* bytes, std::size_t count, std::
 #endif
 
 #if defined(__x86_64__) || defined(__i386__)
-// The f16 planes straight to floats, for n pixels starting at pixel `first`
-// of the `count` stored (one tile row): the SSE2 steps above, then F16C, so
-// the words never go through memory. value[] carries each plane's running
-// sum from row to row; `bad` collects non-finite words.
-__attribute__((target("f16c,avx"))) void unshuffleHalvesToFloats(const std::uint8_t* bytes, std::size_t count,
-                                                                 std::size_t first, std::size_t n, float* out,
-                                                                 std::uint16_t value[4], bool& bad) {
+// The f16 planes straight to floats, a stored tile at a time: `rows` rows of
+// n pixels from pixel `first` of the `count` stored, row r going to
+// out + r * stride. The SSE2 steps above, then F16C, so the words never go
+// through memory; value[] carries each plane's running sum from tile to
+// tile, `bad` collects non-finite words.
+
+// Eight pixels; carry[] holds each plane's running sum in every word.
+__attribute__((target("f16c,avx"), always_inline)) inline void halvesBlock8(const std::uint8_t* bytes, std::size_t count,
+                                                                           std::size_t at, float* o, __m128i carry[4],
+                                                                           __m128i& badMask) {
   const std::size_t words = count * 4;
+  const __m128i exponent = _mm_set1_epi16(0x7c00);
+  __m128i v[4];
+  for (std::size_t c = 0; c < 4; ++c) {
+    const std::uint8_t* plane = bytes + c * count + at;
+    const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
+    const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
+    __m128i d = _mm_unpacklo_epi8(lo, hi);
+    d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
+    d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
+    d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
+    d = _mm_add_epi16(d, carry[c]);
+    carry[c] = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);
+    badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(d, exponent), exponent));
+    v[c] = d;
+  }
+  const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
+  const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
+  _mm256_storeu_ps(o, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgLo, baLo)));
+  _mm256_storeu_ps(o + 8, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgLo, baLo)));
+  _mm256_storeu_ps(o + 16, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgHi, baHi)));
+  _mm256_storeu_ps(o + 24, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgHi, baHi)));
+}
+
+// The last pixels of a row, one at a time.
+__attribute__((target("f16c,avx"), always_inline)) inline void halvesTail(const std::uint8_t* bytes, std::size_t count,
+                                                                         std::size_t at, std::size_t n, float* o,
+                                                                         __m128i carry[4], bool& bad) {
+  const std::size_t words = count * 4;
+  for (std::size_t c = 0; c < 4; ++c) {
+    auto value = static_cast<std::uint16_t>(_mm_cvtsi128_si32(carry[c]) & 0xffff);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint8_t* plane = bytes + c * count + at + i;
+      value = static_cast<std::uint16_t>(value + (plane[0] | (plane[words] << 8)));
+      o[4 * i + c] = floatFromHalf(value);
+      bad |= nonFinite<std::uint16_t, PixelPrecision::F16>(value);
+    }
+    carry[c] = _mm_set1_epi16(static_cast<short>(value));
+  }
+}
+
+__attribute__((target("f16c,avx"))) void unshuffleTileHalves(const std::uint8_t* bytes, std::size_t count,
+                                                             std::size_t first, std::size_t n, std::size_t rows,
+                                                             float* out, std::size_t stride, std::uint16_t value[4],
+                                                             bool& bad) {
   __m128i carry[4], badMask = _mm_setzero_si128();
   for (int c = 0; c < 4; ++c) carry[c] = _mm_set1_epi16(static_cast<short>(value[c]));
-  const __m128i exponent = _mm_set1_epi16(0x7c00);
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    __m128i v[4];
-    for (std::size_t c = 0; c < 4; ++c) {
-      const std::uint8_t* plane = bytes + c * count + first + i;
-      const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
-      const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
-      __m128i d = _mm_unpacklo_epi8(lo, hi);
-      d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
-      d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
-      d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
-      d = _mm_add_epi16(d, carry[c]);
-      carry[c] = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);
-      badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(d, exponent), exponent));
-      v[c] = d;
-    }
-    const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
-    const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
-    float* o = out + 4 * i;
-    _mm256_storeu_ps(o, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgLo, baLo)));
-    _mm256_storeu_ps(o + 8, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgLo, baLo)));
-    _mm256_storeu_ps(o + 16, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgHi, baHi)));
-    _mm256_storeu_ps(o + 24, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgHi, baHi)));
+  for (std::size_t r = 0; r < rows; ++r, first += n, out += stride) {
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) halvesBlock8(bytes, count, first + i, out + 4 * i, carry, badMask);
+    halvesTail(bytes, count, first + i, n - i, out + 4 * i, carry, bad);
   }
   for (int c = 0; c < 4; ++c) value[c] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(carry[c]) & 0xffff);
   bad = bad || _mm_movemask_epi8(badMask) != 0;
-  for (; i < n; ++i)
-    for (std::size_t c = 0; c < 4; ++c) {
-      const std::uint8_t* plane = bytes + c * count + first + i;
-      value[c] = static_cast<std::uint16_t>(value[c] + (plane[0] | (plane[words] << 8)));
-      out[4 * i + c] = floatFromHalf(value[c]);
-      bad |= nonFinite<std::uint16_t, PixelPrecision::F16>(value[c]);
+}
+
+// The same, sixteen pixels at a time with AVX2: each 128-bit lane sums its
+// 8 words as above, then lane 1 adds lane 0's last.
+__attribute__((target("avx2,f16c"))) void unshuffleTileHalvesAvx2(const std::uint8_t* bytes, std::size_t count,
+                                                                  std::size_t first, std::size_t n, std::size_t rows,
+                                                                  float* out, std::size_t stride,
+                                                                  std::uint16_t value[4], bool& bad) {
+  const std::size_t words = count * 4;
+  __m256i carry[4], badMask = _mm256_setzero_si256();
+  __m128i badMask8 = _mm_setzero_si128();
+  for (int c = 0; c < 4; ++c) carry[c] = _mm256_set1_epi16(static_cast<short>(value[c]));
+  const __m256i exponent = _mm256_set1_epi16(0x7c00);
+  for (std::size_t r = 0; r < rows; ++r, first += n, out += stride) {
+    std::size_t i = 0;
+    for (; i + 16 <= n; i += 16) {
+      __m256i v[4];
+      for (std::size_t c = 0; c < 4; ++c) {
+        const std::uint8_t* plane = bytes + c * count + first + i;
+        const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(plane));
+        const __m128i hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(plane + words));
+        __m256i d = _mm256_set_m128i(_mm_unpackhi_epi8(lo, hi), _mm_unpacklo_epi8(lo, hi));
+        d = _mm256_add_epi16(d, _mm256_slli_si256(d, 2));
+        d = _mm256_add_epi16(d, _mm256_slli_si256(d, 4));
+        d = _mm256_add_epi16(d, _mm256_slli_si256(d, 8));
+        const __m256i laneLast = _mm256_shuffle_epi32(_mm256_shufflehi_epi16(d, 0xff), 0xff);
+        d = _mm256_add_epi16(d, _mm256_permute2x128_si256(laneLast, laneLast, 0x08));  // lane 1 += lane 0's last
+        d = _mm256_add_epi16(d, carry[c]);
+        const __m256i last = _mm256_shuffle_epi32(_mm256_shufflehi_epi16(d, 0xff), 0xff);
+        carry[c] = _mm256_permute2x128_si256(last, last, 0x11);  // word 15, everywhere
+        badMask = _mm256_or_si256(badMask, _mm256_cmpeq_epi16(_mm256_and_si256(d, exponent), exponent));
+        v[c] = d;
+      }
+      // Per lane as in the 8-pixel step: lane 0 holds pixels 0-7, lane 1 pixels 8-15.
+      const __m256i rgLo = _mm256_unpacklo_epi16(v[0], v[1]), rgHi = _mm256_unpackhi_epi16(v[0], v[1]);
+      const __m256i baLo = _mm256_unpacklo_epi16(v[2], v[3]), baHi = _mm256_unpackhi_epi16(v[2], v[3]);
+      const __m256i q[4] = {_mm256_unpacklo_epi32(rgLo, baLo), _mm256_unpackhi_epi32(rgLo, baLo),
+                            _mm256_unpacklo_epi32(rgHi, baHi), _mm256_unpackhi_epi32(rgHi, baHi)};
+      float* o = out + 4 * i;
+      for (int k = 0; k < 4; ++k) {
+        _mm256_storeu_ps(o + 8 * k, _mm256_cvtph_ps(_mm256_castsi256_si128(q[k])));
+        _mm256_storeu_ps(o + 32 + 8 * k, _mm256_cvtph_ps(_mm256_extracti128_si256(q[k], 1)));
+      }
     }
+    if (i < n) {  // an edge tile's row: the 8-pixel step and the scalar tail
+      __m128i narrow[4];
+      for (int c = 0; c < 4; ++c) narrow[c] = _mm256_castsi256_si128(carry[c]);
+      if (i + 8 <= n) halvesBlock8(bytes, count, first + i, out + 4 * i, narrow, badMask8), i += 8;
+      halvesTail(bytes, count, first + i, n - i, out + 4 * i, narrow, bad);
+      for (int c = 0; c < 4; ++c) carry[c] = _mm256_set_m128i(narrow[c], narrow[c]);
+    }
+  }
+  for (int c = 0; c < 4; ++c) value[c] = static_cast<std::uint16_t>(_mm256_extract_epi16(carry[c], 0));
+  bad = bad || _mm256_movemask_epi8(badMask) != 0 || _mm_movemask_epi8(badMask8) != 0;
 }
 #endif
 
@@ -447,16 +544,20 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
 #if defined(__x86_64__) || defined(__i386__)
   if constexpr (precision == PixelPrecision::F16) {
     // f16 (the default) in one pass, rows straight into the partial.
-    static const bool f16c = cpuHasF16c();
+    static const bool f16c = cpuHasF16c(), hasAvx2 = cpuHasAvx2();
+    const bool avx2 = hasAvx2 && !gDecodeWithoutAvx2.load(std::memory_order_relaxed);
     if (f16c) {
       const auto* bytes = reinterpret_cast<const std::uint8_t*>(raw.data());
       std::uint16_t value[4] = {};
       bool bad = false;
       std::size_t done = 0;
-      forEachTileRow(rect, tileSize, stored, true, [&](int x0, int x1, int y) {
-        const auto n = static_cast<std::size_t>(x1 - x0);
-        unshuffleHalvesToFloats(bytes, count, done, n, &partial.at(x0, y).r, value, bad);
-        done += n;
+      forEachStoredTile(rect, tileSize, stored, [&](int x0, int x1, int y0, int y1) {
+        const auto n = static_cast<std::size_t>(x1 - x0), rows = static_cast<std::size_t>(y1 - y0);
+        float* out = &partial.at(x0, y0).r;
+        const auto stride = static_cast<std::size_t>(rect.width()) * 4;
+        if (avx2) unshuffleTileHalvesAvx2(bytes, count, done, n, rows, out, stride, value, bad);
+        else unshuffleTileHalves(bytes, count, done, n, rows, out, stride, value, bad);
+        done += n * rows;
       });
       return bad ? "pixel data holds a non-finite value" : "";
     }
@@ -475,6 +576,8 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
 }
 
 }  // namespace
+
+void decodeWithoutAvx2(bool without) { gDecodeWithoutAvx2.store(without); }
 
 std::size_t bytesPerChannel(PixelPrecision precision) {
   switch (precision) {

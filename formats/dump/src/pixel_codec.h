@@ -38,4 +38,8 @@ std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int ti
                          std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
                          PixelCompression compression, std::span<const std::byte> data);
 
+// Test hook: true makes the f16 decode take its SSE2 path on an AVX2 CPU,
+// so one machine's tests cover both.
+void decodeWithoutAvx2(bool without);
+
 }  // namespace kiln::formats::detail

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The partial-pixel codec on its own: every precision round-trips exactly
 // what its quantization keeps, for rectangles whose stored pixel counts are
-// and are not multiples of the decoder's 8-pixel blocks, with empty tiles
-// dropped; and a non-finite half in the stored words is refused wherever it
-// sits (in a block, or in the tail the scalar loop takes).
+// and are not multiples of the decoder's 8- and 16-pixel blocks, with empty
+// tiles dropped, with and without the AVX2 path; and a non-finite half in
+// the stored words is refused wherever it sits (in a block, or in the tail
+// the scalar loop takes). Each codec is used as asked; damaged LZ4 is refused.
 #include "kiln_test.h"
 
 #include <random>
@@ -40,6 +41,8 @@ float kept(float v, PixelPrecision precision) {
 }
 
 TEST(PixelCodec, EveryPrecisionRoundTripsWhatItsQuantizationKeeps) {
+  for (bool withoutAvx2 : {false, true}) {
+  decodeWithoutAvx2(withoutAvx2);
   std::mt19937 rng(11);
   for (PixelRect rect : {PixelRect{3, 5, 70, 41}, PixelRect{0, 0, 16, 16}, PixelRect{7, 2, 8, 3}, PixelRect{1, 1, 50, 2}})
     for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
@@ -59,33 +62,47 @@ TEST(PixelCodec, EveryPrecisionRoundTripsWhatItsQuantizationKeeps) {
           ASSERT_EQ(b.a, kept(a.a, precision)) << toString(precision) << " pixel " << i;
         }
       }
+  }
+  decodeWithoutAvx2(false);
 }
 
-TEST(PixelCodec, ANonFiniteHalfIsRefusedWhereverItSits) {
-  // 16x1 stored pixels, uncompressed f16: plane r's words are bytes
-  // [0, 16) (low) and [64, 80) (high) of the 4 planes x 16 pixels x 2 bytes.
+// One row of `pixels` stored f16 pixels, uncompressed: plane r's words are
+// bytes [0, pixels) (low) and [4 pixels, 5 pixels) (high).
+void refuseANonFiniteHalfWhereverItSits(int pixels) {
   PartialPlane p;
-  p.rect = {0, 0, 13, 1};  // 13 pixels: one 8-pixel block and a 5-pixel tail
-  p.pixels.assign(13, {0.25f, 0.25f, 0.25f, 0.5f});
-  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, {PixelCompression::None, 1, 16});
+  p.rect = {0, 0, pixels, 1};
+  p.pixels.assign(static_cast<std::size_t>(pixels), {0.25f, 0.25f, 0.25f, 0.5f});
+  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, {PixelCompression::None, 1, 64});
   ASSERT_EQ(e.compression, PixelCompression::None);
-  const std::size_t words = 13 * 4;
-  for (std::size_t at : {std::size_t{0}, std::size_t{5}, std::size_t{8}, std::size_t{12}}) {
+  const auto count = static_cast<std::size_t>(pixels), words = count * 4;
+  for (std::size_t at = 0; at < count; ++at) {
     std::vector<std::byte> data = e.data;
     // Pixel `at`'s red becomes +inf (0x7c00): its delta from the pixel before.
     const std::uint16_t before = at == 0 ? 0 : halfFromFloat(0.25f);
     const auto delta = static_cast<std::uint16_t>(0x7c00 - before);
     const auto next = static_cast<std::uint16_t>(halfFromFloat(0.25f) - 0x7c00);
     data[at] = static_cast<std::byte>(delta & 0xff), data[words + at] = static_cast<std::byte>(delta >> 8);
-    if (at + 1 < 13) data[at + 1] = static_cast<std::byte>(next & 0xff), data[words + at + 1] = static_cast<std::byte>(next >> 8);
+    if (at + 1 < count) data[at + 1] = static_cast<std::byte>(next & 0xff), data[words + at + 1] = static_cast<std::byte>(next >> 8);
     PartialPlane back;
     back.rect = p.rect;
-    EXPECT_THAT(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, PixelCompression::None, data),
-                HasSubstr("non-finite")) << "pixel " << at;
+    EXPECT_THAT(decodePixels(back, PixelPrecision::F16, 64, e.tileMask, e.tilesStored, e.rawBytes, PixelCompression::None, data),
+                HasSubstr("non-finite")) << pixels << " pixels, infinity at " << at;
   }
   PartialPlane back;
   back.rect = p.rect;
-  EXPECT_EQ(decodePixels(back, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes, PixelCompression::None, e.data), "");
+  EXPECT_EQ(decodePixels(back, PixelPrecision::F16, 64, e.tileMask, e.tilesStored, e.rawBytes, PixelCompression::None, e.data), "");
+  EXPECT_EQ(back.pixels, p.pixels);
+}
+
+TEST(PixelCodec, ANonFiniteHalfIsRefusedWhereverItSits) {
+  // 45 pixels: two 16-pixel AVX2 blocks, an 8-pixel block and a 5-pixel
+  // tail; then the same without AVX2 (8-pixel blocks and the tail).
+  for (bool withoutAvx2 : {false, true}) {
+    decodeWithoutAvx2(withoutAvx2);
+    refuseANonFiniteHalfWhereverItSits(45);
+    refuseANonFiniteHalfWhereverItSits(13);
+  }
+  decodeWithoutAvx2(false);
 }
 
 // A smooth partial, as a brick's: it compresses, so the codec asked for is used.
@@ -152,7 +169,9 @@ TEST(PixelCodec, DecodingIntoAUsedBufferLeavesNoStalePixels) {
   const std::vector<const PartialPlane*> order{&opaque, &banded};
   for (const PartialPlane* p : order) {
     const EncodedPixels e = encodePixels(*p, PixelPrecision::F32, {});
-    if (p == &banded) ASSERT_LT(e.tilesStored, tileCount(rect, 16));
+    if (p == &banded) {
+      ASSERT_LT(e.tilesStored, tileCount(rect, 16));
+    }
     buffer.rect = rect;
     ASSERT_EQ(decodePixels(buffer, PixelPrecision::F32, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compression, e.data), "");
   }
