@@ -8,12 +8,14 @@
 #include "kiln_test.h"
 
 #include <cstddef>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
 
 #include "kiln.h"
 #include "kiln/formats/dump_reader.h"
+#include "kiln/formats/partial_record.h"
 
 namespace {
 
@@ -192,6 +194,34 @@ TEST(CApi, GhostExchangeAmongSeveralFileWritersNeedsATeam) {
   EXPECT_EQ(kiln_render_f32(s, &v, &b, owned.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);
   EXPECT_THAT(kiln_last_error(), HasSubstr("kiln_open_team"));
   kiln_close(s);
+}
+
+TEST(CApi, ASolverChoosesTheDumpCompressionFromTheEnvironment) {
+  // zstd where asked (the partial says so in its file), LZ4 by default, and
+  // a wrong name is an error status naming the variable, not an exception.
+  for (const char* choice : {"zstd:3", ""}) {
+    ::setenv("KILN_DUMP_COMPRESSION", choice, 1);
+    TempFolder tmp;
+    kiln_session* s = nullptr;
+    ASSERT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_OK) << kiln_last_error();
+    ASSERT_EQ(kiln_begin_dump(s, 1), KILN_OK);
+    const std::vector<float> c = cells<float>(1);
+    kiln_view v = baseView();
+    kiln_brick b = baseBrick();
+    ASSERT_EQ(kiln_render_f32(s, &v, &b, c.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
+    ASSERT_EQ(kiln_end_dump(s), KILN_OK);
+    ASSERT_EQ(kiln_close(s), KILN_OK);
+    const kiln::formats::DumpReader reader(tmp.path() / "dump.000001" / "rank.000000.kiln");
+    EXPECT_EQ(reader.storageOf(reader.index().back()).compression,
+              *choice ? kiln::formats::PixelCompression::Zstd : kiln::formats::PixelCompression::Lz4) << choice;
+  }
+  ::setenv("KILN_DUMP_COMPRESSION", "gzip", 1);
+  TempFolder tmp;
+  kiln_session* s = nullptr;
+  EXPECT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(s, nullptr);
+  EXPECT_THAT(kiln_last_error(), HasSubstr("KILN_DUMP_COMPRESSION: dump compression 'gzip'"));
+  ::unsetenv("KILN_DUMP_COMPRESSION");
 }
 
 TEST(CApi, NodeCentredAndStretchedBricksAreDescribedInTheStruct) {
