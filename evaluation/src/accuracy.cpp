@@ -302,14 +302,15 @@ AccuracyReport runAccuracySweep(const AccuracyOptions& o) {
 
 void writeAccuracyReport(const AccuracyReport& report, const std::filesystem::path& folder) {
   std::string csv = "volume,knob,setting,reconstruction,integration,max_error,step_cells,opacity_correction,early_termination,"
-                    "precision,compression,seconds,rmse_cells,max_abs_cells,rmse,psnr_db,max_abs,partial_bytes\n";
+                    "precision,compression,seconds,rmse_cells,max_abs_cells,rmse,psnr_db,max_abs,partial_bytes,"
+                    "blocks_over_budget\n";
   std::string md = "| volume | knob | setting | ms / frame | RMSE vs same cells | max abs | RMSE vs analytic | "
                    "max abs | partial bytes |\n|---|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const AccuracyPoint& p : report.points) {
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.6e},{:.6e},{:.2f},{:.6e},{}\n", p.volume, p.knob,
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6e},{:.6e},{:.6e},{:.2f},{:.6e},{},{}\n", p.volume, p.knob,
                        p.setting, p.reconstruction, p.integration, p.maxError, p.stepCells, p.opacityCorrection ? 1 : 0,
                        p.earlyTermination, p.precision, p.compression, p.seconds, p.rmseCells, p.maxAbsCells, p.rmse,
-                       p.psnr, p.maxAbs, p.partialBytes);
+                       p.psnr, p.maxAbs, p.partialBytes, p.blocksOverBudget);
     md += fmt::format("| {} | {} | {} | {:.1f} | {:.2e} | {:.3f} | {:.2e} | {:.3f} | {} |\n", p.volume, p.knob,
                       p.setting, 1e3 * p.seconds, p.rmseCells, p.maxAbsCells, p.rmse, p.maxAbs, p.partialBytes);
   }
