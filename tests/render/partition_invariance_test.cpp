@@ -289,9 +289,14 @@ RgbaImage asImage(const PartialPlane& p) {
 // first layer's start, not recomputed at each layer's; measured 1.6e-5, well
 // below one sample's weight, which a sample given to the wrong layer would show).
 TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
-  View view = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16);
-  view.sphereClip.centre = view.camera.eye;
-  view.shellRadii = {0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5};
+  View thin = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 64, 16);
+  thin.sphereClip.centre = thin.camera.eye;
+  // 0.2 .. 0.2004 is thinner than a step: most rays have no sample in it (a layer jumped over).
+  thin.shellRadii = {0.05, 0.2, 0.2004, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5};
+  // And dense enough that rays turn opaque inside shells: the rest of such a
+  // shell is hidden, and the next shell starts at its outer radius.
+  View dense = thin;
+  dense.opacityUnitLength /= 40;
   const render::TransferFunction transfer = StarField::transferFunction();
   const SampledBrick sampled = sampleBrick(StarField{1.3}, unitCubeGrid(kGrid), {{4, 2, 0}, {20, 24, 17}}, 1, 7, transfer);
   std::vector<double> faces(static_cast<std::size_t>(sampled.brick.allocatedSize()[2] + 1));
@@ -305,8 +310,10 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
   // The packets on every vector target this CPU has, then the scalar loop.
   std::vector<std::string> targets = render::raycastPacketTargets();
   targets.push_back("scalar");
+  for (const View* shells : {&thin, &dense})
   for (const std::string& target : targets)
     for (const render::Brick* brick : std::initializer_list<const render::Brick*>{&sampled.brick, &stretched, &withNan.brick}) {
+      const View& view = *shells;
       const bool packets = target != "scalar";
       if (packets) {
         ASSERT_TRUE(render::useRaycastPacketTarget(target)) << target;
@@ -317,7 +324,7 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
       const auto prepared = renderer->prepare(*brick, view);
       float brightest = 0;
       for (std::uint32_t layer = 0; layer < all.size(); ++layer) {
-        const std::string what = fmt::format("layer {}, {}{}", layer, target,
+        const std::string what = fmt::format("{} layer {}, {}{}", shells == &dense ? "dense" : "thin", layer, target,
                                              brick == &stretched ? ", stretched" : brick == &withNan.brick ? ", NaN cells" : "");
         const PartialPlane one = renderer->render(*prepared, layer);
         View shell = view;
@@ -328,7 +335,11 @@ TEST(ShellLayers, OneMarchOverEveryLayerEqualsOneLayerAtATime) {
         EXPECT_EQ(all[layer].rect, one.rect);
         EXPECT_EQ(one.pixels, clipped.pixels) << what << ": one layer against the clipped view";
         if (packets && brick != &stretched) {
-          EXPECT_LE(kiln::testing::maxDifference(asImage(all[layer]), asImage(one)), 1e-4f) << what;
+          // The fused march places samples from its run's start, one layer from
+          // its own: rounding apart, which the dense view's steep opacity
+          // magnifies (1.1-2.1e-4 measured, with or without the vector hand-over).
+          EXPECT_LE(kiln::testing::maxDifference(asImage(all[layer]), asImage(one)), shells == &dense ? 5e-4f : 1e-4f)
+              << what;
         } else {
           EXPECT_EQ(all[layer].pixels, one.pixels) << what;
         }

@@ -282,12 +282,42 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     }
   }
   [[maybe_unused]] VI endOfLayer = Layered ? hn::Load(di, lanesState.end) : hn::Zero(di);
+  // The lanes' layer ends as rows of one array (as marchLayersTogether lays
+  // them out), so the vector hand-over can gather them.
+  [[maybe_unused]] bool endsInRows = Layered && lanes[0].ends != nullptr;
+  if constexpr (Layered)
+    for (std::size_t l = 1; l < n && endsInRows; ++l) endsInRows = lanes[l].ends == lanes[0].ends + l * static_cast<std::size_t>(layers);
   for (;;) {
     if constexpr (Layered) {
       const MF marching = hn::AndNot(redo, running);
       const MF atEnd = hn::RebindMask(df, hn::Gt(hn::Add(j, one_i), endOfLayer));
       const MF ending = hn::And(marching, hn::Or(atEnd, hn::Ge(a, stop)));
-      if (!hn::AllFalse(df, ending)) {
+      if (!hn::AllFalse(df, ending) && endsInRows && hn::AllTrue(df, ending) &&
+          hn::AllTrue(di, hn::Eq(hn::Load(di, lanesState.layer), hn::Set(di, lanesState.layer[0]))) &&
+          lanesState.layer[0] < layers) {
+        // Every lane leaves the same layer at once (the view from the
+        // shells' centre): the hand-over in vectors, the accumulators kept in
+        // registers (as NextLayer does it lane by lane).
+        const int k0 = lanesState.layer[0];
+        const MF opaque = hn::Ge(a, stop);
+        hn::StoreInterleaved4(r, g, b, hn::IfThenElse(opaque, one, a), df, &out[static_cast<std::size_t>(k0) * kMaxPacketLanes].r);
+        j = hn::IfThenElse(hn::RebindMask(di, opaque), hn::Max(j, endOfLayer), j);
+        const VI layersV = hn::Set(di, layers), lastLayer = hn::Set(di, layers - 1);
+        const VI rowStart = hn::Mul(hn::Iota(di, 0), layersV);  // lane l's ends: row l of `layers`
+        VI k = hn::Set(di, k0 + 1), nextEnd;
+        for (;;) {  // layers jumped over are clear
+          nextEnd = hn::GatherIndex(di, lanes[0].ends, hn::Add(rowStart, hn::Min(k, lastLayer)));
+          const auto skip = hn::AndNot(hn::Gt(nextEnd, j), hn::Lt(k, layersV));
+          if (hn::AllFalse(di, skip)) break;
+          k = hn::IfThenElse(skip, hn::Add(k, one_i), k);
+        }
+        const auto past = hn::Not(hn::Lt(k, layersV));
+        endOfLayer = hn::IfThenElse(past, hn::Set(di, std::numeric_limits<std::int32_t>::max()), nextEnd);
+        j = hn::IfThenElse(past, len, j);
+        hn::Store(k, di, lanesState.layer);
+        r = g = b = a = cr = cg = cb = zero;
+        tr = one;
+      } else if (!hn::AllFalse(df, ending)) {
         // Through arrays: the accumulators never have their address taken,
         // so they stay in registers in the loop.
         hn::StoreMaskBits(df, ending, lanesState.ending);
