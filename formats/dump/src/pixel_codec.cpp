@@ -511,12 +511,19 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
     if (rawBytes > static_cast<std::uint64_t>(LZ4_MAX_INPUT_SIZE) || data.size() > static_cast<std::size_t>(INT32_MAX))
       return fmt::format("LZ4 block of {} bytes for {} raw bytes; LZ4 blocks hold at most {}", data.size(), rawBytes,
                          LZ4_MAX_INPUT_SIZE);
+    // An LZ4 block expands at most ~255 times (a match length costs a byte
+    // per 255): a record claiming more is refused before the buffer is sized.
+    if (rawBytes / 255 > data.size() + 16)
+      return fmt::format("LZ4 block of {} bytes cannot hold {} raw bytes", data.size(), rawBytes);
     std::vector<std::byte>& inflated = scratchBuffer<std::byte>();
     inflated.resize(rawBytes);
     // The safe decoder: a damaged block never writes past R bytes nor reads past D.
     const int n = LZ4_decompress_safe(reinterpret_cast<const char*>(data.data()), reinterpret_cast<char*>(inflated.data()),
                                       static_cast<int>(data.size()), static_cast<int>(rawBytes));
-    if (n < 0) return fmt::format("LZ4 block of {} bytes is damaged (decoding failed at its byte {})", data.size(), -n);
+    // LZ4 reports a failure at input byte i as -(i + 1).
+    if (n < 0)
+      return fmt::format("LZ4 block of {} bytes is damaged (decoding failed at its byte {})", data.size(),
+                         -static_cast<long long>(n) - 1);
     if (static_cast<std::uint64_t>(n) != rawBytes)
       return fmt::format("LZ4 block holds {} bytes; expected {}", n, rawBytes);
     raw = inflated;

@@ -8,14 +8,14 @@
 
 #include "codecs.h"
 
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__)  // not i386: its x87 scalar rounding could differ from SSE's
 #include <immintrin.h>
 #endif
 
 namespace kiln::formats::detail {
 namespace {
 
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__)
 // Returns the pixels done (a multiple of 4).
 __attribute__((target("ssse3"))) std::size_t packRow8Ssse3(const PremultipliedRgba* in, std::size_t n, bool alpha,
                                                           std::uint8_t* out) {
@@ -68,7 +68,7 @@ void packRow8Scalar(const PremultipliedRgba* in, std::size_t n, bool alpha, std:
 
 void packRow8(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out) {
   std::size_t done = 0;
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__)
   static const bool ssse3 = __builtin_cpu_supports("ssse3");
   if (ssse3) done = packRow8Ssse3(in, n, alpha, out);
 #endif

@@ -7,16 +7,11 @@
 // a time otherwise (ray_march.h).
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <cstdlib>
 #include <optional>
 #include <span>
 #include <variant>
 #include <vector>
-
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -290,16 +285,6 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
   for (std::size_t k = 0; k < layers; ++k) {
     const PremultipliedRgba* from = f.out.data() + k * kMaxPacketLanes;
     PremultipliedRgba* to = &partials[k].at(x0, y);
-#if defined(__SSE2__)
-    // Whole cache lines of a layer's row bypass the cache: 16 layers'
-    // partials are written once (134 MB at 1024x512), and stored normally
-    // they would evict the brick's cells the march reads (castRays calls
-    // _mm_sfence before the partials are read).
-    if (lanesHere % 4 == 0 && reinterpret_cast<std::uintptr_t>(to) % 64 == 0) {
-      for (std::size_t l = 0; l < lanesHere; ++l) _mm_stream_ps(&to[l].r, _mm_loadu_ps(&from[l].r));
-      continue;
-    }
-#endif
     for (std::size_t l = 0; l < lanesHere; ++l) to[l] = from[l];  // a few pixels: no memmove call
   }
   for (std::size_t l = 0; scalar != 0 && l < lanesHere; ++l) {
@@ -433,15 +418,6 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
     }
     PacketLane lanes[kMaxPacketLanes];
     PremultipliedRgba out[kMaxPacketLanes];
-    bool streamed = false;  // streaming stores are ordered only by a fence
-    struct Fence {
-      const bool& streamed;
-      ~Fence() {
-#if defined(__SSE2__)
-        if (streamed) _mm_sfence();
-#endif
-      }
-    } fence{streamed};
     Ray laneRays[kMaxPacketLanes];
     OwnedRange ranges[kMaxPacketLanes];
     for (int x0 = rect.x0; x0 < rect.x1; x0 += width) {
@@ -455,10 +431,8 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
       }
       if (!anyRay) continue;
       if (fuseLayers && marchLayersTogether(*context, classify.sampler(), view, layeredRuns, laneRays, ranges, width, x0,
-                                            y, partials, march, fused, taken)) {
-        streamed = true;
+                                            y, partials, march, fused, taken))
         continue;
-      }
       for (PartialPlane& partial : partials) {
         std::uint64_t scalar = 0;
         for (int l = 0; l < width; ++l) {

@@ -151,6 +151,8 @@ TEST(PixelCodec, ADamagedOrCutLz4BlockIsRefusedWithoutOverrun) {
   std::vector<std::byte> wrongTokens = e.data;
   for (std::size_t i = 0; i < wrongTokens.size(); i += 3) wrongTokens[i] = std::byte{0xff};
   EXPECT_THAT(decode(wrongTokens, e.rawBytes), HasSubstr("LZ4 block"));
+  // A tiny block claiming a huge raw length is refused before any buffer is sized.
+  EXPECT_THAT(decode(std::span(e.data).first(8), e.rawBytes), HasSubstr("cannot hold"));
   // Raw planes handed over as LZ4 (the compression byte damaged) are refused too.
   const EncodedPixels raw = encodePixels(p, PixelPrecision::F16, {PixelCompression::None, 1, 16});
   EXPECT_THAT(decode(raw.data, raw.rawBytes), HasSubstr("LZ4 block"));
