@@ -366,6 +366,43 @@ __attribute__((target("avx2,f16c"))) void unshuffleTileHalvesAvx2(const std::uin
 }
 #endif
 
+#if defined(__SSE2__)
+// The encoder's side of unshuffleWords16: eight pixels of 2-byte words at a
+// time, transposed into the four planes, delta-coded and split into low and
+// high bytes. Returns the pixels done (a multiple of 8); previous[] carries
+// each plane's last word.
+std::size_t shuffleWords16(const std::uint16_t* rgba, std::size_t count, std::uint8_t* bytes,
+                           std::uint16_t previous[4]) {
+  const std::size_t words = count * 4, blocks = count / 8 * 8;
+  __m128i last[4];
+  for (int c = 0; c < 4; ++c) last[c] = _mm_set1_epi16(static_cast<short>(previous[c]));
+  const __m128i low = _mm_set1_epi16(0xff), zero = _mm_setzero_si128();
+  for (std::size_t i = 0; i < blocks; i += 8) {
+    const auto* in = reinterpret_cast<const __m128i*>(rgba + 4 * i);
+    const __m128i q0 = _mm_loadu_si128(in), q1 = _mm_loadu_si128(in + 1);
+    const __m128i q2 = _mm_loadu_si128(in + 2), q3 = _mm_loadu_si128(in + 3);
+    const __m128i t0 = _mm_unpacklo_epi16(q0, q1), t1 = _mm_unpackhi_epi16(q0, q1);  // r0 r2 g0 g2 .., r1 r3 g1 g3 ..
+    const __m128i t2 = _mm_unpacklo_epi16(q2, q3), t3 = _mm_unpackhi_epi16(q2, q3);
+    const __m128i u0 = _mm_unpacklo_epi16(t0, t1), u1 = _mm_unpackhi_epi16(t0, t1);  // r0-3 g0-3, b0-3 a0-3
+    const __m128i u2 = _mm_unpacklo_epi16(t2, t3), u3 = _mm_unpackhi_epi16(t2, t3);  // r4-7 g4-7, b4-7 a4-7
+    const __m128i plane[4] = {_mm_unpacklo_epi64(u0, u2), _mm_unpackhi_epi64(u0, u2), _mm_unpacklo_epi64(u1, u3),
+                              _mm_unpackhi_epi64(u1, u3)};
+    for (std::size_t c = 0; c < 4; ++c) {
+      const __m128i v = plane[c];
+      // Each word less the one before it: the block shifted up a word, the last block's word 7 in front.
+      const __m128i before = _mm_or_si128(_mm_slli_si128(v, 2), _mm_srli_si128(last[c], 14));
+      const __m128i d = _mm_sub_epi16(v, before);
+      last[c] = v;
+      std::uint8_t* out = bytes + c * count + i;
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(_mm_and_si128(d, low), zero));
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out + words), _mm_packus_epi16(_mm_srli_epi16(d, 8), zero));
+    }
+  }
+  for (int c = 0; c < 4; ++c) previous[c] = static_cast<std::uint16_t>(_mm_extract_epi16(last[c], 7));
+  return blocks;
+}
+#endif
+
 // Undoes the byte shuffle and the delta code of the four planes at once,
 // into interleaved RGBA words in storage order. Returns false if a word is
 // not finite.
@@ -456,10 +493,17 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
   // bytes, then all second bytes, ...
   const std::size_t words = count * 4;
   std::vector<std::byte> raw(words * sizeof(Word));
+  Word previousOf[4] = {};
+  std::size_t vectored = 0;
+#if defined(__SSE2__)
+  if constexpr (sizeof(Word) == 2)
+    vectored = shuffleWords16(reinterpret_cast<const std::uint16_t*>(rgba.data()), count,
+                              reinterpret_cast<std::uint8_t*>(raw.data()), reinterpret_cast<std::uint16_t*>(previousOf));
+#endif
   for (int c = 0; c < 4; ++c) {
     std::byte* plane = raw.data() + static_cast<std::size_t>(c) * count;
-    Word previous = 0;
-    for (std::size_t i = 0; i < count; ++i) {
+    Word previous = previousOf[c];
+    for (std::size_t i = vectored; i < count; ++i) {
       const Word w = rgba[4 * i + static_cast<std::size_t>(c)];
       const auto delta = static_cast<Word>(w - previous);
       previous = w;

@@ -105,6 +105,45 @@ TEST(PixelCodec, ANonFiniteHalfIsRefusedWhereverItSits) {
   decodeWithoutAvx2(false);
 }
 
+TEST(PixelCodec, StoredBytesAreTheFormatsPlanesDeltasAndBytes) {
+  // DUMP_FORMAT.md, "Pixel data", written out independently: the stored
+  // tiles' pixels in mask order, quantized, four planes, each delta-coded,
+  // then byte-shuffled. 2-byte words take the encoder's vector path in
+  // blocks of 8 pixels and the scalar loop for the rest.
+  std::mt19937 rng(21);
+  const PixelRect rect{3, 5, 60, 41};
+  const PartialPlane p = randomPartial(rng, rect);
+  for (PixelPrecision precision : {PixelPrecision::U16, PixelPrecision::F16}) {
+    const EncodedPixels e = encodePixels(p, precision, {PixelCompression::None, 1, 16});
+    std::vector<std::uint16_t> words;  // stored pixels' RGBA words, in storage order
+    const int tilesX = (rect.width() + 15) / 16;
+    for (std::uint32_t t = 0; t < e.tilesTotal; ++t) {
+      if (!((e.tileMask[t / 8] >> (t % 8)) & 1u)) continue;
+      const int x0 = rect.x0 + static_cast<int>(t) % tilesX * 16, y0 = rect.y0 + static_cast<int>(t) / tilesX * 16;
+      for (int y = y0; y < std::min(y0 + 16, rect.y1); ++y)
+        for (int x = x0; x < std::min(x0 + 16, rect.x1); ++x) {
+          const PremultipliedRgba& px = p.at(x, y);
+          for (float v : {px.r, px.g, px.b, px.a})
+            words.push_back(precision == PixelPrecision::F16 ? halfFromFloat(v)
+                                                            : static_cast<std::uint16_t>(v * 65535.0f + 0.5f));
+        }
+    }
+    const std::size_t count = words.size() / 4;
+    ASSERT_GT(count % 8, 0u) << count << " stored pixels: a scalar tail too";
+    std::vector<std::byte> expected(words.size() * 2);
+    for (std::size_t c = 0; c < 4; ++c) {
+      std::uint16_t previous = 0;
+      for (std::size_t i = 0; i < count; ++i) {
+        const auto delta = static_cast<std::uint16_t>(words[4 * i + c] - previous);
+        previous = words[4 * i + c];
+        expected[c * count + i] = static_cast<std::byte>(delta & 0xff);
+        expected[4 * count + c * count + i] = static_cast<std::byte>(delta >> 8);
+      }
+    }
+    EXPECT_EQ(e.data, expected) << toString(precision);
+  }
+}
+
 // A smooth partial, as a brick's: it compresses, so the codec asked for is used.
 PartialPlane smoothPartial(PixelRect rect) {
   PartialPlane p;
