@@ -20,7 +20,7 @@ int info(const std::vector<std::string>& files) {
       std::size_t partials = 0;
       for (const auto& e : dump.index()) partials += e.type == formats::RecordType::Partial;
       fmt::print("{}: kiln dump {}.{}, dump {}, writer {} of {}, {} views, {} partials, {} bytes\n", file,
-                 formats::kDumpFormatMajor, formats::kDumpFormatMinor, h.dumpNumber, h.writerIndex, h.writerCount,
+                 formats::kDumpFormatMajor, dump.formatMinor(), h.dumpNumber, h.writerIndex, h.writerCount,
                  dump.views().size(), partials, dump.fileBytes());
       if (const auto& team = dump.team()) {
         fmt::print("  team of {} members, {} missing\n", team->members, team->missing.size());

@@ -90,6 +90,7 @@ void DumpReader::open() {
   if (major != kDumpFormatMajor)
     throw FormatError(fmt::format("{}: dump format {}.{}; this build reads {}.x{}", src, major, minor, kDumpFormatMajor,
                                   major > kDumpFormatMajor ? " (a newer kiln wrote it: upgrade kiln)" : ""));
+  formatMinor_ = minor;
   const auto headerBytes = h.get<std::uint32_t>("header length");
   if (headerBytes != kFileHeaderBytes)
     h.fail(fmt::format("header length {}; expected {}", headerBytes, kFileHeaderBytes));

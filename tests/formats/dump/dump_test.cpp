@@ -15,6 +15,7 @@
 
 #include "kiln/core/error.h"
 #include "kiln/formats/dump.h"
+#include "record_framing.h"
 
 namespace kiln::formats {
 namespace {
@@ -166,6 +167,18 @@ TEST(Dump, CompressionFromTheEnvironmentIsNamedWhenWrong) {
                          HasSubstr("KILN_DUMP_COMPRESSION: dump compression 'fast'"));
   ::unsetenv("KILN_DUMP_COMPRESSION");
   EXPECT_EQ(compressionName(chooseCompression()), "lz4");
+}
+
+TEST(Dump, TheReaderSaysWhichFormatVersionWroteTheFile) {
+  std::vector<std::byte> bytes = encodeDump(sampleContents(), {PixelCompression::Zstd, 1, 16});
+  EXPECT_EQ(DumpReader(bytes, "memory").formatMinor(), kDumpFormatMinor);
+  // A file as kiln 1.4 wrote it (its minor version, the header rehashed) reads, and says so.
+  bytes[10] = std::byte{4}, bytes[11] = std::byte{0};
+  const std::uint64_t hash = detail::hashOf(bytes.data(), 40);
+  std::memcpy(bytes.data() + 40, &hash, 8);
+  const DumpReader older(bytes, "older.kiln");
+  EXPECT_EQ(older.formatMinor(), 4);
+  EXPECT_EQ(older.readAll().partials, sampleContents().partials);
 }
 
 TEST(Dump, IndexSeeksToOneView) {

@@ -32,6 +32,8 @@ class DumpReader {
   DumpReader& operator=(const DumpReader&) = delete;
 
   const DumpHeader& header() const { return header_; }
+  // The format minor version the file was written with (1.x).
+  std::uint16_t formatMinor() const { return formatMinor_; }
   const std::vector<View>& views() const { return views_; }
   const std::optional<TeamStatus>& team() const { return team_; }
   const std::vector<IndexEntry>& index() const { return index_; }
@@ -80,6 +82,7 @@ class DumpReader {
   mutable std::mutex releaseMutex_;
   mutable std::uint64_t releaseFrom_ = 0, releaseTo_ = 0;
   DumpHeader header_;
+  std::uint16_t formatMinor_ = 0;
   std::vector<View> views_;
   std::optional<TeamStatus> team_;
   std::vector<IndexEntry> index_;
