@@ -54,7 +54,7 @@ if(KILN_WITH_EXPLORER)
   kiln_command(explore explore_command.cpp kiln::explore kiln::exploration kiln::finish kiln::image_io kiln::jobs)
 endif()
 # `kiln features` reports every library the build has, so it links them all.
-kiln_command(features features_command.cpp kiln::render kiln::dump kiln::image_io fmt::fmt zstd::libzstd_shared
+kiln_command(features features_command.cpp kiln::render kiln::dump kiln::image_io fmt::fmt PkgConfig::LZ4 zstd::libzstd_shared
   PkgConfig::XXHASH OpenMP::OpenMP_CXX)
 foreach(_dep MPI HDF5 NETCDF FFMPEG)
   if(KILN_WITH_${_dep})

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 #include <xxhash.h>
+#include <lz4.h>
 #include <zstd.h>
 
 #include "cli_support.h"
@@ -50,8 +51,9 @@ std::vector<Feature> builtFeatures() {
   for (const std::string& t : render::raycastPacketTargets()) targets += (targets.empty() ? "" : ", ") + t;
   f.push_back({"ray packets", true, fmt::format("Highway targets on this CPU: {}", targets.empty() ? "none (scalar)" : targets)});
   f.push_back({"threads", true, fmt::format("OpenMP {}, {} threads available", _OPENMP, omp_get_max_threads())});
-  f.push_back({"dumps", true, fmt::format("format {}.{}, zstd {}, xxHash {}.{}.{}", formats::kDumpFormatMajor,
-                                          formats::kDumpFormatMinor, ZSTD_versionString(), XXH_VERSION_MAJOR,
+  f.push_back({"dumps", true, fmt::format("format {}.{}, LZ4 {} (the default), zstd {}, xxHash {}.{}.{}",
+                                          formats::kDumpFormatMajor, formats::kDumpFormatMinor, LZ4_versionString(),
+                                          ZSTD_versionString(), XXH_VERSION_MAJOR,
                                           XXH_VERSION_MINOR, XXH_VERSION_RELEASE)});
   f.push_back({"images", true, formats::imageLibraryVersion()});
 #if KILN_HAVE_MPI
