@@ -166,23 +166,11 @@ ZSTD_DCtx* decompressContext() {
   return context.get();
 }
 
-// Bulk conversion of stored words to floats, for one tile row of RGBA.
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("f16c,avx"))) void floatsF16c(const std::uint16_t* in, float* out, std::size_t n) {
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8)
-    _mm256_storeu_ps(out + i, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i))));
-  for (; i < n; ++i) out[i] = floatFromHalf(in[i]);
-}
-#endif
-
+// Stored words to floats, for one tile row of RGBA. (f16 on an F16C CPU
+// takes the one-pass decode, unshuffleTileHalves, instead.)
 template <class Word, PixelPrecision precision>
 void toFloats(const Word* in, float* out, std::size_t n) {
   if constexpr (precision == PixelPrecision::F16) {
-#if defined(__x86_64__) || defined(__i386__)
-    static const bool f16c = cpuHasF16c();
-    if (f16c) return floatsF16c(in, out, n);
-#endif
     for (std::size_t i = 0; i < n; ++i) out[i] = floatFromHalf(in[i]);
   } else if constexpr (precision == PixelPrecision::F32) {
     std::memcpy(out, in, n * sizeof(float));
@@ -203,6 +191,31 @@ constexpr bool nonFinite(Word w) {
 }
 
 #if defined(__SSE2__)
+// One plane's eight 2-byte words from its low and high byte planes, the
+// deltas summed in three shift-adds plus the carry (the running sum before
+// them, in every word); carry becomes the last word, everywhere.
+inline __m128i sumDeltas8(const std::uint8_t* plane, std::size_t words, __m128i& carry) {
+  const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
+  const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
+  __m128i d = _mm_unpacklo_epi8(lo, hi);  // eight little-endian words
+  d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
+  d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
+  d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
+  d = _mm_add_epi16(d, carry);
+  carry = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);
+  return d;
+}
+
+// Four planes' eight words as RGBA pixels: q[k] holds pixels 2k and 2k + 1.
+inline void interleavePlanes(const __m128i v[4], __m128i q[4]) {
+  const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
+  const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
+  q[0] = _mm_unpacklo_epi32(rgLo, baLo), q[1] = _mm_unpackhi_epi32(rgLo, baLo);
+  q[2] = _mm_unpacklo_epi32(rgHi, baHi), q[3] = _mm_unpackhi_epi32(rgHi, baHi);
+}
+#endif
+
+#if defined(__SSE2__)
 // The 2-byte words' planes (f16, u16) eight pixels at a time with SSE2 (part
 // of every x86-64): each plane's deltas summed in three shift-adds plus the
 // carry, the four planes transposed into RGBA. Returns the pixels done
@@ -215,28 +228,15 @@ std::size_t unshuffleWords16(const std::uint8_t* bytes, std::size_t count, std::
   for (int c = 0; c < 4; ++c) carry[c] = _mm_setzero_si128();
   const __m128i exponent = _mm_set1_epi16(0x7c00);
   for (std::size_t i = 0; i < blocks; i += 8) {
-    __m128i v[4];
+    __m128i v[4], q[4];
     for (std::size_t c = 0; c < 4; ++c) {
-      const std::uint8_t* plane = bytes + c * count + i;
-      const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
-      const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
-      __m128i d = _mm_unpacklo_epi8(lo, hi);  // eight little-endian words
-      d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
-      d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
-      d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
-      d = _mm_add_epi16(d, carry[c]);
-      carry[c] = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);  // the last word, everywhere
+      v[c] = sumDeltas8(bytes + c * count + i, words, carry[c]);
       if constexpr (precision == PixelPrecision::F16)
-        badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(d, exponent), exponent));
-      v[c] = d;
+        badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(v[c], exponent), exponent));
     }
-    const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
-    const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
+    interleavePlanes(v, q);
     auto* out = reinterpret_cast<__m128i*>(rgba + 4 * i);
-    _mm_storeu_si128(out, _mm_unpacklo_epi32(rgLo, baLo));
-    _mm_storeu_si128(out + 1, _mm_unpackhi_epi32(rgLo, baLo));
-    _mm_storeu_si128(out + 2, _mm_unpacklo_epi32(rgHi, baHi));
-    _mm_storeu_si128(out + 3, _mm_unpackhi_epi32(rgHi, baHi));
+    for (int k = 0; k < 4; ++k) _mm_storeu_si128(out + k, q[k]);
   }
   for (int c = 0; c < 4; ++c) value[c] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(carry[c]) & 0xffff);
   bad = bad || _mm_movemask_epi8(badMask) != 0;
@@ -257,26 +257,13 @@ __attribute__((target("f16c,avx"), always_inline)) inline void halvesBlock8(cons
                                                                            __m128i& badMask) {
   const std::size_t words = count * 4;
   const __m128i exponent = _mm_set1_epi16(0x7c00);
-  __m128i v[4];
+  __m128i v[4], q[4];
   for (std::size_t c = 0; c < 4; ++c) {
-    const std::uint8_t* plane = bytes + c * count + at;
-    const __m128i lo = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane));
-    const __m128i hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(plane + words));
-    __m128i d = _mm_unpacklo_epi8(lo, hi);
-    d = _mm_add_epi16(d, _mm_slli_si128(d, 2));
-    d = _mm_add_epi16(d, _mm_slli_si128(d, 4));
-    d = _mm_add_epi16(d, _mm_slli_si128(d, 8));
-    d = _mm_add_epi16(d, carry[c]);
-    carry[c] = _mm_shuffle_epi32(_mm_shufflehi_epi16(d, 0xff), 0xff);
-    badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(d, exponent), exponent));
-    v[c] = d;
+    v[c] = sumDeltas8(bytes + c * count + at, words, carry[c]);
+    badMask = _mm_or_si128(badMask, _mm_cmpeq_epi16(_mm_and_si128(v[c], exponent), exponent));
   }
-  const __m128i rgLo = _mm_unpacklo_epi16(v[0], v[1]), rgHi = _mm_unpackhi_epi16(v[0], v[1]);
-  const __m128i baLo = _mm_unpacklo_epi16(v[2], v[3]), baHi = _mm_unpackhi_epi16(v[2], v[3]);
-  _mm256_storeu_ps(o, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgLo, baLo)));
-  _mm256_storeu_ps(o + 8, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgLo, baLo)));
-  _mm256_storeu_ps(o + 16, _mm256_cvtph_ps(_mm_unpacklo_epi32(rgHi, baHi)));
-  _mm256_storeu_ps(o + 24, _mm256_cvtph_ps(_mm_unpackhi_epi32(rgHi, baHi)));
+  interleavePlanes(v, q);
+  for (int k = 0; k < 4; ++k) _mm256_storeu_ps(o + 8 * k, _mm256_cvtph_ps(q[k]));
 }
 
 // The last pixels of a row, one at a time.
