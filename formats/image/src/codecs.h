@@ -75,5 +75,7 @@ inline std::uint16_t quantize(float v, float top) {
 // packRow8Scalar is the reference the vector path must match byte for byte.
 void packRow8(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out);
 void packRow8Scalar(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out);
+// The same in 16 bits per channel (16-bit PNG), host-endian.
+void packRow16(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint16_t* out);
 
 }  // namespace kiln::formats::detail

@@ -48,7 +48,8 @@ class PngEncoder final : public RowEncoder {
     for (int y = 0; y < rows.height; ++y) {
       const PremultipliedRgba* in = &rows.at(0, y);
       const auto n = static_cast<std::size_t>(rows.width);
-      if (wide_) channels_ == 4 ? pack<4, std::uint16_t>(in, n) : pack<3, std::uint16_t>(in, n);
+      // libspng takes 16-bit words host-endian and stores them big-endian.
+      if (wide_) packRow16(in, n, channels_ == 4, reinterpret_cast<std::uint16_t*>(row_.data()));
       else packRow8(in, n, channels_ == 4, row_.data());
       const int rc = spng_encode_row(ctx_.get(), row_.data(), row_.size());
       if (rc != 0 && rc != SPNG_EOI) fail(spng_strerror(rc));
@@ -66,25 +67,6 @@ class PngEncoder final : public RowEncoder {
   }
   void check(int rc) const {
     if (rc != 0) fail(spng_strerror(rc));
-  }
-
-  // One 16-bit row in PNG's layout, as packRow8 does 8-bit ones; words
-  // host-endian (libspng stores them big-endian).
-  template <int Channels, class Word>
-  void pack(const PremultipliedRgba* in, std::size_t n) {
-    constexpr float top = sizeof(Word) == 2 ? 65535.0f : 255.0f;
-    Word* out = reinterpret_cast<Word*>(row_.data());
-    for (std::size_t x = 0; x < n; ++x) {
-      PremultipliedRgba p = in[x];
-      if constexpr (Channels == 4) {
-        const float inverse = p.a > 0 ? 1.0f / p.a : 0.0f;
-        p = {p.r * inverse, p.g * inverse, p.b * inverse, p.a};
-      }
-      out[Channels * x] = static_cast<Word>(quantize(p.r, top));
-      out[Channels * x + 1] = static_cast<Word>(quantize(p.g, top));
-      out[Channels * x + 2] = static_cast<Word>(quantize(p.b, top));
-      if constexpr (Channels == 4) out[Channels * x + 3] = static_cast<Word>(quantize(p.a, top));
-    }
   }
 
   EncoderSpec spec_;

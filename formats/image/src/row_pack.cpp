@@ -50,20 +50,31 @@ __attribute__((target("ssse3"))) std::size_t packRow8Ssse3(const PremultipliedRg
 }
 #endif
 
-}  // namespace
-
-void packRow8Scalar(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out) {
+// Either width, one pixel at a time.
+template <class Word>
+void packRowScalar(const PremultipliedRgba* in, std::size_t n, bool alpha, Word* out) {
+  constexpr float top = sizeof(Word) == 2 ? 65535.0f : 255.0f;
   for (std::size_t x = 0; x < n; ++x) {
     PremultipliedRgba p = in[x];
     if (alpha) {
       const float inverse = p.a > 0 ? 1.0f / p.a : 0.0f;
       p = {p.r * inverse, p.g * inverse, p.b * inverse, p.a};
     }
-    *out++ = static_cast<std::uint8_t>(quantize(p.r, 255.0f));
-    *out++ = static_cast<std::uint8_t>(quantize(p.g, 255.0f));
-    *out++ = static_cast<std::uint8_t>(quantize(p.b, 255.0f));
-    if (alpha) *out++ = static_cast<std::uint8_t>(quantize(p.a, 255.0f));
+    *out++ = static_cast<Word>(quantize(p.r, top));
+    *out++ = static_cast<Word>(quantize(p.g, top));
+    *out++ = static_cast<Word>(quantize(p.b, top));
+    if (alpha) *out++ = static_cast<Word>(quantize(p.a, top));
   }
+}
+
+}  // namespace
+
+void packRow8Scalar(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out) {
+  packRowScalar(in, n, alpha, out);
+}
+
+void packRow16(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint16_t* out) {
+  packRowScalar(in, n, alpha, out);
 }
 
 void packRow8(const PremultipliedRgba* in, std::size_t n, bool alpha, std::uint8_t* out) {

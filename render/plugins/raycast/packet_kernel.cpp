@@ -292,7 +292,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       const MF marching = hn::AndNot(redo, running);
       const MF atEnd = hn::RebindMask(df, hn::Gt(hn::Add(j, one_i), endOfLayer));
       const MF ending = hn::And(marching, hn::Or(atEnd, hn::Ge(a, stop)));
-      if (!hn::AllFalse(df, ending) && endsInRows && hn::AllTrue(df, ending) &&
+      if (endsInRows && hn::AllTrue(df, ending) &&
           hn::AllTrue(di, hn::Eq(hn::Load(di, lanesState.layer), hn::Set(di, lanesState.layer[0]))) &&
           lanesState.layer[0] < layers) {
         // Every lane leaves the same layer at once (the view from the
