@@ -73,8 +73,10 @@ struct IndexEntry {
 
 // How a partial's pixel planes are stored: the partial record's compression
 // byte (DUMP_FORMAT.md). LZ4 is the default because a finish waits on the
-// decode: it decodes 1.7-1.9x faster than zstd and encodes 1.7x faster, for
-// dumps about 10 % larger (`bench/bench_finish_files.py --codecs` measures both).
+// decode and a solver on the encode: whole finishes of the demo run
+// 1.09-1.17x faster than with zstd 1 for dumps 9-11 % larger
+// (`bench/bench_finish_files.py --codecs`); per partial, encode and decode
+// are ~1.35x faster (`bench_dump`'s table).
 enum class PixelCompression : std::uint8_t { None = 0, Zstd = 1, Lz4 = 2 };
 
 struct EncodeOptions {
