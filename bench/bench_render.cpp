@@ -68,15 +68,18 @@ int main(int argc, char** argv) {
       const render::Brick& b = std::string(cells) == "uint8" ? byteBrick : brick.brick;
       for (int threads : {1, omp_get_max_threads()}) {
         double best = 1e30;
+        render::RenderStats stats;
         for (int r = 0; r < repeat; ++r) {
+          stats.samplesTaken = 0;
           const auto t0 = std::chrono::steady_clock::now();
-          const PartialPlane p = renderer->render(b, scene.view, 0, {threads});
+          const PartialPlane p = renderer->render(b, scene.view, 0, {threads, &stats});
           best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
           if (p.pixels.empty()) return 1;
         }
         std::printf("{\"tool\": \"kiln\", \"field\": \"%s\", \"cells\": \"%s\", \"alpha_scale\": %g, \"threads\": %d, "
-                    "\"best_s\": %.4f, \"samples\": %.0f, \"msamples_per_s_per_core\": %.1f}\n",
-                    volume.c_str(), cells, opacity, threads, best, nominal, nominal / best / threads * 1e-6);
+                    "\"best_s\": %.4f, \"samples\": %.0f, \"taken\": %llu, \"msamples_per_s_per_core\": %.1f}\n",
+                    volume.c_str(), cells, opacity, threads, best, nominal,
+                    static_cast<unsigned long long>(stats.samplesTaken), nominal / best / threads * 1e-6);
       }
     }
   }

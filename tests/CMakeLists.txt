@@ -23,8 +23,11 @@ kiln_add_test(dump_test SOURCES formats/dump/dump_test.cpp formats/dump/dump_wri
 # The codec test reaches the private pixel codec.
 target_include_directories(dump_test PRIVATE ${PROJECT_SOURCE_DIR}/formats/dump/src)
 kiln_add_test(render_test SOURCES render/raycast_test.cpp render/packet_kernel_test.cpp render/effects_test.cpp render/preintegration_test.cpp render/error_budget_test.cpp
-  render/accuracy_test.cpp render/partition_invariance_test.cpp render/grids_test.cpp
+  render/accuracy_test.cpp render/partition_invariance_test.cpp render/grids_test.cpp render/macrocells_test.cpp
   LIBS kiln::render kiln::finish kiln::scenes kiln::dump)
+# The empty-space test reaches the raycast plugin's header-only blocks.
+target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR}/render)
+target_link_libraries(render_test PRIVATE OpenMP::OpenMP_CXX)
 kiln_add_test(hard_case_test SOURCES render/hard_cases_test.cpp LIBS kiln::render kiln::finish kiln::scenes LABEL hard)
 kiln_add_test(insitu_test SOURCES insitu/session_test.cpp LIBS kiln::insitu kiln::dump kiln::render kiln::scenes)
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp

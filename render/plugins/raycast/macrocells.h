@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace kiln::render::raycast {
@@ -25,11 +27,11 @@ class MacrocellGrid {
   static constexpr int kShift = 2;
   static constexpr int kSize = 1 << kShift;
 
-  // Separable: a block's range is the range over its kSize + 1 planes of the
-  // ranges over their kSize + 1 rows of the ranges along x, so a cell is read
-  // about 5/4 times instead of (5/4)^3, into small per-thread buffers (one
-  // slab of blocks at a time). NaN (missing) cells are ignored: `v < lo` is
-  // false for them.
+  // Separable, in the order memory is laid out: for each row of blocks, the
+  // kSize + 1 rows of its kSize + 1 planes fold into one row of ranges
+  // (whole rows, in vectors), then each block takes its kSize + 1 entries of
+  // that row. A cell is read about (5/4)^2 times, the repeats from cache.
+  // NaN (missing) cells are ignored: `v < lo` is false for them.
   static constexpr std::uint8_t kEmpty = 1;
   static constexpr int kLevelShift = 1;
 
@@ -43,50 +45,35 @@ class MacrocellGrid {
       return std::pair{block * kSize, std::min((block + 1) * kSize, cells - 1)};
     };
     empty_.assign(static_cast<std::size_t>(bx * by * bz) + 4, 0);
-    constexpr float kInf = std::numeric_limits<float>::infinity();
+    // Integer cells fold as they are (no NaN; 16 bytes to a vector), floats as floats.
+    using Fold = std::conditional_t<std::is_integral_v<T>, T, float>;
+    const Fold kLow = std::is_integral_v<T> ? std::numeric_limits<Fold>::max() : std::numeric_limits<Fold>::infinity();
+    const Fold kHigh = std::is_integral_v<T> ? std::numeric_limits<Fold>::lowest() : -std::numeric_limits<Fold>::infinity();
 #pragma omp parallel
     {
-      std::vector<float> rowLo(static_cast<std::size_t>(bx * ny)), rowHi(rowLo.size());
-      std::vector<float> lo(static_cast<std::size_t>(bx * by)), hi(lo.size());
+      std::vector<Fold> rowLo(static_cast<std::size_t>(nx)), rowHi(rowLo.size());
 #pragma omp for schedule(static)
       for (std::int64_t mz = 0; mz < bz; ++mz) {
-        std::fill(lo.begin(), lo.end(), kInf);
-        std::fill(hi.begin(), hi.end(), -kInf);
         const auto [z0, z1] = span(mz, nz);
-        for (std::int64_t z = z0; z <= z1; ++z) {
-          // Along x, for every row of plane z.
-          for (std::int64_t y = 0; y < ny; ++y) {
-            const T* v = values + (y + ny * z) * nx;
-            for (std::int64_t mx = 0; mx < bx; ++mx) {
-              const auto [x0, x1] = span(mx, nx);
-              float l = kInf, h = -kInf;
-              for (std::int64_t x = x0; x <= x1; ++x) {
-                const float c = static_cast<float>(v[x]);
-                l = c < l ? c : l;
-                h = c > h ? c : h;
-              }
-              rowLo[static_cast<std::size_t>(y * bx + mx)] = l, rowHi[static_cast<std::size_t>(y * bx + mx)] = h;
+        for (std::int64_t my = 0; my < by; ++my) {
+          const auto [y0, y1] = span(my, ny);
+          std::fill(rowLo.begin(), rowLo.end(), kLow);
+          std::fill(rowHi.begin(), rowHi.end(), kHigh);
+          for (std::int64_t z = z0; z <= z1; ++z)
+            foldRows(values + (y0 + ny * z) * nx, y1 - y0 + 1, nx, rowLo.data(), rowHi.data());
+          for (std::int64_t mx = 0; mx < bx; ++mx) {
+            const auto [x0, x1] = span(mx, nx);
+            float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+            for (std::int64_t x = x0; x <= x1; ++x) {
+              const auto l = static_cast<float>(rowLo[static_cast<std::size_t>(x)]);
+              const auto h = static_cast<float>(rowHi[static_cast<std::size_t>(x)]);
+              lo = l < lo ? l : lo;
+              hi = h > hi ? h : hi;
             }
-          }
-          // Along y, into the slab's blocks.
-          for (std::int64_t my = 0; my < by; ++my) {
-            const auto [y0, y1] = span(my, ny);
-            float* bl = lo.data() + my * bx;
-            float* bh = hi.data() + my * bx;
-            for (std::int64_t y = y0; y <= y1; ++y) {
-              const float* l = rowLo.data() + y * bx;
-              const float* h = rowHi.data() + y * bx;
-              for (std::int64_t mx = 0; mx < bx; ++mx) bl[mx] = std::min(bl[mx], l[mx]), bh[mx] = std::max(bh[mx], h[mx]);
-            }
+            const std::int64_t block[3] = {mx, my, mz};
+            empty_[static_cast<std::size_t>(mx + bx * (my + by * mz))] = lo > hi ? kEmpty : flagsOf(lo, hi, block);
           }
         }
-        for (std::size_t i = 0; i < lo.size(); ++i)
-          if (lo[i] > hi[i]) {
-            empty_[static_cast<std::size_t>(mz * bx * by) + i] = kEmpty;
-          } else {
-            const std::int64_t block[3] = {static_cast<std::int64_t>(i) % bx, static_cast<std::int64_t>(i) / bx, mz};
-            empty_[static_cast<std::size_t>(mz * bx * by) + i] = flagsOf(lo[i], hi[i], block);
-          }
       }
     }
     lowerLevelsToNeighbours();
@@ -119,6 +106,29 @@ class MacrocellGrid {
   }
 
  private:
+  // lo, hi = the elementwise range of lo, hi and `rows` consecutive rows of
+  // n cells: one pass over lo and hi for a block's kSize + 1 rows (a count
+  // known at compile time, so the rows unroll inside the vector loop).
+  template <class T, class Fold>
+  static void foldRows(const T* first, std::int64_t rows, std::int64_t n, Fold* lo, Fold* hi) {
+    if (rows == kSize + 1) return foldRowsOf<kSize + 1>(first, n, lo, hi);
+    for (std::int64_t r = 0; r < rows; ++r) foldRowsOf<1>(first + r * n, n, lo, hi);
+  }
+  template <int Rows, class T, class Fold>
+  static void foldRowsOf(const T* __restrict first, std::int64_t n, Fold* __restrict lo, Fold* __restrict hi) {
+#pragma omp simd
+    for (std::int64_t x = 0; x < n; ++x) {
+      Fold l = lo[x], h = hi[x];
+#pragma GCC unroll 8
+      for (int r = 0; r < Rows; ++r) {
+        const auto c = static_cast<Fold>(first[r * n + x]);
+        l = c < l ? c : l;
+        h = c > h ? c : h;
+      }
+      lo[x] = l, hi[x] = h;
+    }
+  }
+
   std::size_t index(const std::int64_t (&m)[3]) const {
     return static_cast<std::size_t>(m[0] + count_[0] * (m[1] + count_[1] * m[2]));
   }
