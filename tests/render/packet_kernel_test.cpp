@@ -3,7 +3,8 @@
 // vector target; each target this CPU has is run explicitly here, and must
 // give the scalar loop's pixels: float and 1-byte cells, empty space, NaN
 // cells, a shell clip (two runs per ray), the eye inside and outside, depth
-// cueing and maximum intensity, point-sampled and pre-integrated. RenderStats::kernel says which one ran.
+// cueing and maximum intensity, point-sampled and pre-integrated, a transfer
+// function opaque right above its empty range. RenderStats::kernel says which one ran.
 #include "kiln_test.h"
 
 #include <cmath>
@@ -22,7 +23,10 @@ struct Field {
   std::vector<float> cells = std::vector<float>(static_cast<std::size_t>(a) * a * a);
   std::vector<std::uint8_t> bytes;
   TransferFunction transfer{{{0, 0.2f, 0.4f, 1}, {1, 1, 0.8f, 0.1f}}, {{0, 0.0f}, {0.3f, 0.0f}, {1, 0.4f}}};
-  ColorTable table;
+  // Opaque right above the empty range: the first sample after a jump over
+  // empty space weighs as much as any (with the ramp above it weighs ~0).
+  TransferFunction steep{{{0, 0.2f, 0.4f, 1}, {1, 1, 0.8f, 0.1f}}, {{0, 0.0f}, {0.3f, 0.0f}, {0.32f, 0.5f}, {1, 0.5f}}};
+  ColorTable table, steepTable;
   Field() {
     for (int k = 0; k < a; ++k)
       for (int j = 0; j < a; ++j)
@@ -34,14 +38,15 @@ struct Field {
         }
     for (float v : cells) bytes.push_back(std::isnan(v) ? 0 : static_cast<std::uint8_t>(v * 255));
     table = bakeColorTable(transfer);
+    steepTable = bakeColorTable(steep);
   }
-  Brick brick(bool asBytes) const {
+  Brick brick(bool asBytes, bool steepTransfer = false) const {
     Brick b;
     b.size = {n, n, n};
     b.ghostWidth = 1;
     b.grid = {{-1, -1, -1}, {2.0 / n, 2.0 / n, 2.0 / n}};
-    if (asBytes) b.cells = ScaledByteCells{bytes.data(), &table};
-    else b.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+    if (asBytes) b.cells = ScaledByteCells{bytes.data(), steepTransfer ? &steepTable : &table};
+    else b.cells = Float32Cells{cells.data(), 0.0f, 1.0f, steepTransfer ? &steep : &transfer};
     return b;
   }
 };
@@ -86,11 +91,13 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
   for (const std::string& target : targets) {
     ASSERT_TRUE(useRaycastPacketTarget(target)) << target;
     for (bool bytes : {false, true})
-      for (int variant = 0; variant < 7; ++variant) {
-        const Brick brick = field.brick(bytes);
-        View view = variantView(variant % 4);
+      for (int variant = 0; variant < 9; ++variant) {
+        // 7, 8: the plain and inside views with the steep transfer function.
+        const bool steep = variant >= 7;
+        const Brick brick = field.brick(bytes, steep);
+        View view = variantView(steep ? variant - 7 : variant % 4);
         // 4..6: the plain, inside-with-shell and depth-cued views pre-integrated.
-        if (variant >= 4) view.integration = Integration::PreIntegrated;
+        if (variant >= 4 && !steep) view.integration = Integration::PreIntegrated;
         RenderStats fastStats, slowStats;
         const PartialPlane fast = packets->render(brick, view, 0, {1, &fastStats});
         const PartialPlane slow = scalar->render(brick, view, 0, {1, &slowStats});
@@ -101,8 +108,19 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
         float brightest = 0;
         for (const PremultipliedRgba& p : slow.pixels) brightest = std::max(brightest, p.a);
         EXPECT_GT(brightest, 0.3f) << what;
-        // FMA rounding can move a sample to the neighbouring table entry.
-        EXPECT_LT(maxDifference(fast, slow), 2e-4f) << what;
+        // FMA rounding can move a sample to the neighbouring table entry
+        // (1/8192 of the range: up to 0.5/0.02/8192 = 3e-3 of opacity where steep).
+        EXPECT_LT(maxDifference(fast, slow), steep ? 1e-2f : 2e-4f) << what;
+        // The same samples, not merely a close image: a lane that stepped
+        // one sample too many after a jump over empty space changes the
+        // picture only where that sample weighs. Byte cells have no NaN (a
+        // lane meeting one counts its samples twice, once in the packet and
+        // once redone by the scalar loop); a pre-integrated step's front may
+        // be read once more or less.
+        if (bytes && view.integration == Integration::PointSampled)
+          EXPECT_EQ(fastStats.samplesTaken, slowStats.samplesTaken) << what;
+        else if (bytes)
+          EXPECT_NEAR(static_cast<double>(fastStats.samplesTaken), static_cast<double>(slowStats.samplesTaken), 2) << what;
       }
   }
 }

@@ -333,23 +333,32 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       }
     }
     // A lane runs while it has samples left, is not opaque and needs no redo.
-    running = hn::And(running, hn::RebindMask(df, hn::Gt(len, j)));
+    const MF samplesLeft = hn::RebindMask(df, hn::Gt(len, j));
+    running = hn::And(running, samplesLeft);
     running = hn::AndNot(hn::Ge(a, stop), running);
     running = hn::AndNot(redo, running);
     if (hn::AllFalse(df, running)) break;
-    const VF jf = hn::ConvertTo(df, j);
+    // Where lanes read does not depend on what they accumulated (without
+    // pre-integration): every lane with samples left steps on, whether it
+    // still runs or not, and reads inside its run; only what it adds is
+    // masked. Addresses masked by `running` (itself from the opacity of the
+    // sample before) made each iteration wait on the last one's loads.
+    const VI sampleAt = Segments ? j : hn::Max(hn::Min(j, hn::Sub(len, one_i)), hn::Zero(di));
+    const VF jf = hn::ConvertTo(df, sampleAt);
     VF ux = hn::MulAdd(jf, dux, ux0), uy = hn::MulAdd(jf, duy, uy0), uz = hn::MulAdd(jf, duz, uz0);
     VF fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
     VI ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     MF sampling = running;
+    const MF reading = Segments ? running : hn::FirstN(df, n);  // lanes whose cells are loaded
+    MF skipping = hn::FirstN(df, 0);
     [[maybe_unused]] VI flags = hn::Zero(di);
     if (c.empty) {
-      // The lane's block; empty ones are jumped over, lane by lane.
+      // The lane's block (always one of the grid's); empty ones are jumped over, lane by lane.
       const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
       const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
-      const VI safe = hn::IfThenElseZero(hn::RebindMask(di, running), flat);
-      flags = hn::And(GatherWords(running, c.empty, safe), hn::Set(di, 0xff));
-      const MF skipping = hn::And(running, hn::RebindMask(df, hn::Gt(hn::And(flags, one_i), hn::Zero(di))));
+      const VI safe = hn::IfThenElseZero(hn::RebindMask(di, reading), flat);
+      flags = hn::And(GatherWords(reading, c.empty, safe), hn::Set(di, 0xff));
+      skipping = hn::And(Segments ? running : samplesLeft, hn::RebindMask(df, hn::Gt(hn::And(flags, one_i), hn::Zero(di))));
       if (!hn::AllFalse(df, skipping)) {
         // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
         VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx), StepsToFace(uy, duy, by)), StepsToFace(uz, duz, bz));
@@ -362,7 +371,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
           needFront = hn::Or(needFront, jumping);
           sampling = hn::AndNot(jumping, running);
         } else {
-          j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Add(j, ToIndex(steps_)), j);
+          j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Min(hn::Add(j, ToIndex(steps_)), len), j);
           sampling = hn::AndNot(skipping, running);
         }
         if (hn::AllFalse(df, sampling)) continue;
@@ -381,7 +390,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
                                                                     exponentBits)));
       stride = hn::Min(hn::Min(lowest, cap), fits);
       stepLevel = hn::Sub(hn::ShiftRight<23>(hn::BitCast(di, hn::ConvertTo(df, stride))), hn::Set(di, 127));
-      const VF jm = hn::ConvertTo(df, hn::Add(j, hn::ShiftRight<1>(stride)));
+      const VF jm = hn::ConvertTo(df, hn::Min(hn::Add(sampleAt, hn::ShiftRight<1>(stride)), hn::Max(hn::Sub(len, one_i), hn::Zero(di))));
       ux = hn::MulAdd(jm, dux, ux0), uy = hn::MulAdd(jm, duy, uy0), uz = hn::MulAdd(jm, duz, uz0);
       fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
       ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
@@ -395,7 +404,8 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
       ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     }
-    const auto sampleMask = hn::RebindMask(di, sampling);
+    const MF loading = Segments ? sampling : reading;
+    const auto sampleMask = hn::RebindMask(di, loading);
     // Trilinear from gathers (ghost cells make every index valid).
     const VF wx = hn::Sub(ux, fx), wy = hn::Sub(uy, fy), wz = hn::Sub(uz, fz);
     const VI base = hn::IfThenElseZero(sampleMask, hn::Add(ix, hn::Add(hn::Mul(iy, sy), hn::Mul(iz, sz))));
@@ -429,10 +439,10 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       unpack(farRows, c001, c101, c011, c111);
 #else
       // A 4-byte gather brings both x-neighbours of a row: 4 gathers, not 8.
-      CellPair(c, sampling, base, c000, c100);
-      CellPair(c, sampling, hn::Add(base, sy), c010, c110);
-      CellPair(c, sampling, hn::Add(base, sz), c001, c101);
-      CellPair(c, sampling, hn::Add(base, syz), c011, c111);
+      CellPair(c, loading, base, c000, c100);
+      CellPair(c, loading, hn::Add(base, sy), c010, c110);
+      CellPair(c, loading, hn::Add(base, sz), c001, c101);
+      CellPair(c, loading, hn::Add(base, syz), c011, c111);
 #endif
     } else {
       const float* v = static_cast<const float*>(c.values);
@@ -451,13 +461,13 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       TransposeLanes(pairs(0), c000, c100, c010, c110);
       TransposeLanes(pairs(rowZ), c001, c101, c011, c111);
 #else
-      c000 = GatherFloats(sampling, v, base), c100 = GatherFloats(sampling, v, hn::Add(base, one_i));
-      c010 = GatherFloats(sampling, v, hn::Add(base, sy));
-      c110 = GatherFloats(sampling, v, hn::Add(base, hn::Add(sy, one_i)));
-      c001 = GatherFloats(sampling, v, hn::Add(base, sz));
-      c101 = GatherFloats(sampling, v, hn::Add(base, hn::Add(sz, one_i)));
-      c011 = GatherFloats(sampling, v, hn::Add(base, syz));
-      c111 = GatherFloats(sampling, v, hn::Add(base, hn::Add(syz, one_i)));
+      c000 = GatherFloats(loading, v, base), c100 = GatherFloats(loading, v, hn::Add(base, one_i));
+      c010 = GatherFloats(loading, v, hn::Add(base, sy));
+      c110 = GatherFloats(loading, v, hn::Add(base, hn::Add(sy, one_i)));
+      c001 = GatherFloats(loading, v, hn::Add(base, sz));
+      c101 = GatherFloats(loading, v, hn::Add(base, hn::Add(sz, one_i)));
+      c011 = GatherFloats(loading, v, hn::Add(base, syz));
+      c111 = GatherFloats(loading, v, hn::Add(base, hn::Add(syz, one_i)));
 #endif
     }
     const VF value = Lerp(Lerp(Lerp(c000, c100, wx), Lerp(c010, c110, wx), wy),
@@ -496,7 +506,8 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       j = hn::IfThenElse(stepI, hn::Add(j, one_i), j);
       continue;
     }
-    const auto stepMask = hn::RebindMask(di, sampling);
+    // Every lane with samples left and no jump steps on (see `sampleAt`).
+    const auto stepMask = hn::RebindMask(di, hn::AndNot(skipping, samplesLeft));
     const VF pos = hn::Min(hn::Max(hn::MulAdd(value, scale, offset), zero), tableLast);
     if constexpr (Effect == PacketEffect::MaximumIntensity) {  // the brightest value, in [0, 1]
       brightest = hn::IfThenElse(sampling, hn::Max(brightest, hn::Div(pos, tableLast)), brightest);
@@ -507,9 +518,10 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     // Classify: the nearest entry of the premultiplied, step-corrected table.
     VI tablePos = ToIndex(hn::Add(pos, half));
     if constexpr (Budget) tablePos = hn::Add(tablePos, hn::Mul(stepLevel, hn::Set(di, c.tableLast + 1)));
-    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(stepMask, tablePos));
+    // (A lane that jumped or has no samples left has no step level: its entry is 0.)
+    const VI entry = hn::ShiftLeft<2>(hn::IfThenElseZero(hn::And(stepMask, hn::RebindMask(di, finite)), tablePos));
     VF sr, sg, sb, sa;
-    LoadEntries(sampling, c.table, entry, sr, sg, sb, sa);
+    LoadEntries(reading, c.table, entry, sr, sg, sb, sa);
     // A budgeted step is faded by the depth of its sample, its middle.
     const VI sampleJ = Budget ? hn::Add(j, hn::ShiftRight<1>(stride)) : j;
     Accumulate<Effect>(sampling, sr, sg, sb, sa, sampleJ, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg,
