@@ -5,7 +5,9 @@
 // the scene's opacity and 1/20 of it (so early termination cannot carry the
 // result), 1 and all threads. Prints one JSON line per run and a table;
 // bench/compare_peers.sh runs the plain C reference caster beside it and
-// prints the ratios.
+// prints the ratios. Also: the samples taken (empty space and terminated
+// rays excluded) and the best time of prepare() alone (classification
+// tables and empty-space blocks), which the render's time includes.
 // Run: build/bench/bench_render [--scene PATH] [--volume star|ml] [--repeat R] [--write-raw FILE]
 #include <algorithm>
 #include <chrono>
@@ -67,7 +69,7 @@ int main(int argc, char** argv) {
     for (const char* cells : {"float32", "uint8"}) {
       const render::Brick& b = std::string(cells) == "uint8" ? byteBrick : brick.brick;
       for (int threads : {1, omp_get_max_threads()}) {
-        double best = 1e30;
+        double best = 1e30, prepareBest = 1e30;
         render::RenderStats stats;
         for (int r = 0; r < repeat; ++r) {
           stats.samplesTaken = 0;
@@ -75,10 +77,15 @@ int main(int argc, char** argv) {
           const PartialPlane p = renderer->render(b, scene.view, 0, {threads, &stats});
           best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
           if (p.pixels.empty()) return 1;
+          // What the render's own time includes before any ray: tables and empty-space blocks.
+          const auto t1 = std::chrono::steady_clock::now();
+          (void)renderer->prepare(b, scene.view, threads);
+          prepareBest = std::min(prepareBest, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
         }
         std::printf("{\"tool\": \"kiln\", \"field\": \"%s\", \"cells\": \"%s\", \"alpha_scale\": %g, \"threads\": %d, "
-                    "\"best_s\": %.4f, \"samples\": %.0f, \"taken\": %llu, \"msamples_per_s_per_core\": %.1f}\n",
-                    volume.c_str(), cells, opacity, threads, best, nominal,
+                    "\"best_s\": %.4f, \"prepare_s\": %.4f, \"samples\": %.0f, \"taken\": %llu, "
+                    "\"msamples_per_s_per_core\": %.1f}\n",
+                    volume.c_str(), cells, opacity, threads, best, prepareBest, nominal,
                     static_cast<unsigned long long>(stats.samplesTaken), nominal / best / threads * 1e-6);
       }
     }
