@@ -4,7 +4,8 @@
 // give the scalar loop's pixels: float and 1-byte cells, empty space, NaN
 // cells, a shell clip (two runs per ray), the eye inside and outside, depth
 // cueing and maximum intensity, point-sampled and pre-integrated, a transfer
-// function opaque right above its empty range. RenderStats::kernel says which one ran.
+// function opaque right above its empty range, an error budget; byte cells
+// take exactly the scalar loop's samples. RenderStats::kernel says which one ran.
 #include "kiln_test.h"
 
 #include <cmath>
@@ -90,14 +91,17 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
   const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
   for (const std::string& target : targets) {
     ASSERT_TRUE(useRaycastPacketTarget(target)) << target;
-    for (bool bytes : {false, true})
-      for (int variant = 0; variant < 9; ++variant) {
-        // 7, 8: the plain and inside views with the steep transfer function.
-        const bool steep = variant >= 7;
+    for (bool bytes : {false, true}) {
+      std::uint64_t unbudgeted = 0;  // variant 0's samples
+      for (int variant = 0; variant < 10; ++variant) {
+        // 7, 8: the plain and inside views with the steep transfer function;
+        // 9: the plain view with an error budget (steps of 1 to 8 samples).
+        const bool steep = variant == 7 || variant == 8;
         const Brick brick = field.brick(bytes, steep);
-        View view = variantView(steep ? variant - 7 : variant % 4);
+        View view = variantView(steep ? variant - 7 : variant == 9 ? 0 : variant % 4);
         // 4..6: the plain, inside-with-shell and depth-cued views pre-integrated.
-        if (variant >= 4 && !steep) view.integration = Integration::PreIntegrated;
+        if (variant >= 4 && variant <= 6) view.integration = Integration::PreIntegrated;
+        if (variant == 9) view.maxError = 0.2;  // loose: about half the samples
         RenderStats fastStats, slowStats;
         const PartialPlane fast = packets->render(brick, view, 0, {1, &fastStats});
         const PartialPlane slow = scalar->render(brick, view, 0, {1, &slowStats});
@@ -108,20 +112,29 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
         float brightest = 0;
         for (const PremultipliedRgba& p : slow.pixels) brightest = std::max(brightest, p.a);
         EXPECT_GT(brightest, 0.3f) << what;
-        // FMA rounding can move a sample to the neighbouring table entry
-        // (1/8192 of the range: up to 0.5/0.02/8192 = 3e-3 of opacity where steep).
-        EXPECT_LT(maxDifference(fast, slow), steep ? 1e-2f : 2e-4f) << what;
+        // FMA rounding can move a sample to the neighbouring table entry:
+        // where steep, up to ~2e-3 of corrected opacity for float cells (8185
+        // entries) and ~6e-3 for byte cells (2041 entries) per moved sample.
+        EXPECT_LT(maxDifference(fast, slow), steep ? (bytes ? 1e-2f : 4e-3f) : 2e-4f) << what;
         // The same samples, not merely a close image: a lane that stepped
         // one sample too many after a jump over empty space changes the
         // picture only where that sample weighs. Byte cells have no NaN (a
         // lane meeting one counts its samples twice, once in the packet and
         // once redone by the scalar loop); a pre-integrated step's front may
-        // be read once more or less.
-        if (bytes && view.integration == Integration::PointSampled)
+        // be read once more or less. (The exact count assumes the packet's
+        // FMA positions decide block faces as the scalar loop does: true on
+        // every target here; a failure elsewhere may be rounding, not a bug.)
+        if (variant == 0) unbudgeted = slowStats.samplesTaken;
+        if (variant == 9) {
+          EXPECT_LT(slowStats.samplesTaken, unbudgeted * 3 / 4) << what << ": the budget must take long steps";
+        }
+        if (bytes && view.integration == Integration::PointSampled) {
           EXPECT_EQ(fastStats.samplesTaken, slowStats.samplesTaken) << what;
-        else if (bytes)
+        } else if (bytes) {
           EXPECT_NEAR(static_cast<double>(fastStats.samplesTaken), static_cast<double>(slowStats.samplesTaken), 2) << what;
+        }
       }
+    }
   }
 }
 
