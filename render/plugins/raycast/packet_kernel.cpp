@@ -103,14 +103,15 @@ HWY_INLINE void TransposeLanes(const LaneLoad& load, VF& x0, VF& x1, VF& x2, VF&
 #endif
 
 // Every lane's 4-float entry of a table (premultiplied RGBA at float offset
-// `entry`) as four channel vectors; inactive lanes give zeros.
+// `entry`) as four channel vectors. Lanes outside `active` give whatever
+// their entry holds (zeros where gathered): every caller masks what it adds
+// (Accumulate), and table entries are finite.
 HWY_INLINE void LoadEntries(MF active, const float* table, VI entry, VF& r, VF& g, VF& b, VF& a) {
 #if KILN_LANE_LOADS
+  (void)active;
   HWY_ALIGN std::int32_t at[kMaxPacketLanes];
   hn::Store(entry, DI(), at);
   TransposeLanes([&](std::size_t lane) { return hn::LoadU(hn::Full128<float>(), table + at[lane]); }, r, g, b, a);
-  r = hn::IfThenElseZero(active, r), g = hn::IfThenElseZero(active, g);
-  b = hn::IfThenElseZero(active, b), a = hn::IfThenElseZero(active, a);
 #else
   r = GatherFloats(active, table, entry), g = GatherFloats(active, table + 1, entry);
   b = GatherFloats(active, table + 2, entry), a = GatherFloats(active, table + 3, entry);
@@ -356,7 +357,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       // The lane's block (always one of the grid's); empty ones are jumped over, lane by lane.
       const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
       const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
-      const VI safe = hn::IfThenElseZero(hn::RebindMask(di, reading), flat);
+      const VI safe = Segments ? hn::IfThenElseZero(hn::RebindMask(di, running), flat) : flat;
       flags = hn::And(GatherWords(reading, c.empty, safe), hn::Set(di, 0xff));
       skipping = hn::And(Segments ? running : samplesLeft, hn::RebindMask(df, hn::Gt(hn::And(flags, one_i), hn::Zero(di))));
       if (!hn::AllFalse(df, skipping)) {
@@ -405,10 +406,10 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     }
     const MF loading = Segments ? sampling : reading;
-    const auto sampleMask = hn::RebindMask(di, loading);
     // Trilinear from gathers (ghost cells make every index valid).
     const VF wx = hn::Sub(ux, fx), wy = hn::Sub(uy, fy), wz = hn::Sub(uz, fz);
-    const VI base = hn::IfThenElseZero(sampleMask, hn::Add(ix, hn::Add(hn::Mul(iy, sy), hn::Mul(iz, sz))));
+    const VI cell = hn::Add(ix, hn::Add(hn::Mul(iy, sy), hn::Mul(iz, sz)));
+    const VI base = Segments ? hn::IfThenElseZero(hn::RebindMask(di, loading), cell) : cell;
     VF c000, c100, c010, c110, c001, c101, c011, c111;
     if constexpr (Bytes) {
 #if KILN_LANE_LOADS
