@@ -4,7 +4,8 @@
 // exact emission-absorption integral, whatever the step (checked against the
 // integral computed here independently, by fine quadrature in double);
 // point sampling at the same steps is not. Float and 1-byte cells, the
-// packets and the scalar loop, and RGB cells refused by name.
+// packets and the scalar loop, empty space skipped only where a step adds
+// nothing, and RGB cells refused by name.
 #include "kiln_test.h"
 
 #include <cmath>
@@ -146,6 +147,42 @@ TEST(PreIntegration, OneByteCellsIntegrateTheirColourTable) {
     EXPECT_LT(worstChannel(scalar.pixels[i], converged.pixels[i]), 2e-2f) << "pixel " << i;
   }
   EXPECT_GT(scalar.pixels.front().a, 0.5f);
+}
+
+// Empty space between two transparent runs of the transfer function: values
+// 0.2 below x = 0 and 0.8 above it, an opaque band at 0.5 between. A step
+// longer than a block can go from an empty block of the lower run over the
+// one block that holds the jump to an empty block of the upper run: the
+// band lies inside that step and must be integrated. Steps with both ends in
+// empty blocks of one run are skipped unread.
+TEST(PreIntegration, EmptySpaceIsSkippedWithinATransparentRunNotAcrossTheBand) {
+  LinearBrick data;
+  for (int k = 0; k < LinearBrick::a; ++k)
+    for (int j = 0; j < LinearBrick::a; ++j)
+      for (int i = 0; i < LinearBrick::a; ++i)
+        data.cells[static_cast<std::size_t>(i + LinearBrick::a * (j + LinearBrick::a * k))] = i - 1 < kCells / 2 ? 0.2f : 0.8f;
+  data.transfer = TransferFunction({{0, 1.0f, 0.5f, 0.2f}, {1, 1.0f, 0.5f, 0.2f}},
+                                   {{0, 0.0f}, {0.47f, 0.0f}, {0.5f, 0.8f}, {0.53f, 0.0f}, {1, 0.0f}});
+  const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
+  const double step = 6 * kCell;  // 1.5 blocks
+  for (int shift = 0; shift < 12; ++shift) {  // the lattice at 12 offsets through one step
+    View view = alongX(step);
+    view.camera.eye.x -= shift * step / 12;
+    view.camera.lookAt.x = view.camera.eye.x + 3;
+    RenderStats fastStats, slowStats;
+    const PartialPlane fast = packets->render(data.brick(), view, 0, {1, &fastStats});
+    const PartialPlane slow = scalar->render(data.brick(), view, 0, {1, &slowStats});
+    const std::string what = fmt::format("lattice shifted {}/12 of a step", shift);
+    ASSERT_EQ(fast.pixels.size(), 64u) << what;
+    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
+      EXPECT_GT(slow.pixels[i].a, 0.1f) << what << ": the band inside a step between two runs was skipped";
+      EXPECT_LT(worstChannel(fast.pixels[i], slow.pixels[i]), 1e-4f) << what;
+    }
+    // The step across the jump reads its two ends, and one more where a
+    // sample lands in the jump's block; every other step is skipped unread.
+    for (const RenderStats* stats : {&fastStats, &slowStats})
+      EXPECT_LE(stats->samplesTaken, 3u * 64) << what << ", " << stats->kernel;
+  }
 }
 
 TEST(PreIntegration, RgbCellsAreRefusedByName) {

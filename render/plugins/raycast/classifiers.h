@@ -46,6 +46,13 @@ class ScalarClassifier {
                 offset = pre ? segmentOffset_ : offset_;
     // A step's ends are interpolated between positions: one more on each side.
     const int margin = pre ? 1 : 0;
+    // Pre-integrated: each transparent position's run (MacrocellGrid::kLevelShift).
+    std::vector<std::uint8_t> runOf(pre ? entries : 0, 0);
+    for (std::size_t i = 0, run = 0; i < runOf.size(); ++i)
+      if (opaque[i + 1] == opaque[i]) {
+        if (i == 0 || opaque[i] != opaque[i - 1]) ++run;
+        runOf[i] = static_cast<std::uint8_t>(run <= MacrocellGrid::kMaxRun ? run : 0);
+      }
     const bool budgeted = budget.active() && levelTables.size() > 1;
     std::optional<IntegrandVariation> variation;
     if (budgeted) {
@@ -85,8 +92,10 @@ class ScalarClassifier {
         if (!empty && onDomainFace(block) && budget.step * variation->largest(pa, pb) > budget.maxError) over = true;
         if (over) overBudget.fetch_add(1, std::memory_order_relaxed);
       }
+      if (pre && empty) return static_cast<std::uint8_t>(MacrocellGrid::kEmpty | runOf[i] << MacrocellGrid::kLevelShift);
       return static_cast<std::uint8_t>((empty ? MacrocellGrid::kEmpty : 0) | (level << MacrocellGrid::kLevelShift));
     });
+    if (budgeted) macrocells_->lowerLevelsToNeighbours();
     blocksOverBudget_ = overBudget.load();
   }
   // Budgeted views: the tables of every step level back to back (level m's

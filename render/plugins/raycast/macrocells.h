@@ -33,10 +33,16 @@ class MacrocellGrid {
   // that row. A cell is read about (5/4)^2 times, the repeats from cache.
   // NaN (missing) cells are ignored: `v < lo` is false for them.
   static constexpr std::uint8_t kEmpty = 1;
+  // The bits above kEmpty: with an error budget, a block's step level (see
+  // lowerLevelsToNeighbours); pre-integrated, an empty block's transparent
+  // run of the transfer function (1..kMaxRun, 0: not numbered). Two empty
+  // blocks of one run have a range between them that classifies to nothing,
+  // so a pre-integrated step from one to the other adds nothing.
   static constexpr int kLevelShift = 1;
+  static constexpr int kMaxRun = 127;
 
-  // `flagsOf(lo, hi, block)`: kEmpty | level << kLevelShift for block
-  // (x, y, z indices) and its value range.
+  // `flagsOf(lo, hi, block)`: kEmpty | (level or run) << kLevelShift for
+  // block (x, y, z indices) and its value range.
   template <class T, class FlagsOf>
   MacrocellGrid(const T* values, const std::array<std::int64_t, 3>& alloc, const FlagsOf& flagsOf) {
     for (int a = 0; a < 3; ++a) count_[a] = std::max<std::int64_t>(1, (alloc[a] - 1 + kSize - 1) / kSize);
@@ -76,21 +82,24 @@ class MacrocellGrid {
         }
       }
     }
-    lowerLevelsToNeighbours();
   }
 
   const std::uint8_t* flags() const { return empty_.data(); }  // padded: 4-byte gathers stay inside
   const std::int64_t (&counts() const)[3] { return count_; }
 
-  // The block of local position u, and whether it is empty.
-  bool emptyAt(const float (&u)[3], std::int64_t (&m)[3]) const {
+  // The block of local position u, and its flags.
+  std::uint8_t flagsAt(const float (&u)[3], std::int64_t (&m)[3]) const {
     for (int a = 0; a < 3; ++a) {
       std::int64_t i = static_cast<std::int64_t>(u[a]);
       if (static_cast<float>(i) > u[a]) --i;
       m[a] = std::clamp<std::int64_t>(i < 0 ? 0 : i / kSize, 0, count_[a] - 1);
     }
-    return empty_[index(m)] & kEmpty;
+    return empty_[index(m)];
   }
+  // The block of local position u, and whether it is empty.
+  bool emptyAt(const float (&u)[3], std::int64_t (&m)[3]) const { return flagsAt(u, m) & kEmpty; }
+  // Pre-integrated views: whether blocks of these flags are empty blocks of one numbered transparent run.
+  static bool oneEmptyRun(std::uint8_t f, std::uint8_t g) { return (f & kEmpty) && f == g && (f >> kLevelShift) != 0; }
   // Block m's step level (0 without an error budget).
   int levelOf(const std::int64_t (&m)[3]) const { return empty_[index(m)] >> kLevelShift; }
 
@@ -103,6 +112,25 @@ class MacrocellGrid {
     }
     // A margin keeps float rounding from stepping over a sample of the next block.
     return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(std::min(steps, 1e9f) - 1e-3f)));
+  }
+
+  // Error budgets: each block's level becomes the lowest of its own and its
+  // neighbours' (a step taken in one block may end in the next).
+  void lowerLevelsToNeighbours() {
+    if (std::none_of(empty_.begin(), empty_.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
+    const std::vector<std::uint8_t> raw = empty_;
+    const std::int64_t bx = count_[0], by = count_[1], bz = count_[2];
+    for (std::int64_t z = 0; z < bz; ++z)
+      for (std::int64_t y = 0; y < by; ++y)
+        for (std::int64_t x = 0; x < bx; ++x) {
+          int level = raw[static_cast<std::size_t>(x + bx * (y + by * z))] >> kLevelShift;
+          for (std::int64_t k = std::max<std::int64_t>(z - 1, 0); k <= std::min(z + 1, bz - 1); ++k)
+            for (std::int64_t j = std::max<std::int64_t>(y - 1, 0); j <= std::min(y + 1, by - 1); ++j)
+              for (std::int64_t i = std::max<std::int64_t>(x - 1, 0); i <= std::min(x + 1, bx - 1); ++i)
+                level = std::min(level, raw[static_cast<std::size_t>(i + bx * (j + by * k))] >> kLevelShift);
+          std::uint8_t& f = empty_[static_cast<std::size_t>(x + bx * (y + by * z))];
+          f = static_cast<std::uint8_t>((f & kEmpty) | (level << kLevelShift));
+        }
   }
 
  private:
@@ -129,25 +157,9 @@ class MacrocellGrid {
     }
   }
 
+ private:
   std::size_t index(const std::int64_t (&m)[3]) const {
     return static_cast<std::size_t>(m[0] + count_[0] * (m[1] + count_[1] * m[2]));
-  }
-
-  void lowerLevelsToNeighbours() {
-    if (std::none_of(empty_.begin(), empty_.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
-    const std::vector<std::uint8_t> raw = empty_;
-    const std::int64_t bx = count_[0], by = count_[1], bz = count_[2];
-    for (std::int64_t z = 0; z < bz; ++z)
-      for (std::int64_t y = 0; y < by; ++y)
-        for (std::int64_t x = 0; x < bx; ++x) {
-          int level = raw[static_cast<std::size_t>(x + bx * (y + by * z))] >> kLevelShift;
-          for (std::int64_t k = std::max<std::int64_t>(z - 1, 0); k <= std::min(z + 1, bz - 1); ++k)
-            for (std::int64_t j = std::max<std::int64_t>(y - 1, 0); j <= std::min(y + 1, by - 1); ++j)
-              for (std::int64_t i = std::max<std::int64_t>(x - 1, 0); i <= std::min(x + 1, bx - 1); ++i)
-                level = std::min(level, raw[static_cast<std::size_t>(i + bx * (j + by * k))] >> kLevelShift);
-          std::uint8_t& f = empty_[static_cast<std::size_t>(x + bx * (y + by * z))];
-          f = static_cast<std::uint8_t>((f & kEmpty) | (level << kLevelShift));
-        }
   }
 
   std::int64_t count_[3];

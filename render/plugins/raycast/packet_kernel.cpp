@@ -371,6 +371,23 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
           j = hn::IfThenElse(hn::RebindMask(di, jumping), hn::Add(j, ToIndex(hn::Sub(steps_, one))), j);
           needFront = hn::Or(needFront, jumping);
           sampling = hn::AndNot(jumping, running);
+          // A step that may leave the block is skipped too where its back
+          // end lies in an empty block of the same transparent run
+          // (MacrocellGrid::oneEmptyRun): its table entry is zero.
+          const MF atFace = hn::AndNot(jumping, skipping);
+          if (!hn::AllFalse(df, atFace)) {
+            const VF jb = hn::Add(jf, one);
+            const VI nx = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, dux, ux0), zero), lastX))), c.blocks[0]);
+            const VI ny = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, duy, uy0), zero), lastY))), c.blocks[1]);
+            const VI nz = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, duz, uz0), zero), lastZ))), c.blocks[2]);
+            const VI next = hn::And(GatherWords(atFace, c.empty, hn::Add(nx, hn::Mul(nbx, hn::Add(ny, hn::Mul(nby, nz))))),
+                                    hn::Set(di, 0xff));
+            const auto numbered = hn::Gt(hn::ShiftRight<MacrocellGrid::kLevelShift>(flags), hn::Zero(di));
+            const MF quiet = hn::And(atFace, hn::RebindMask(df, hn::And(hn::Eq(next, flags), numbered)));
+            j = hn::IfThenElse(hn::RebindMask(di, quiet), hn::Add(j, one_i), j);
+            needFront = hn::Or(needFront, quiet);
+            sampling = hn::AndNot(quiet, sampling);
+          }
         } else {
           j = hn::IfThenElse(hn::RebindMask(di, skipping), hn::Min(hn::Add(j, ToIndex(steps_)), len), j);
           sampling = hn::AndNot(skipping, running);

@@ -213,7 +213,8 @@ PremultipliedRgba marchScalar(const RayPlan& plan, const Classifier& classify, c
 // ends (the one at k + 1 of a run's last step read past the run, from the
 // ghost cells or clamped at the array's edge), so every brick takes exactly
 // the steps of its own samples. `positionAt(piece, k, u)` gives sample k's
-// local position. A step with both ends in one empty block is skipped (the
+// local position. A step with both ends in one empty block, or in empty
+// blocks of one transparent run of the transfer function, is skipped (the
 // table is exactly zero there: ScalarClassifier); a missing (NaN) end makes
 // the step transparent.
 template <bool WithEffects, class Classifier, class PositionAt>
@@ -230,8 +231,11 @@ PremultipliedRgba marchSegments(const SampleRuns& runs, const PositionAt& positi
     for (std::int64_t k = runs.first[piece]; k <= runs.last[piece]; ++k) {
       positionAt(piece, k + 1, back);
       std::int64_t blockF[3], blockB[3];
-      if (empty && empty->emptyAt(front, blockF) && empty->emptyAt(back, blockB) && blockF[0] == blockB[0] &&
-          blockF[1] == blockB[1] && blockF[2] == blockB[2]) {
+      const std::uint8_t flagsF = empty ? empty->flagsAt(front, blockF) : 0;
+      const std::uint8_t flagsB = flagsF & MacrocellGrid::kEmpty ? empty->flagsAt(back, blockB) : 0;
+      if ((flagsB & MacrocellGrid::kEmpty) &&
+          (MacrocellGrid::oneEmptyRun(flagsF, flagsB) ||
+           (blockF[0] == blockB[0] && blockF[1] == blockB[1] && blockF[2] == blockB[2]))) {
         std::copy_n(back, 3, front);
         haveFront = false;
         continue;
