@@ -138,6 +138,37 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
   }
 }
 
+// A ray of more samples than a lane counts (kMaxLaneSteps, 2^30) goes to the
+// scalar loop whole: 2e9 samples along x through 12 cells, the first 1.25e9
+// in empty space, then a face opaque at its first sample.
+TEST_F(PacketTargets, ARunLongerThanALaneCountsIsMarchedWhole) {
+  constexpr int n = 12, a = n + 2;
+  std::vector<float> cells(static_cast<std::size_t>(a) * a * a);
+  for (int k = 0; k < a; ++k)
+    for (int j = 0; j < a; ++j)
+      for (int i = 0; i < a; ++i) cells[static_cast<std::size_t>(i + a * (j + a * k))] = i - 1 >= 8 ? 1.0f : 0.0f;
+  const TransferFunction transfer{{{0, 1, 1, 1}, {1, 1, 1, 1}}, {{0, 0.0f}, {0.02f, 0.9f}, {1, 0.9f}}};
+  Brick brick;
+  brick.size = {n, n, n};
+  brick.ghostWidth = 1;
+  brick.grid = {{0, 0, 0}, {1.0 / n, 1.0 / n, 1.0 / n}};
+  brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
+  View view;
+  view.camera.projection = Projection::Orthographic;
+  view.camera.eye = {-1, 0.5, 0.5};
+  view.camera.lookAt = {0, 0.5, 0.5};
+  view.camera.up = {0, 0, 1};
+  view.camera.orthoHeight = 0.1;
+  view.width = view.height = 1;
+  view.step = 0.5e-9;  // 2e9 samples through the brick
+  view.opacityUnitLength = view.step;
+  RenderStats stats;
+  const PartialPlane image = createRaycastRenderer()->render(brick, view, 0, {1, &stats});
+  ASSERT_EQ(image.pixels.size(), 1u);
+  EXPECT_THAT(stats.kernel, HasSubstr("packets"));
+  EXPECT_GT(image.pixels.front().a, 0.8f) << "the run was cut at 2^30 samples, before the face";
+}
+
 TEST_F(PacketTargets, AnUnknownTargetIsRefusedAndScalarPinsTheScalarLoop) {
   EXPECT_FALSE(useRaycastPacketTarget("AVX9000"));
   ASSERT_TRUE(useRaycastPacketTarget("SCALAR") || useRaycastPacketTarget("EMU128"));

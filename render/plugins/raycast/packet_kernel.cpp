@@ -245,7 +245,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     phases[l] = lanes[l].phase;
     for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
     runStart[l] = lanes[l].t0;
-    steps[l] = lanes[l].active ? static_cast<std::int32_t>(std::min<std::int64_t>(lanes[l].steps, 1 << 30)) : 0;
+    steps[l] = lanes[l].active ? static_cast<std::int32_t>(std::min(lanes[l].steps, kMaxLaneSteps)) : 0;
     live[l] = lanes[l].active ? 1 : 0;
   }
   const VF ux0 = hn::Load(df, u0[0]), uy0 = hn::Load(df, u0[1]), uz0 = hn::Load(df, u0[2]);

@@ -22,9 +22,13 @@ inline constexpr int kMaxPacketLanes = 64;  // SVE and RVV may have up to 2048-b
 // What a kernel instantiation does beyond emission-absorption.
 enum class PacketEffect : int { Plain = 0, DepthCue = 1, MaximumIntensity = 2 };
 
+// The most samples one lane's run may have (its index is a 32-bit lane);
+// longer runs go to the scalar loop.
+inline constexpr std::int64_t kMaxLaneSteps = std::int64_t{1} << 30;
+
 struct PacketLane {
   bool active = false;
-  std::int64_t steps = 0;  // samples in the lane's run
+  std::int64_t steps = 0;  // samples in the lane's run, under kMaxLaneSteps
   float u0[3]{}, du[3]{};  // first sample and step, in local cell coordinates
   float t0 = 0;            // ray parameter of the run's first sample (depth cueing)
   std::int32_t phase = 0;  // the run's first lattice index mod 8 (error-budget steps stay aligned)

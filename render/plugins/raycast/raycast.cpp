@@ -267,7 +267,7 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
       ends[k] = first < 0 ? 0 : static_cast<std::int32_t>(next - first);
     }
     if (first < 0) continue;
-    if (next - first >= (std::int64_t{1} << 30)) return false;
+    if (next - first >= kMaxLaneSteps) return false;
     // The run starts where the first layer with samples does, as planRay would start it.
     RayPlan& plan = f.plan;
     planRay(laneRays[l], runs[firstLayer], view, sampler, plan);
@@ -441,11 +441,12 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
           p.pieces = 0;
           if (ranges[l].empty()) continue;
           planRay(laneRays[l], ranges[l], view, partial.layer, classify.sampler(), p);
-          if (p.pieces == 1)
-            lanes[l] = {true, p.kB[0] - p.kA[0] + 1, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},
+          const std::int64_t steps = p.kB[0] - p.kA[0] + 1;
+          if (p.pieces == 1 && steps < kMaxLaneSteps)
+            lanes[l] = {true, steps, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},
                         static_cast<float>(static_cast<double>(p.kA[0]) * view.step),
                         static_cast<std::int32_t>(p.kA[0] & ((1 << kMaxStepLevel) - 1))};
-          else if (p.pieces == 2)
+          else if (p.pieces > 0)  // two runs, or one longer than a lane counts
             scalar |= std::uint64_t{1} << l;
         }
         scalar |= marchPacket(*context, lanes, out, taken);
