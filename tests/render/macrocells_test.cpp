@@ -2,7 +2,8 @@
 // Empty-space blocks: each block's value range is the range of exactly the
 // cells trilinear reads in it (its kSize + 1 cells per axis, fewer at the
 // far faces), NaN cells ignored and an all-NaN block empty, for float and
-// 1-byte cells and sizes that are not multiples of the block. Checked
+// 1-byte cells, sizes that are not multiples of the block and axes one cell
+// thick. Checked
 // against a brute-force range computed here.
 #include "kiln_test.h"
 
@@ -51,7 +52,9 @@ void expectBruteForceRanges(const std::vector<T>& cells, const std::array<std::i
     return std::uint8_t{0};
   });
   const auto& blocks = grid.counts();
-  for (int a = 0; a < 3; ++a) EXPECT_EQ(blocks[a], (n[a] - 1 + MacrocellGrid::kSize - 1) / MacrocellGrid::kSize);
+  // An axis one cell thick (a slab) still has one block.
+  for (int a = 0; a < 3; ++a)
+    EXPECT_EQ(blocks[a], std::max<std::int64_t>(1, (n[a] - 1 + MacrocellGrid::kSize - 1) / MacrocellGrid::kSize));
   const auto expected = bruteForceRanges(cells, n, blocks);
   for (const auto& [block, range] : expected) {
     const auto [bx, by, bz] = block;
@@ -73,7 +76,8 @@ void expectBruteForceRanges(const std::vector<T>& cells, const std::array<std::i
 TEST(Macrocells, EachBlocksRangeIsTheRangeOfTheCellsTrilinearReadsInIt) {
   std::mt19937 random(7);
   std::uniform_real_distribution<float> value(-3, 5);
-  for (const std::array<std::int64_t, 3> n : {std::array<std::int64_t, 3>{13, 9, 10}, {5, 5, 5}, {23, 6, 17}, {2, 2, 2}}) {
+  for (const std::array<std::int64_t, 3> n : {std::array<std::int64_t, 3>{13, 9, 10}, {5, 5, 5}, {23, 6, 17}, {2, 2, 2},
+                                             {7, 1, 9}, {1, 1, 6}}) {
     std::vector<float> floats(static_cast<std::size_t>(n[0] * n[1] * n[2]));
     for (float& c : floats) c = value(random);
     // Missing cells here and there, and one block's every cell.
