@@ -3,8 +3,7 @@
 // cells trilinear reads in it (its kSize + 1 cells per axis, fewer at the
 // far faces), NaN cells ignored and an all-NaN block empty, for float and
 // 1-byte cells, sizes that are not multiples of the block and axes one cell
-// thick. Checked
-// against a brute-force range computed here.
+// thick. Checked against a brute-force range computed here.
 #include "kiln_test.h"
 
 #include <cmath>
