@@ -180,15 +180,15 @@ int main(int argc, char** argv) {
       const formats::EncodeOptions encode = formats::withCompression({}, compression);
       std::uint64_t bytes = 0;
       std::vector<std::vector<std::byte>> files(partials.size());
+      // Each rank's step as the writer gets it (built outside the timing).
+      std::vector<formats::DumpContents> steps(partials.size());
+      for (std::size_t i = 0; i < partials.size(); ++i) steps[i].views = {view}, steps[i].partials = {partials[i]};
       double encodeBest = 1e30, decodeBest = 1e30;
       for (int r = 0; r < repeat; ++r) {
         bytes = 0;
         const auto t0 = Clock::now();
         for (std::size_t i = 0; i < partials.size(); ++i) {
-          formats::DumpContents c;
-          c.views = {view};
-          c.partials = {partials[i]};
-          files[i] = formats::encodeDump(c, encode);
+          files[i] = formats::encodeDump(steps[i], encode);
           bytes += files[i].size();
         }
         encodeBest = std::min(encodeBest, since(t0));

@@ -77,6 +77,11 @@ std::vector<std::byte> assembleDump(const DumpHeader& header, const std::vector<
     throw InvalidArgument(fmt::format("{}: writer index {} of {}; expected index < count", where, header.writerIndex,
                                       header.writerCount));
   std::vector<std::byte> out;
+  std::size_t recordBytes = 0;
+  for (const std::vector<std::byte>& record : records) recordBytes += record.size();
+  constexpr std::size_t kIndexEntryBytes = 32;
+  out.reserve(kFileHeaderBytes + recordBytes + kRecordHeaderBytes + 8 + kIndexEntryBytes * records.size() +
+              kRecordHashBytes + kTrailerBytes);
   ByteWriter w(out);
   w.putBytes(kMagic, sizeof kMagic);
   w.put(kDumpFormatMajor);
@@ -138,7 +143,7 @@ std::vector<std::byte> assembleDump(const DumpHeader& header, const std::vector<
       b.put(e.offset);
       b.put(e.length);
     }
-  });
+  }, 8 + kIndexEntryBytes * index.size());
   w.putBytes(indexRecord.data(), indexRecord.size());
   const std::size_t trailerStart = out.size();
   w.put(indexOffset);

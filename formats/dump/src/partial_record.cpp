@@ -73,7 +73,7 @@ std::vector<std::byte> encodePartialRecord(const PartialPlane& p, const View& vi
     w.put(static_cast<std::uint64_t>(pixels.data.size()));
     w.putBytes(pixels.tileMask.data(), pixels.tileMask.size());
     w.putBytes(pixels.data.data(), pixels.data.size());
-  });
+  }, 128 + pixels.tileMask.size() + pixels.data.size());
 }
 
 }  // namespace kiln::formats

@@ -133,8 +133,7 @@ ZSTD_CCtx* compressContext() {
 // --baseline). One-byte words
 // lose 30 % in size and gain nothing, so they keep Huffman. Any zstd
 // decoder reads either.
-std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_t wordBytes,
-                           std::vector<std::byte>& packed) {
+std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_t wordBytes, std::span<std::byte> packed) {
   ZSTD_CCtx* c = compressContext();
   ZSTD_CCtx_reset(c, ZSTD_reset_session_and_parameters);
   ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, level);
@@ -153,9 +152,7 @@ std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_
 // needed. The fast mode at its default acceleration: LZ4's high-compression
 // levels are 8-10x slower to encode for 2-3 % smaller files, too slow for a
 // solver's thread.
-std::size_t compressPlanesLz4(std::span<const std::byte> raw, std::vector<std::byte>& packed) {
-  if (raw.size() > static_cast<std::size_t>(LZ4_MAX_INPUT_SIZE)) return 0;  // over 2 GB: stored raw
-  packed.resize(static_cast<std::size_t>(LZ4_compressBound(static_cast<int>(raw.size()))));
+std::size_t compressPlanesLz4(std::span<const std::byte> raw, std::span<std::byte> packed) {
   const int n = LZ4_compress_default(reinterpret_cast<const char*>(raw.data()), reinterpret_cast<char*>(packed.data()),
                                      static_cast<int>(raw.size()), static_cast<int>(packed.size()));
   return n > 0 ? static_cast<std::size_t>(n) : 0;
@@ -451,9 +448,10 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
 
   // Pass 1: the stored tiles' pixels as interleaved RGBA words, in storage
   // order; a tile whose words are all zero is dropped again.
-  // A local buffer, not a per-thread one: this runs on solver threads, whose
-  // memory kiln must not keep between steps.
-  std::vector<Word> rgba(static_cast<std::size_t>(rect.area()) * 4);
+  // Local buffers, not per-thread ones: this runs on solver threads, whose
+  // memory kiln must not keep between steps. Left uninitialized: every word
+  // read is written first (zeroing them was a pass over each buffer).
+  const std::unique_ptr<Word[]> rgba(new Word[static_cast<std::size_t>(rect.area()) * 4]);
   std::size_t count = 0;
   for (std::uint32_t t = 0; t < out.tilesTotal; ++t) {
     const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
@@ -463,7 +461,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
     Word any = 0;
     for (int y = y0; y < y1; ++y) {
       const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;
-      Word* words = rgba.data() + 4 * count;
+      Word* words = rgba.get() + 4 * count;
       toWords<Word, precision>(&partial.pixels[static_cast<std::size_t>(y) * width + x0].r, words, n);
       for (std::size_t i = 0; i < n; ++i) any = static_cast<Word>(any | words[i]);
       count += static_cast<std::size_t>(x1 - x0);
@@ -478,17 +476,17 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
 
   // Pass 2: per channel plane, delta-coded and byte-shuffled: all first
   // bytes, then all second bytes, ...
-  const std::size_t words = count * 4;
-  std::vector<std::byte> raw(words * sizeof(Word));
+  const std::size_t words = count * 4, rawBytes = words * sizeof(Word);
+  std::unique_ptr<std::byte[]> raw(new std::byte[rawBytes]);
   Word previousOf[4] = {};
   std::size_t vectored = 0;
 #if defined(__SSE2__)
   if constexpr (sizeof(Word) == 2)
-    vectored = shuffleWords16(reinterpret_cast<const std::uint16_t*>(rgba.data()), count,
-                              reinterpret_cast<std::uint8_t*>(raw.data()), reinterpret_cast<std::uint16_t*>(previousOf));
+    vectored = shuffleWords16(reinterpret_cast<const std::uint16_t*>(rgba.get()), count,
+                              reinterpret_cast<std::uint8_t*>(raw.get()), reinterpret_cast<std::uint16_t*>(previousOf));
 #endif
   for (int c = 0; c < 4; ++c) {
-    std::byte* plane = raw.data() + static_cast<std::size_t>(c) * count;
+    std::byte* plane = raw.get() + static_cast<std::size_t>(c) * count;
     Word previous = previousOf[c];
     for (std::size_t i = vectored; i < count; ++i) {
       const Word w = rgba[4 * i + static_cast<std::size_t>(c)];
@@ -498,25 +496,30 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
         plane[b * words + i] = static_cast<std::byte>((delta >> (8 * b)) & 0xff);
     }
   }
-  out.rawBytes = raw.size();
+  out.rawBytes = rawBytes;
 
   // Stored raw where compression saves nothing (noise), as the format allows.
-  std::vector<std::byte> packed;
-  std::size_t n = 0;
-  if (options.compression == PixelCompression::Lz4 && !raw.empty()) {
-    n = compressPlanesLz4(raw, packed);
-  } else if (options.compression == PixelCompression::Zstd && !raw.empty()) {
-    packed.resize(ZSTD_compressBound(raw.size()));
-    n = compressPlanes(raw, options.zstdLevel, sizeof(Word), packed);
-    if (ZSTD_isError(n)) n = 0;
+  const std::span<const std::byte> planes(raw.get(), rawBytes);
+  std::size_t bound = 0, n = 0;
+  if (options.compression == PixelCompression::Lz4 && rawBytes > 0 && rawBytes <= static_cast<std::size_t>(LZ4_MAX_INPUT_SIZE))
+    bound = static_cast<std::size_t>(LZ4_compressBound(static_cast<int>(rawBytes)));  // over 2 GB: stored raw
+  else if (options.compression == PixelCompression::Zstd && rawBytes > 0)
+    bound = ZSTD_compressBound(rawBytes);
+  if (bound > 0) {
+    std::unique_ptr<std::byte[]> packed(new std::byte[bound]);
+    n = options.compression == PixelCompression::Lz4
+            ? compressPlanesLz4(planes, {packed.get(), bound})
+            : compressPlanes(planes, options.zstdLevel, sizeof(Word), {packed.get(), bound});
+    if (options.compression == PixelCompression::Zstd && ZSTD_isError(n)) n = 0;
+    if (n > 0 && n < rawBytes) {
+      out.storage = std::move(packed);
+      out.data = {out.storage.get(), n};
+      out.compression = options.compression;
+      return out;
+    }
   }
-  if (n > 0 && n < raw.size()) {
-    packed.resize(n);
-    out.data = std::move(packed);
-    out.compression = options.compression;
-    return out;
-  }
-  out.data = std::move(raw);
+  out.storage = std::move(raw);
+  out.data = {out.storage.get(), rawBytes};
   return out;
 }
 

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -23,7 +24,8 @@ struct EncodedPixels {
   std::uint32_t tilesStored = 0;
   std::uint64_t rawBytes = 0;          // pixel bytes before compression
   PixelCompression compression = PixelCompression::None;  // None where compressing saved nothing
-  std::vector<std::byte> data;         // what the file holds
+  std::span<const std::byte> data;     // what the file holds (in `storage`)
+  std::unique_ptr<std::byte[]> storage;
 };
 
 std::size_t bytesPerChannel(PixelPrecision precision);

@@ -4,6 +4,7 @@
 // XXH3-64 of header + payload. Private to kiln_dump.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -23,11 +24,13 @@ inline constexpr std::size_t kRecordHashBytes = 8;
 std::uint64_t hashOf(const std::byte* data, std::size_t size);
 const char* recordName(std::uint32_t type);
 
-// A record: header, payload written by `body`, checksum.
+// A record: header, payload written by `body`, checksum. `payloadBytes`:
+// what the payload will about take (one allocation where it is right).
 template <class Body>
-std::vector<std::byte> makeRecord(RecordType type, Body&& body) {
+std::vector<std::byte> makeRecord(RecordType type, Body&& body, std::size_t payloadBytes = 0) {
   std::vector<std::byte> out;
-  out.reserve(256);  // also keeps GCC 12 from a -Wstringop-overflow false positive
+  // At least 256 bytes: also keeps GCC 12 from a -Wstringop-overflow false positive.
+  out.reserve(std::max<std::size_t>(256, kRecordHeaderBytes + payloadBytes + kRecordHashBytes));
   ByteWriter w(out);
   w.put(static_cast<std::uint32_t>(type));
   w.put(std::uint32_t{0});

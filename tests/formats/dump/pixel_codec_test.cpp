@@ -76,7 +76,7 @@ void refuseANonFiniteHalfWhereverItSits(int pixels) {
   ASSERT_EQ(e.compression, PixelCompression::None);
   const auto count = static_cast<std::size_t>(pixels), words = count * 4;
   for (std::size_t at = 0; at < count; ++at) {
-    std::vector<std::byte> data = e.data;
+    std::vector<std::byte> data(e.data.begin(), e.data.end());
     // Pixel `at`'s red becomes +inf (0x7c00): its delta from the pixel before.
     const std::uint16_t before = at == 0 ? 0 : halfFromFloat(0.25f);
     const auto delta = static_cast<std::uint16_t>(0x7c00 - before);
@@ -140,7 +140,7 @@ TEST(PixelCodec, StoredBytesAreTheFormatsPlanesDeltasAndBytes) {
         expected[4 * count + c * count + i] = static_cast<std::byte>(delta >> 8);
       }
     }
-    EXPECT_EQ(e.data, expected) << toString(precision);
+    EXPECT_EQ(std::vector<std::byte>(e.data.begin(), e.data.end()), expected) << toString(precision);
   }
 }
 
@@ -187,7 +187,7 @@ TEST(PixelCodec, ADamagedOrCutLz4BlockIsRefusedWithoutOverrun) {
   };
   EXPECT_EQ(decode(e.data, e.rawBytes), "");
   EXPECT_THAT(decode(std::span(e.data).first(e.data.size() / 2), e.rawBytes), HasSubstr("LZ4 block"));
-  std::vector<std::byte> wrongTokens = e.data;
+  std::vector<std::byte> wrongTokens(e.data.begin(), e.data.end());
   for (std::size_t i = 0; i < wrongTokens.size(); i += 3) wrongTokens[i] = std::byte{0xff};
   EXPECT_THAT(decode(wrongTokens, e.rawBytes), HasSubstr("LZ4 block"));
   // A tiny block claiming a huge raw length is refused before any buffer is sized.
