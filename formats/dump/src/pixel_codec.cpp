@@ -152,6 +152,7 @@ std::size_t compressPlanes(std::span<const std::byte> raw, int level, std::size_
 // needed. The fast mode at its default acceleration: LZ4's high-compression
 // levels are 8-10x slower to encode for 2-3 % smaller files, too slow for a
 // solver's thread.
+// `raw` is at most LZ4_MAX_INPUT_SIZE and `packed` LZ4_compressBound(raw) (encodeAs checks).
 std::size_t compressPlanesLz4(std::span<const std::byte> raw, std::span<std::byte> packed) {
   const int n = LZ4_compress_default(reinterpret_cast<const char*>(raw.data()), reinterpret_cast<char*>(packed.data()),
                                      static_cast<int>(raw.size()), static_cast<int>(packed.size()));

@@ -8,6 +8,7 @@
 #include <optional>
 #include <utility>
 
+#include "kiln/core/error.h"
 #include "plugins/raycast/macrocells.h"
 #include "plugins/raycast/opacity_table.h"
 #include "plugins/raycast/preintegration.h"
@@ -54,6 +55,8 @@ class ScalarClassifier {
         runOf[i] = static_cast<std::uint8_t>(run <= MacrocellGrid::kMaxRun ? run : 0);
       }
     const bool budgeted = budget.active() && levelTables.size() > 1;
+    // Both would share the flags' bits above kEmpty (the renderer refuses the pair first).
+    if (pre && budgeted) throw InvalidArgument("an error budget with pre-integration; expected one of them");
     std::optional<IntegrandVariation> variation;
     if (budgeted) {
       variation.emplace(table_.data(), table_.size(), budget.step);

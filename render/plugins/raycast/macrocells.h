@@ -14,14 +14,14 @@
 
 namespace kiln::render::raycast {
 
-
 // Empty-space skipping: min/max of the values per block of kSize^3 cells
 // (one more cell per axis, as trilinear reads it), marked empty when the
 // classification gives alpha 0 over the whole range. A sample whose cell
 // lies in an empty block contributes exactly nothing, so skipping it is exact.
-// Each block's flag byte also holds its step level (step_levels.h) in bits
-// 1-2: what the classifier's callback returns for the block's range,
-// lowered to the least of the 27 blocks around it.
+// Each block's flag byte also holds, above kEmpty, what the classifier's
+// callback returns for the block's range: with an error budget its step
+// level (step_levels.h), which the classifier then lowers to the least of
+// the 27 blocks around it; pre-integrated, an empty block's transparent run.
 class MacrocellGrid {
  public:
   static constexpr int kShift = 2;
@@ -157,7 +157,6 @@ class MacrocellGrid {
     }
   }
 
- private:
   std::size_t index(const std::int64_t (&m)[3]) const {
     return static_cast<std::size_t>(m[0] + count_[0] * (m[1] + count_[1] * m[2]));
   }

@@ -245,6 +245,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     phases[l] = lanes[l].phase;
     for (int a = 0; a < 3; ++a) u0[a][l] = lanes[l].u0[a], du[a][l] = lanes[l].du[a];
     runStart[l] = lanes[l].t0;
+    // castRays gives longer runs to the scalar loop; the clamp only keeps the cast in range.
     steps[l] = lanes[l].active ? static_cast<std::int32_t>(std::min(lanes[l].steps, kMaxLaneSteps)) : 0;
     live[l] = lanes[l].active ? 1 : 0;
   }
@@ -380,10 +381,12 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
             const VI nx = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, dux, ux0), zero), lastX))), c.blocks[0]);
             const VI ny = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, duy, uy0), zero), lastY))), c.blocks[1]);
             const VI nz = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, duz, uz0), zero), lastZ))), c.blocks[2]);
-            const VI next = hn::And(GatherWords(atFace, c.empty, hn::Add(nx, hn::Mul(nbx, hn::Add(ny, hn::Mul(nby, nz))))),
-                                    hn::Set(di, 0xff));
+            const VI nextFlat = hn::Add(nx, hn::Mul(nbx, hn::Add(ny, hn::Mul(nby, nz))));
+            const VI next = hn::And(GatherWords(atFace, c.empty, nextFlat), hn::Set(di, 0xff));
+            // One numbered run, or still the same block (as the scalar loop tests it).
             const auto numbered = hn::Gt(hn::ShiftRight<MacrocellGrid::kLevelShift>(flags), hn::Zero(di));
-            const MF quiet = hn::And(atFace, hn::RebindMask(df, hn::And(hn::Eq(next, flags), numbered)));
+            const auto sameRun = hn::And(hn::Eq(next, flags), hn::Or(numbered, hn::Eq(nextFlat, flat)));
+            const MF quiet = hn::And(atFace, hn::RebindMask(df, sameRun));
             j = hn::IfThenElse(hn::RebindMask(di, quiet), hn::Add(j, one_i), j);
             needFront = hn::Or(needFront, quiet);
             sampling = hn::AndNot(quiet, sampling);
