@@ -163,25 +163,31 @@ TEST(PreIntegration, EmptySpaceIsSkippedWithinATransparentRunNotAcrossTheBand) {
         data.cells[static_cast<std::size_t>(i + LinearBrick::a * (j + LinearBrick::a * k))] = i - 1 < kCells / 2 ? 0.2f : 0.8f;
   data.transfer = TransferFunction({{0, 1.0f, 0.5f, 0.2f}, {1, 1.0f, 0.5f, 0.2f}},
                                    {{0, 0.0f}, {0.47f, 0.0f}, {0.5f, 0.8f}, {0.53f, 0.0f}, {1, 0.0f}});
+  data.table = bakeColorTable(data.transfer);
+  for (float v : data.cells) data.bytes.push_back(static_cast<std::uint8_t>(std::lround(v * 255)));
   const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
   const double step = 6 * kCell;  // 1.5 blocks
-  for (int shift = 0; shift < 12; ++shift) {  // the lattice at 12 offsets through one step
-    View view = alongX(step);
-    view.camera.eye.x -= shift * step / 12;
-    view.camera.lookAt.x = view.camera.eye.x + 3;
-    RenderStats fastStats, slowStats;
-    const PartialPlane fast = packets->render(data.brick(), view, 0, {1, &fastStats});
-    const PartialPlane slow = scalar->render(data.brick(), view, 0, {1, &slowStats});
-    const std::string what = fmt::format("lattice shifted {}/12 of a step", shift);
-    ASSERT_EQ(fast.pixels.size(), 64u) << what;
-    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
-      EXPECT_GT(slow.pixels[i].a, 0.1f) << what << ": the band inside a step between two runs was skipped";
-      EXPECT_LT(worstChannel(fast.pixels[i], slow.pixels[i]), 1e-4f) << what;
+  for (const bool bytes : {false, true}) {
+    for (int shift = 0; shift < 12; ++shift) {  // the lattice at 12 offsets through one step
+      View view = alongX(step);
+      view.camera.eye.x -= shift * step / 12;
+      view.camera.lookAt.x = view.camera.eye.x + 3;
+      Brick brick = data.brick();
+      if (bytes) brick.cells = ScaledByteCells{data.bytes.data(), &data.table};
+      RenderStats fastStats, slowStats;
+      const PartialPlane fast = packets->render(brick, view, 0, {1, &fastStats});
+      const PartialPlane slow = scalar->render(brick, view, 0, {1, &slowStats});
+      const std::string what = fmt::format("{} cells, lattice shifted {}/12 of a step", bytes ? "byte" : "float", shift);
+      ASSERT_EQ(fast.pixels.size(), 64u) << what;
+      for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
+        EXPECT_GT(slow.pixels[i].a, 0.1f) << what << ": the band inside a step between two runs was skipped";
+        EXPECT_LT(worstChannel(fast.pixels[i], slow.pixels[i]), 1e-4f) << what;
+      }
+      // The step across the jump reads its two ends, and one more where a
+      // sample lands in the jump's block; every other step is skipped unread.
+      for (const RenderStats* stats : {&fastStats, &slowStats})
+        EXPECT_LE(stats->samplesTaken, 3u * 64) << what << ", " << stats->kernel;
     }
-    // The step across the jump reads its two ends, and one more where a
-    // sample lands in the jump's block; every other step is skipped unread.
-    for (const RenderStats* stats : {&fastStats, &slowStats})
-      EXPECT_LE(stats->samplesTaken, 3u * 64) << what << ", " << stats->kernel;
   }
 }
 
