@@ -272,6 +272,12 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
   [[maybe_unused]] const VF lastX = hn::Set(df, c.lastPosition[0]), lastY = hn::Set(df, c.lastPosition[1]),
                             lastZ = hn::Set(df, c.lastPosition[2]);
   [[maybe_unused]] const VI phase = hn::Load(di, phases);
+  // Segments: where a step's end at (fractional) sample jb is read, clamped into the array.
+  [[maybe_unused]] const auto endAt = [&](VF jb, VF& x, VF& y, VF& z) {
+    x = hn::Min(hn::Max(hn::MulAdd(jb, dux, ux0), zero), lastX);
+    y = hn::Min(hn::Max(hn::MulAdd(jb, duy, uy0), zero), lastY);
+    z = hn::Min(hn::Max(hn::MulAdd(jb, duz, uz0), zero), lastZ);
+  };
   std::uint64_t count = 0;
   [[maybe_unused]] LayerLanes lanesState;
   if constexpr (Layered) {
@@ -377,10 +383,11 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
           // (MacrocellGrid::oneEmptyRun): its table entry is zero.
           const MF atFace = hn::AndNot(jumping, skipping);
           if (!hn::AllFalse(df, atFace)) {
-            const VF jb = hn::Add(jf, one);
-            const VI nx = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, dux, ux0), zero), lastX))), c.blocks[0]);
-            const VI ny = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, duy, uy0), zero), lastY))), c.blocks[1]);
-            const VI nz = BlockOf(ToIndex(hn::Floor(hn::Min(hn::Max(hn::MulAdd(jb, duz, uz0), zero), lastZ))), c.blocks[2]);
+            VF endX, endY, endZ;
+            endAt(hn::Add(jf, one), endX, endY, endZ);
+            const VI nx = BlockOf(ToIndex(hn::Floor(endX)), c.blocks[0]);
+            const VI ny = BlockOf(ToIndex(hn::Floor(endY)), c.blocks[1]);
+            const VI nz = BlockOf(ToIndex(hn::Floor(endZ)), c.blocks[2]);
             const VI nextFlat = hn::Add(nx, hn::Mul(nbx, hn::Add(ny, hn::Mul(nby, nz))));
             const VI next = hn::And(GatherWords(atFace, c.empty, nextFlat), hn::Set(di, 0xff));
             // One numbered run, or still the same block (as the scalar loop tests it).
@@ -418,10 +425,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     }
     if constexpr (Segments) {
       // Lanes holding a front read their step's back end, one sample on.
-      const VF jb = hn::IfThenElse(needFront, jf, hn::Add(jf, one));
-      ux = hn::Min(hn::Max(hn::MulAdd(jb, dux, ux0), zero), lastX);
-      uy = hn::Min(hn::Max(hn::MulAdd(jb, duy, uy0), zero), lastY);
-      uz = hn::Min(hn::Max(hn::MulAdd(jb, duz, uz0), zero), lastZ);
+      endAt(hn::IfThenElse(needFront, jf, hn::Add(jf, one)), ux, uy, uz);
       fx = hn::Floor(ux), fy = hn::Floor(uy), fz = hn::Floor(uz);
       ix = ToIndex(fx), iy = ToIndex(fy), iz = ToIndex(fz);
     }
