@@ -452,7 +452,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
   // Local buffers, not per-thread ones: this runs on solver threads, whose
   // memory kiln must not keep between steps. Left uninitialized: every word
   // read is written first (zeroing them was a pass over each buffer).
-  const std::unique_ptr<Word[]> rgba(new Word[static_cast<std::size_t>(rect.area()) * 4]);
+  const auto rgba = std::make_unique_for_overwrite<Word[]>(static_cast<std::size_t>(rect.area()) * 4);
   std::size_t count = 0;
   for (std::uint32_t t = 0; t < out.tilesTotal; ++t) {
     const int tx = static_cast<int>(t) % tilesX, ty = static_cast<int>(t) / tilesX;
@@ -478,7 +478,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
   // Pass 2: per channel plane, delta-coded and byte-shuffled: all first
   // bytes, then all second bytes, ...
   const std::size_t words = count * 4, rawBytes = words * sizeof(Word);
-  std::unique_ptr<std::byte[]> raw(new std::byte[rawBytes]);
+  auto raw = std::make_unique_for_overwrite<std::byte[]>(rawBytes);
   Word previousOf[4] = {};
   std::size_t vectored = 0;
 #if defined(__SSE2__)
@@ -507,7 +507,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
   else if (options.compression == PixelCompression::Zstd && rawBytes > 0)
     bound = ZSTD_compressBound(rawBytes);
   if (bound > 0) {
-    std::unique_ptr<std::byte[]> packed(new std::byte[bound]);
+    auto packed = std::make_unique_for_overwrite<std::byte[]>(bound);
     n = options.compression == PixelCompression::Lz4
             ? compressPlanesLz4(planes, {packed.get(), bound})
             : compressPlanes(planes, options.zstdLevel, sizeof(Word), {packed.get(), bound});
