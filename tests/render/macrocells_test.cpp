@@ -3,7 +3,9 @@
 // cells trilinear reads in it (its kSize + 1 cells per axis, fewer at the
 // far faces), NaN cells ignored and an all-NaN block empty, for float and
 // 1-byte cells, sizes that are not multiples of the block and axes one cell
-// thick. Checked against a brute-force range computed here.
+// thick. Checked against a brute-force range computed here. Each empty
+// block's leap (the cube of blocks like it around it) is checked against a
+// brute-force chessboard distance.
 #include "kiln_test.h"
 
 #include <cmath>
@@ -59,13 +61,13 @@ void expectBruteForceRanges(const std::vector<T>& cells, const std::array<std::i
     const auto [bx, by, bz] = block;
     const std::size_t flag = static_cast<std::size_t>(bx + blocks[0] * (by + blocks[1] * bz));
     if (range.first > range.second) {  // nothing but NaN: empty, never classified
-      EXPECT_EQ(grid.flags()[flag], MacrocellGrid::kEmpty) << "block " << bx << "," << by << "," << bz;
+      EXPECT_EQ(grid.flagsOf(flag), MacrocellGrid::kEmpty) << "block " << bx << "," << by << "," << bz;
       EXPECT_FALSE(seen.count(block));
       continue;
     }
     ASSERT_TRUE(seen.count(block)) << "block " << bx << "," << by << "," << bz << " never classified";
     EXPECT_EQ(seen.at(block), range) << "block " << bx << "," << by << "," << bz;
-    EXPECT_EQ(grid.flags()[flag], 0);
+    EXPECT_EQ(grid.flagsOf(flag), 0);
   }
   EXPECT_EQ(seen.size() + std::count_if(expected.begin(), expected.end(),
                                         [](const auto& e) { return e.second.first > e.second.second; }),
@@ -91,6 +93,78 @@ TEST(Macrocells, EachBlocksRangeIsTheRangeOfTheCellsTrilinearReadsInIt) {
     std::vector<std::uint8_t> bytes(floats.size());
     for (std::uint8_t& c : bytes) c = static_cast<std::uint8_t>(random() % 256);
     expectBruteForceRanges(bytes, n);
+  }
+}
+
+// Blocks of a few kinds in boxes: not empty, empty in run 1 or 2, empty unnumbered (run 0).
+std::vector<std::uint8_t> boxesOfFlags(const std::int64_t (&blocks)[3], std::mt19937& random) {
+  const std::uint8_t kinds[] = {0, MacrocellGrid::kEmpty | 1 << MacrocellGrid::kLevelShift,
+                                MacrocellGrid::kEmpty | 2 << MacrocellGrid::kLevelShift, MacrocellGrid::kEmpty};
+  std::vector<std::uint8_t> flags(static_cast<std::size_t>(blocks[0] * blocks[1] * blocks[2]), kinds[1]);
+  // One box of every kind at least 3 blocks wide first (where the grid has room), then any.
+  for (int box = 0; box < 10; ++box) {
+    std::int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = static_cast<std::int64_t>(random() % static_cast<std::uint32_t>(blocks[a]));
+      hi[a] = std::min<std::int64_t>(blocks[a], lo[a] + (box < 4 ? 3 : 1) + static_cast<std::int64_t>(random() % 4));
+    }
+    const std::uint8_t kind = kinds[box < 4 ? box : random() % 4];
+    for (std::int64_t z = lo[2]; z < hi[2]; ++z)
+      for (std::int64_t y = lo[1]; y < hi[1]; ++y)
+        for (std::int64_t x = lo[0]; x < hi[0]; ++x) flags[static_cast<std::size_t>(x + blocks[0] * (y + blocks[1] * z))] = kind;
+  }
+  return flags;
+}
+
+TEST(Macrocells, EachEmptyBlocksLeapIsTheLargestAlikeCubeOfADoublingRadius) {
+  std::mt19937 random(11);
+  for (const std::array<std::int64_t, 3> n : {std::array<std::int64_t, 3>{61, 45, 37}, {21, 9, 33}, {2, 2, 2}, {7, 1, 9}}) {
+    for (const auto rule : {MacrocellGrid::Leaping::SameFlags, MacrocellGrid::Leaping::SameNumberedRun}) {
+      std::int64_t blocks[3];
+      for (int a = 0; a < 3; ++a) blocks[a] = std::max<std::int64_t>(1, (n[a] - 1 + MacrocellGrid::kSize - 1) / MacrocellGrid::kSize);
+      const std::vector<std::uint8_t> flags = boxesOfFlags(blocks, random);
+      const std::vector<float> cells(static_cast<std::size_t>(n[0] * n[1] * n[2]), 0.0f);
+      MacrocellGrid grid(cells.data(), n, [&](float, float, const std::int64_t (&b)[3]) {
+        return flags[static_cast<std::size_t>(b[0] + blocks[0] * (b[1] + blocks[1] * b[2]))];
+      });
+      grid.findLeaps(rule);
+      const auto leaps = [&](std::uint8_t f) {
+        return (f & MacrocellGrid::kEmpty) && (rule == MacrocellGrid::Leaping::SameFlags || f >> MacrocellGrid::kLevelShift);
+      };
+      int longest = 0;
+      for (std::int64_t z = 0; z < blocks[2]; ++z)
+        for (std::int64_t y = 0; y < blocks[1]; ++y)
+          for (std::int64_t x = 0; x < blocks[0]; ++x) {
+            const auto i = static_cast<std::size_t>(x + blocks[0] * (y + blocks[1] * z));
+            int expected = !(flags[i] & MacrocellGrid::kEmpty) ? 0 : 1;
+            if (leaps(flags[i])) {
+              int distance = std::numeric_limits<int>::max();  // to the nearest unlike block
+              for (std::int64_t k = 0; k < blocks[2]; ++k)
+                for (std::int64_t j = 0; j < blocks[1]; ++j)
+                  for (std::int64_t m = 0; m < blocks[0]; ++m) {
+                    const auto c = static_cast<std::size_t>(m + blocks[0] * (j + blocks[1] * k));
+                    if (flags[c] == flags[i] && leaps(flags[c])) continue;
+                    const auto d = std::max({std::abs(m - x), std::abs(j - y), std::abs(k - z)});
+                    distance = std::min<int>(distance, static_cast<int>(d));
+                  }
+              // The cube's radius doubles (0, 1, 2, 4, ...) while it fits, and past the widest axis stops.
+              const auto widest = static_cast<int>(std::max({blocks[0], blocks[1], blocks[2]}));
+              int radius = 0;
+              for (;;) {
+                const int next = radius + std::max(radius, 1);
+                if (radius >= std::min(MacrocellGrid::kMaxLeap / 2, widest) || next > distance - 1) break;
+                radius = next;
+              }
+              expected = radius + 1;
+            }
+            ASSERT_EQ(grid.leapOf(i), expected) << n[0] << "x" << n[1] << "x" << n[2] << " block " << x << "," << y << "," << z;
+            ASSERT_EQ(grid.flagsOf(i), flags[i]);
+            longest = std::max(longest, expected);
+          }
+      if (n[0] > 40) {
+        EXPECT_GE(longest, 3) << "the boxes leave room for long leaps";
+      }
+    }
   }
 }
 

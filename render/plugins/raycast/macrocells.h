@@ -22,6 +22,9 @@ namespace kiln::render::raycast {
 // callback returns for the block's range: with an error budget its step
 // level (step_levels.h), which the classifier then lowers to the least of
 // the 27 blocks around it; pre-integrated, an empty block's transparent run.
+// Beside each flag byte is the block's leap (findLeaps): how far the cube of
+// blocks just like it reaches, so a ray in empty space leaves that cube in
+// one jump, not a block at a time.
 class MacrocellGrid {
  public:
   static constexpr int kShift = 2;
@@ -50,7 +53,7 @@ class MacrocellGrid {
     const auto span = [](std::int64_t block, std::int64_t cells) {
       return std::pair{block * kSize, std::min((block + 1) * kSize, cells - 1)};
     };
-    empty_.assign(static_cast<std::size_t>(bx * by * bz) + 4, 0);
+    blocks_.assign(2 * static_cast<std::size_t>(bx * by * bz) + 4, 0);
     // Integer cells fold as they are (no NaN; 16 bytes to a vector), floats as floats.
     using Fold = std::conditional_t<std::is_integral_v<T>, T, float>;
     const Fold kLow = std::is_integral_v<T> ? std::numeric_limits<Fold>::max() : std::numeric_limits<Fold>::infinity();
@@ -77,14 +80,17 @@ class MacrocellGrid {
               hi = h > hi ? h : hi;
             }
             const std::int64_t block[3] = {mx, my, mz};
-            empty_[static_cast<std::size_t>(mx + bx * (my + by * mz))] = lo > hi ? kEmpty : flagsOf(lo, hi, block);
+            blocks_[2 * static_cast<std::size_t>(mx + bx * (my + by * mz))] = lo > hi ? kEmpty : flagsOf(lo, hi, block);
           }
         }
       }
     }
   }
 
-  const std::uint8_t* flags() const { return empty_.data(); }  // padded: 4-byte gathers stay inside
+  // Block i's flags at byte 2 i, its leap at 2 i + 1 (padded: 4-byte gathers stay inside).
+  const std::uint8_t* flagsAndLeaps() const { return blocks_.data(); }
+  std::uint8_t flagsOf(std::size_t block) const { return blocks_[2 * block]; }
+  std::uint8_t leapOf(std::size_t block) const { return blocks_[2 * block + 1]; }
   const std::int64_t (&counts() const)[3] { return count_; }
 
   // The block of local position u, and its flags.
@@ -94,32 +100,56 @@ class MacrocellGrid {
       if (static_cast<float>(i) > u[a]) --i;
       m[a] = std::clamp<std::int64_t>(i < 0 ? 0 : i / kSize, 0, count_[a] - 1);
     }
-    return empty_[index(m)];
+    return blocks_[2 * index(m)];
   }
   // The block of local position u, and whether it is empty.
   bool emptyAt(const float (&u)[3], std::int64_t (&m)[3]) const { return flagsAt(u, m) & kEmpty; }
   // Pre-integrated views: whether blocks of these flags are empty blocks of one numbered transparent run.
   static bool oneEmptyRun(std::uint8_t f, std::uint8_t g) { return (f & kEmpty) && f == g && (f >> kLevelShift) != 0; }
   // Block m's step level (0 without an error budget).
-  int levelOf(const std::int64_t (&m)[3]) const { return empty_[index(m)] >> kLevelShift; }
+  int levelOf(const std::int64_t (&m)[3]) const { return blocks_[2 * index(m)] >> kLevelShift; }
 
-  // Samples u + j du, j = 0, 1, ..., that surely stay in block m (at least 1).
+  // Samples u + j du, j = 0, 1, ..., that surely stay in block m or, for an
+  // empty block, in the cube of blocks its leap spans (at least 1).
   std::int64_t stepsInside(const float (&u)[3], const float (&du)[3], const std::int64_t (&m)[3]) const {
+    const std::int64_t reach = std::max<std::int64_t>(1, blocks_[2 * index(m) + 1]);
     float steps = std::numeric_limits<float>::infinity();
     for (int a = 0; a < 3; ++a) {
-      if (du[a] > 0) steps = std::min(steps, (static_cast<float>((m[a] + 1) * kSize) - u[a]) / du[a]);
-      else if (du[a] < 0) steps = std::min(steps, (u[a] - static_cast<float>(m[a] * kSize)) / -du[a]);
+      if (du[a] > 0) steps = std::min(steps, (static_cast<float>((m[a] + reach) * kSize) - u[a]) / du[a]);
+      else if (du[a] < 0) steps = std::min(steps, (u[a] - static_cast<float>((m[a] + 1 - reach) * kSize)) / -du[a]);
     }
-    // A margin keeps float rounding from stepping over a sample of the next block.
-    return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(std::min(steps, 1e9f) - 1e-3f)));
+    return surelyInside(steps);
   }
+  // The whole samples before the fractional count `steps` to a face: a
+  // margin of a thousandth of a step, and a millionth of the count (the
+  // division's rounding over long leaps), keeps float rounding from stepping
+  // over a sample beyond the face. The packet kernel computes it alike.
+  static std::int64_t surelyInside(float steps) {
+    const float margin = 1e-3f + 1e-6f * std::min(steps, 1e9f);
+    return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(std::min(steps, 1e9f) - margin)));
+  }
+
+  // How blocks may share a leap: point-sampled and budgeted views, any two
+  // empty blocks with the same flags (a skipped sample adds nothing either
+  // way); pre-integrated ones, only blocks of one numbered transparent run
+  // (a step between two runs may cross the band between them).
+  enum class Leaping { SameFlags, SameNumberedRun };
+  // Each empty block's leap r: every block within r - 1 blocks of it along
+  // each axis (a cube, cut at the grid's faces: no sample lies beyond them)
+  // is empty with its flags, for r - 1 in 0, 1, 2, 4, ..., 128 (at most 2x
+  // short of the chessboard distance to the nearest unlike block); 1 for an
+  // empty block that may not leap, 0 for a block that is not empty. Called
+  // once the flags are final.
+  static constexpr int kMaxLeap = 255;
+  void findLeaps(Leaping rule);
 
   // Error budgets: each block's level becomes the lowest of its own and its
   // neighbours' (a step taken in one block may end in the next).
   void lowerLevelsToNeighbours() {
-    if (std::none_of(empty_.begin(), empty_.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
-    const std::vector<std::uint8_t> raw = empty_;
     const std::int64_t bx = count_[0], by = count_[1], bz = count_[2];
+    std::vector<std::uint8_t> raw(static_cast<std::size_t>(bx * by * bz));
+    for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = blocks_[2 * i];
+    if (std::none_of(raw.begin(), raw.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
     for (std::int64_t z = 0; z < bz; ++z)
       for (std::int64_t y = 0; y < by; ++y)
         for (std::int64_t x = 0; x < bx; ++x) {
@@ -128,7 +158,7 @@ class MacrocellGrid {
             for (std::int64_t j = std::max<std::int64_t>(y - 1, 0); j <= std::min(y + 1, by - 1); ++j)
               for (std::int64_t i = std::max<std::int64_t>(x - 1, 0); i <= std::min(x + 1, bx - 1); ++i)
                 level = std::min(level, raw[static_cast<std::size_t>(i + bx * (j + by * k))] >> kLevelShift);
-          std::uint8_t& f = empty_[static_cast<std::size_t>(x + bx * (y + by * z))];
+          std::uint8_t& f = blocks_[2 * static_cast<std::size_t>(x + bx * (y + by * z))];
           f = static_cast<std::uint8_t>((f & kEmpty) | (level << kLevelShift));
         }
   }
@@ -162,7 +192,7 @@ class MacrocellGrid {
   }
 
   std::int64_t count_[3];
-  std::vector<std::uint8_t> empty_;
+  std::vector<std::uint8_t> blocks_;  // flags, leap; per block
 };
 
 }  // namespace kiln::render::raycast

@@ -137,12 +137,14 @@ HWY_INLINE VI BlockOf(VI i, int n) {
   return hn::Min(hn::Max(hn::ShiftRight<MacrocellGrid::kShift>(i), hn::Zero(di)), hn::Set(di, n - 1));
 }
 
-// Steps until u leaves its block [k blk, k blk + k) along one axis (1e9 when d = 0).
-HWY_INLINE VF StepsToFace(VF u, VF d, VI blk) {
+// Steps until u leaves the blocks [blk + 1 - reach, blk + reach) along one
+// axis (1e9 when d = 0): its own block for reach 1, its leap's cube beyond.
+HWY_INLINE VF StepsToFace(VF u, VF d, VI blk, VI reach) {
   const DF df;
+  const DI di;
   const VF zero = hn::Zero(df);
-  const VF lo = hn::ConvertTo(df, hn::ShiftLeft<MacrocellGrid::kShift>(blk));
-  const VF hi = hn::Add(lo, hn::Set(df, static_cast<float>(MacrocellGrid::kSize)));
+  const VF lo = hn::ConvertTo(df, hn::ShiftLeft<MacrocellGrid::kShift>(hn::Sub(hn::Add(blk, hn::Set(di, 1)), reach)));
+  const VF hi = hn::ConvertTo(df, hn::ShiftLeft<MacrocellGrid::kShift>(hn::Add(blk, reach)));
   const VF up = hn::Div(hn::Sub(hi, u), d), down = hn::Div(hn::Sub(u, lo), hn::Sub(zero, d));
   return hn::IfThenElse(hn::Gt(d, zero), up, hn::IfThenElse(hn::Lt(d, zero), down, hn::Set(df, 1e9f)));
 }
@@ -361,16 +363,22 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     MF skipping = hn::FirstN(df, 0);
     [[maybe_unused]] VI flags = hn::Zero(di);
     if (c.empty) {
-      // The lane's block (always one of the grid's); empty ones are jumped over, lane by lane.
+      // The lane's block (always one of the grid's) with its leap, in one
+      // gather; empty ones are jumped over, lane by lane.
       const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
       const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
       const VI safe = Segments ? hn::IfThenElseZero(hn::RebindMask(di, running), flat) : flat;
-      flags = hn::And(GatherWords(reading, c.empty, safe), hn::Set(di, 0xff));
+      const VI block = GatherWords(reading, c.empty, hn::ShiftLeft<1>(safe));
+      flags = hn::And(block, hn::Set(di, 0xff));
       skipping = hn::And(Segments ? running : samplesLeft, hn::RebindMask(df, hn::Gt(hn::And(flags, one_i), hn::Zero(di))));
       if (!hn::AllFalse(df, skipping)) {
-        // Samples that surely stay in the block: min over axes of (face - u) / du, less a margin.
-        VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx), StepsToFace(uy, duy, by)), StepsToFace(uz, duz, bz));
-        steps_ = hn::Max(hn::Ceil(hn::Sub(hn::Min(steps_, hn::Set(df, 1e9f)), hn::Set(df, 1e-3f))), one);
+        // Samples that surely stay in the leap's cube: min over axes of
+        // (face - u) / du, less MacrocellGrid::surelyInside's margin.
+        const VI reach = hn::Max(hn::And(hn::ShiftRight<8>(block), hn::Set(di, 0xff)), one_i);
+        VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx, reach), StepsToFace(uy, duy, by, reach)),
+                            StepsToFace(uz, duz, bz, reach));
+        steps_ = hn::Min(steps_, hn::Set(df, 1e9f));
+        steps_ = hn::Max(hn::Ceil(hn::Sub(steps_, hn::MulAdd(steps_, hn::Set(df, 1e-6f), hn::Set(df, 1e-3f)))), one);
         if constexpr (Segments) {
           // Steps with both ends surely in the block are skipped; the last
           // sample inside becomes a new front (its step may leave the block).
@@ -389,7 +397,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
             const VI ny = BlockOf(ToIndex(hn::Floor(endY)), c.blocks[1]);
             const VI nz = BlockOf(ToIndex(hn::Floor(endZ)), c.blocks[2]);
             const VI nextFlat = hn::Add(nx, hn::Mul(nbx, hn::Add(ny, hn::Mul(nby, nz))));
-            const VI next = hn::And(GatherWords(atFace, c.empty, nextFlat), hn::Set(di, 0xff));
+            const VI next = hn::And(GatherWords(atFace, c.empty, hn::ShiftLeft<1>(nextFlat)), hn::Set(di, 0xff));
             // One numbered run, or still the same block (as the scalar loop tests it).
             const auto numbered = hn::Gt(hn::ShiftRight<MacrocellGrid::kLevelShift>(flags), hn::Zero(di));
             const auto sameRun = hn::And(hn::Eq(next, flags), hn::Or(numbered, hn::Eq(nextFlat, flat)));

@@ -51,7 +51,8 @@ struct PacketContext {
   // 1-2 of its `empty` flag; a lane steps budgetStep() samples (step_levels.h).
   int stepLevels = 0;
   float scale = 1, offset = 0;  // value -> table position
-  const std::uint8_t* empty = nullptr;  // empty-block flags (may be null), padded for 4-byte gathers
+  // Per empty-space block, its flags and its leap (MacrocellGrid::flagsAndLeaps; may be null).
+  const std::uint8_t* empty = nullptr;
   int blocks[3] = {1, 1, 1};
   float stopAt = 1;
   // Depth cueing: colour times 1 - cue * clamp((t - cueNear) * cueScale, 0, 1), t = t0 + j * step.
