@@ -153,6 +153,32 @@ int layerPieces(const RayClip& c, const Bound& near, const Bound& far, const Vie
   return clipShell(c, near, far, inner, balls[0], outer, balls[1], pieces);
 }
 
+// A layer clipped by near and far alone (no half-space, no sphere: most
+// views): its one piece, and so its lattice indices, are the same for
+// every ray, exactly what clipShell and runsOf give.
+struct NearFarRun {
+  bool only = false;  // the layer is clipped by near and far alone
+  bool any = false;
+  std::int64_t kA = 0, kB = -1;
+  SampleRuns within(OwnedRange owned) const {
+    SampleRuns runs;
+    const std::int64_t a = std::max(kA, owned.first), b = std::min(kB, owned.last);
+    if (any && a <= b) runs.count = 1, runs.first[0] = a, runs.last[0] = b;
+    return runs;
+  }
+};
+
+NearFarRun nearFarRun(const View& view, std::uint32_t layer) {
+  NearFarRun run;
+  run.only = view.halfSpaces.empty() && !innerNeeded(innerRadius(view, layer)) && !outerNeeded(outerRadius(view, layer));
+  if (!run.only || !(view.nearDistance < view.farDistance)) return run;
+  run.kA = firstAtOrAfter(view.nearDistance, view.step);
+  run.kB = view.farDistance >= Box3::kInf ? std::numeric_limits<std::int64_t>::max() / 2
+                                          : firstAtOrAfter(view.farDistance, view.step) - 1;
+  run.any = run.kA <= run.kB;
+  return run;
+}
+
 }  // namespace
 
 LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
@@ -167,7 +193,8 @@ LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
     for (int i = 0; i < 2; ++i)
       if (balls[i].hit)
         spheres[i] = {true, balls[i].enter.t, balls[i].exit.t, balls[i].enter.first(view.step), balls[i].exit.first(view.step)};
-    layers_.push_back({inner, outer, spheres[0], spheres[1]});
+    const NearFarRun run = nearFarRun(view, layer);
+    layers_.push_back({inner, outer, spheres[0], spheres[1], run.only, run.any, run.kA, run.kB});
   }
 }
 
@@ -267,6 +294,7 @@ OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
 
 SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer, OwnedRange owned) {
   if (owned.empty()) return {};
+  if (const NearFarRun run = nearFarRun(view, layer); run.only) return run.within(owned);
   const RayClip c = clipRay(ray, view);
   const Bound near{c.lo}, far{c.hi};
   Ball balls[2];
@@ -274,6 +302,13 @@ SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer
   SampleRuns runs;
   runsOf(layerPieces(c, near, far, view, layer, balls, pieces), pieces, view.step, owned, runs);
   return runs;
+}
+
+SampleRuns LayeredSampleRuns::operator()(const Ray& ray, const OwnedRange& owned, std::uint32_t layer) const {
+  const Layer& l = layers_[layer];
+  if (owned.empty()) return {};
+  if (l.nearFarOnly) return NearFarRun{true, l.anyNearFar, l.nearFarFirst, l.nearFarLast}.within(owned);
+  return layerSampleRuns(ray, *view_, layer, owned);
 }
 
 }  // namespace kiln::render

@@ -410,7 +410,7 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
         const OwnedRange range = ownedRange(ray, owned, view.step);
         if (range.empty()) continue;
         for (PartialPlane& partial : partials) {
-          planRay(ray, range, view, partial.layer, classify.sampler(), plan[0]);
+          planRay(ray, layeredRuns(ray, range, partial.layer), view, classify.sampler(), plan[0]);
           if (plan[0].pieces > 0) partial.at(x, y) = march(plan[0], taken);
         }
       }
@@ -440,7 +440,7 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
           lanes[l] = {};
           p.pieces = 0;
           if (ranges[l].empty()) continue;
-          planRay(laneRays[l], ranges[l], view, partial.layer, classify.sampler(), p);
+          planRay(laneRays[l], layeredRuns(laneRays[l], ranges[l], partial.layer), view, classify.sampler(), p);
           const std::int64_t steps = p.kB[0] - p.kA[0] + 1;
           if (p.pieces == 1 && steps < kMaxLaneSteps)
             lanes[l] = {true, steps, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},

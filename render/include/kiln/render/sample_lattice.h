@@ -47,6 +47,9 @@ class LayeredSampleRuns {
  public:
   explicit LayeredSampleRuns(const View& view);  // keeps a reference to the view
   void operator()(const Ray& ray, const OwnedRange& owned, std::span<SampleRuns> runs) const;
+  // One layer's runs, exactly layerSampleRuns's; for a layer clipped by near
+  // and far alone (most views) its lattice indices are solved once per view.
+  SampleRuns operator()(const Ray& ray, const OwnedRange& owned, std::uint32_t layer) const;
 
  public:
   // A sphere as a ray from the centre meets it (whatever its direction).
@@ -59,6 +62,8 @@ class LayeredSampleRuns {
   struct Layer {
     double inner, outer;
     Sphere innerFromCentre, outerFromCentre;
+    bool nearFarOnly, anyNearFar;  // clipped by near and far alone; and then whether any sample lies between
+    std::int64_t nearFarFirst, nearFarLast;
   };
   const View* view_;
   std::vector<Layer> layers_;
