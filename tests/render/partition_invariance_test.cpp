@@ -275,6 +275,39 @@ TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
   EXPECT_GT(sampled, compared / 2);    // most layers have samples to compare
 }
 
+// A layer clipped by near and far alone takes lattice indices solved once
+// per view (LayeredSampleRuns) or per ray without a clip (layerSampleRuns):
+// both must be what the general clip gives. A half-space holding the whole
+// domain sends the same view through the general clip.
+TEST(SampleLattice, NearAndFarAloneGiveTheRunsOfTheGeneralClip) {
+  View base = makeView("near-far", Projection::Perspective, {0.3, -2.6, 0.9}, {0, 0, 0}, 40, 30);
+  base.step = 0.013;
+  int sampled = 0;
+  for (const auto& [nearT, farT] : {std::pair{0.0, Box3::kInf}, {2.1, 3.0}, {20 * 0.013, 180 * 0.013}, {2.5, 2.5}, {3.1, 2.0}}) {
+    View v = base;
+    v.nearDistance = nearT, v.farDistance = farT;
+    View general = v;
+    general.halfSpaces = {{{0, 0, 1}, {0, 0, -100}}};  // the whole domain, and far beyond
+    const LayeredSampleRuns layered(v);
+    const CameraRays rays(v);
+    for (int y = 0; y < v.height; ++y)
+      for (int x = 0; x < v.width; ++x) {
+        const Ray ray = rays.throughPixel(x, y);
+        const OwnedRange owned = ownedRange(ray, {{-1, -1, -1}, {1, 1, 1}}, v.step);
+        const SampleRuns expected = layerSampleRuns(ray, general, 0, owned);
+        for (const SampleRuns& got : {layerSampleRuns(ray, v, 0, owned), layered(ray, owned, 0u)}) {
+          ASSERT_EQ(got.count, expected.count) << "near " << nearT << " far " << farT << " pixel " << x << "," << y;
+          for (int i = 0; i < got.count; ++i) {
+            EXPECT_EQ(got.first[i], expected.first[i]) << "near " << nearT << " pixel " << x << "," << y;
+            EXPECT_EQ(got.last[i], expected.last[i]) << "far " << farT << " pixel " << x << "," << y;
+          }
+        }
+        sampled += expected.count;
+      }
+  }
+  EXPECT_GT(sampled, 40 * 30);  // most rays cross the domain in the open views
+}
+
 RgbaImage asImage(const PartialPlane& p) {
   RgbaImage image(p.rect.width(), p.rect.height());
   image.pixels = p.pixels;
