@@ -139,13 +139,15 @@ HWY_INLINE VI BlockOf(VI i, int n) {
 
 // Steps until u leaves the blocks [blk + 1 - reach, blk + reach) along one
 // axis (1e9 when d = 0): its own block for reach 1, its leap's cube beyond.
-HWY_INLINE VF StepsToFace(VF u, VF d, VI blk, VI reach) {
+// `inverse` is 1 / d, so a jump costs no division (its rounding is within
+// MacrocellGrid::surelyInside's margin).
+HWY_INLINE VF StepsToFace(VF u, VF d, VF inverse, VI blk, VI reach) {
   const DF df;
   const DI di;
   const VF zero = hn::Zero(df);
   const VF lo = hn::ConvertTo(df, hn::ShiftLeft<MacrocellGrid::kShift>(hn::Sub(hn::Add(blk, hn::Set(di, 1)), reach)));
   const VF hi = hn::ConvertTo(df, hn::ShiftLeft<MacrocellGrid::kShift>(hn::Add(blk, reach)));
-  const VF up = hn::Div(hn::Sub(hi, u), d), down = hn::Div(hn::Sub(u, lo), hn::Sub(zero, d));
+  const VF up = hn::Mul(hn::Sub(hi, u), inverse), down = hn::Mul(hn::Sub(lo, u), inverse);
   return hn::IfThenElse(hn::Gt(d, zero), up, hn::IfThenElse(hn::Lt(d, zero), down, hn::Set(df, 1e9f)));
 }
 
@@ -253,6 +255,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
   }
   const VF ux0 = hn::Load(df, u0[0]), uy0 = hn::Load(df, u0[1]), uz0 = hn::Load(df, u0[2]);
   const VF dux = hn::Load(df, du[0]), duy = hn::Load(df, du[1]), duz = hn::Load(df, du[2]);
+  const VF invX = hn::Div(hn::Set(df, 1.0f), dux), invY = hn::Div(hn::Set(df, 1.0f), duy), invZ = hn::Div(hn::Set(df, 1.0f), duz);
   const VI len = hn::Load(di, steps);
   const VI one_i = hn::Set(di, 1);
   VI j = hn::Zero(di);
@@ -375,8 +378,8 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
         // Samples that surely stay in the leap's cube: min over axes of
         // (face - u) / du, less MacrocellGrid::surelyInside's margin.
         const VI reach = hn::Max(hn::And(hn::ShiftRight<8>(block), hn::Set(di, 0xff)), one_i);
-        VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, bx, reach), StepsToFace(uy, duy, by, reach)),
-                            StepsToFace(uz, duz, bz, reach));
+        VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, invX, bx, reach), StepsToFace(uy, duy, invY, by, reach)),
+                            StepsToFace(uz, duz, invZ, bz, reach));
         steps_ = hn::Min(steps_, hn::Set(df, 1e9f));
         steps_ = hn::Max(hn::Ceil(hn::Sub(steps_, hn::MulAdd(steps_, hn::Set(df, 1e-6f), hn::Set(df, 1e-3f)))), one);
         if constexpr (Segments) {
