@@ -425,7 +425,9 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
       for (int l = 0; l < width; ++l) {
         ranges[l] = {};
         if (x0 + l >= rect.x1) continue;
-        laneRays[l] = rays.throughPixel(x0 + l, y);
+        // Made in place (a returned Ray copied over would be read in 16-byte
+        // halves of its separate 8-byte stores: a store-forwarding stall).
+        ::new (static_cast<void*>(&laneRays[l])) Ray(rays.throughPixel(x0 + l, y));
         ranges[l] = ownedRange(laneRays[l], owned, view.step);
         anyRay |= !ranges[l].empty();
       }
