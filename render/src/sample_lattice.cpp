@@ -158,12 +158,11 @@ int layerPieces(const RayClip& c, const Bound& near, const Bound& far, const Vie
 // every ray, exactly what clipShell and runsOf give.
 struct NearFarRun {
   bool only = false;  // the layer is clipped by near and far alone
-  bool any = false;
-  std::int64_t kA = 0, kB = -1;
+  std::int64_t kA = 0, kB = -1;  // kA > kB: no sample between them
   SampleRuns within(OwnedRange owned) const {
     SampleRuns runs;
     const std::int64_t a = std::max(kA, owned.first), b = std::min(kB, owned.last);
-    if (any && a <= b) runs.count = 1, runs.first[0] = a, runs.last[0] = b;
+    if (a <= b) runs.count = 1, runs.first[0] = a, runs.last[0] = b;
     return runs;
   }
 };
@@ -175,7 +174,6 @@ NearFarRun nearFarRun(const View& view, std::uint32_t layer) {
   run.kA = firstAtOrAfter(view.nearDistance, view.step);
   run.kB = view.farDistance >= Box3::kInf ? std::numeric_limits<std::int64_t>::max() / 2
                                           : firstAtOrAfter(view.farDistance, view.step) - 1;
-  run.any = run.kA <= run.kB;
   return run;
 }
 
@@ -194,7 +192,7 @@ LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
       if (balls[i].hit)
         spheres[i] = {true, balls[i].enter.t, balls[i].exit.t, balls[i].enter.first(view.step), balls[i].exit.first(view.step)};
     const NearFarRun run = nearFarRun(view, layer);
-    layers_.push_back({inner, outer, spheres[0], spheres[1], run.only, run.any, run.kA, run.kB});
+    layers_.push_back({inner, outer, spheres[0], spheres[1], run.only, run.kA, run.kB});
   }
 }
 
@@ -307,7 +305,7 @@ SampleRuns layerSampleRuns(const Ray& ray, const View& view, std::uint32_t layer
 SampleRuns LayeredSampleRuns::operator()(const Ray& ray, const OwnedRange& owned, std::uint32_t layer) const {
   const Layer& l = layers_[layer];
   if (owned.empty()) return {};
-  if (l.nearFarOnly) return NearFarRun{true, l.anyNearFar, l.nearFarFirst, l.nearFarLast}.within(owned);
+  if (l.nearFarOnly) return NearFarRun{true, l.nearFarFirst, l.nearFarLast}.within(owned);
   return layerSampleRuns(ray, *view_, layer, owned);
 }
 

@@ -152,7 +152,7 @@ TEST(Macrocells, EachEmptyBlocksLeapIsTheLargestAlikeCubeOfADoublingRadius) {
               int radius = 0;
               for (;;) {
                 const int next = radius + std::max(radius, 1);
-                if (radius >= std::min(MacrocellGrid::kMaxLeap / 2, widest) || next > distance - 1) break;
+                if (radius >= std::min(MacrocellGrid::kMaxLeapRadius, widest) || next > distance - 1) break;
                 radius = next;
               }
               expected = radius + 1;
@@ -166,6 +166,24 @@ TEST(Macrocells, EachEmptyBlocksLeapIsTheLargestAlikeCubeOfADoublingRadius) {
       }
     }
   }
+}
+
+// A row of 258 blocks, the first not empty: leaps grow with the distance
+// from it through every round of the doubling, up to the cap of 129.
+TEST(Macrocells, LeapsAlongALongEmptyRowReachTheirCap) {
+  const std::array<std::int64_t, 3> n{1030, 2, 2};
+  const std::vector<float> cells(static_cast<std::size_t>(n[0] * n[1] * n[2]), 0.0f);
+  const std::uint8_t empty = MacrocellGrid::kEmpty | 1 << MacrocellGrid::kLevelShift;
+  MacrocellGrid grid(cells.data(), n, [&](float, float, const std::int64_t (&b)[3]) {
+    return b[0] == 0 ? std::uint8_t{0} : empty;
+  });
+  ASSERT_EQ(grid.counts()[0], 258);
+  grid.findLeaps(MacrocellGrid::Leaping::SameFlags);
+  EXPECT_EQ(grid.leapOf(0), 0);
+  // Block i lies i blocks from the unlike one: a cube of radius R fits where R <= i - 1.
+  const std::pair<int, int> expected[] = {{1, 1}, {2, 2}, {3, 3}, {4, 3}, {5, 5}, {8, 5}, {9, 9}, {16, 9}, {17, 17},
+                                          {33, 33}, {64, 33}, {65, 65}, {128, 65}, {129, 129}, {200, 129}, {257, 129}};
+  for (const auto& [block, leap] : expected) EXPECT_EQ(grid.leapOf(static_cast<std::size_t>(block)), leap) << "block " << block;
 }
 
 }  // namespace

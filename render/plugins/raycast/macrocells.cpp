@@ -70,7 +70,7 @@ void MacrocellGrid::findLeaps(Leaping rule) {
   };
   // Past the grid's widest axis a cube covers it all.
   const std::int64_t widest = std::max({count_[0], count_[1], count_[2]});
-  for (std::int64_t radius = 0; anyLeaps && radius < std::min<std::int64_t>(kMaxLeap / 2, widest);) {
+  for (std::int64_t radius = 0; anyLeaps && radius < std::min<std::int64_t>(kMaxLeapRadius, widest);) {
     const std::int64_t s = std::max<std::int64_t>(radius, 1);
     for (int axis = 0; axis < 3; ++axis) {
       filterAxis(key, scratch, count_, axis, s, alike);

@@ -129,18 +129,19 @@ class MacrocellGrid {
     return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(std::min(steps, 1e9f) - margin)));
   }
 
-  // How blocks may share a leap: point-sampled and budgeted views, any two
-  // empty blocks with the same flags (a skipped sample adds nothing either
-  // way); pre-integrated ones, only blocks of one numbered transparent run
-  // (a step between two runs may cross the band between them).
+  // How blocks may share a leap: point-sampled and budgeted views, empty
+  // blocks with the same flags (a skipped sample adds nothing; with a budget
+  // this also stops a leap at an empty block of another step level, which
+  // is only cautious); pre-integrated ones, only blocks of one numbered
+  // transparent run (a step between two runs may cross the band between them).
   enum class Leaping { SameFlags, SameNumberedRun };
   // Each empty block's leap r: every block within r - 1 blocks of it along
   // each axis (a cube, cut at the grid's faces: no sample lies beyond them)
-  // is empty with its flags, for r - 1 in 0, 1, 2, 4, ..., 128 (at most 2x
-  // short of the chessboard distance to the nearest unlike block); 1 for an
-  // empty block that may not leap, 0 for a block that is not empty. Called
-  // once the flags are final.
-  static constexpr int kMaxLeap = 255;
+  // is empty with its flags, for r - 1 in 0, 1, 2, 4, ..., kMaxLeapRadius
+  // (at most 2x short of the chessboard distance to the nearest unlike
+  // block); 1 for an empty block that may not leap, 0 for a block that is
+  // not empty. Called once the flags are final.
+  static constexpr int kMaxLeapRadius = 128;
   void findLeaps(Leaping rule);
 
   // Error budgets: each block's level becomes the lowest of its own and its

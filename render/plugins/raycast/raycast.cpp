@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <new>
 #include <optional>
 #include <span>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -427,6 +429,7 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
         if (x0 + l >= rect.x1) continue;
         // Made in place (a returned Ray copied over would be read in 16-byte
         // halves of its separate 8-byte stores: a store-forwarding stall).
+        static_assert(std::is_trivially_destructible_v<Ray>, "a Ray is overwritten in place");
         ::new (static_cast<void*>(&laneRays[l])) Ray(rays.throughPixel(x0 + l, y));
         ranges[l] = ownedRange(laneRays[l], owned, view.step);
         anyRay |= !ranges[l].empty();

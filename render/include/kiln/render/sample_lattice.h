@@ -62,7 +62,7 @@ class LayeredSampleRuns {
   struct Layer {
     double inner, outer;
     Sphere innerFromCentre, outerFromCentre;
-    bool nearFarOnly, anyNearFar;  // clipped by near and far alone; and then whether any sample lies between
+    bool nearFarOnly;  // clipped by near and far alone: then its samples are nearFarFirst..nearFarLast
     std::int64_t nearFarFirst, nearFarLast;
   };
   const View* view_;
