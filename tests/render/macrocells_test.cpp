@@ -4,8 +4,8 @@
 // far faces), NaN cells ignored and an all-NaN block empty, for float and
 // 1-byte cells, sizes that are not multiples of the block and axes one cell
 // thick. Checked against a brute-force range computed here. Each empty
-// block's leap (the cube of blocks like it around it) is checked against a
-// brute-force chessboard distance.
+// block's leap (the cube of blocks like it around it, its radius doubling)
+// is checked against a brute-force chessboard distance.
 #include "kiln_test.h"
 
 #include <cmath>
@@ -119,7 +119,7 @@ std::vector<std::uint8_t> boxesOfFlags(const std::int64_t (&blocks)[3], std::mt1
 TEST(Macrocells, EachEmptyBlocksLeapIsTheLargestAlikeCubeOfADoublingRadius) {
   std::mt19937 random(11);
   for (const std::array<std::int64_t, 3> n : {std::array<std::int64_t, 3>{61, 45, 37}, {21, 9, 33}, {2, 2, 2}, {7, 1, 9}}) {
-    for (const auto rule : {MacrocellGrid::Leaping::SameFlags, MacrocellGrid::Leaping::SameNumberedRun}) {
+    for (const auto rule : {MacrocellGrid::Leaping::AnyEmpty, MacrocellGrid::Leaping::SameNumberedRun}) {
       std::int64_t blocks[3];
       for (int a = 0; a < 3; ++a) blocks[a] = std::max<std::int64_t>(1, (n[a] - 1 + MacrocellGrid::kSize - 1) / MacrocellGrid::kSize);
       const std::vector<std::uint8_t> flags = boxesOfFlags(blocks, random);
@@ -129,7 +129,7 @@ TEST(Macrocells, EachEmptyBlocksLeapIsTheLargestAlikeCubeOfADoublingRadius) {
       });
       grid.findLeaps(rule);
       const auto leaps = [&](std::uint8_t f) {
-        return (f & MacrocellGrid::kEmpty) && (rule == MacrocellGrid::Leaping::SameFlags || f >> MacrocellGrid::kLevelShift);
+        return (f & MacrocellGrid::kEmpty) && (rule == MacrocellGrid::Leaping::AnyEmpty || f >> MacrocellGrid::kLevelShift);
       };
       int longest = 0;
       for (std::int64_t z = 0; z < blocks[2]; ++z)
@@ -143,7 +143,9 @@ TEST(Macrocells, EachEmptyBlocksLeapIsTheLargestAlikeCubeOfADoublingRadius) {
                 for (std::int64_t j = 0; j < blocks[1]; ++j)
                   for (std::int64_t m = 0; m < blocks[0]; ++m) {
                     const auto c = static_cast<std::size_t>(m + blocks[0] * (j + blocks[1] * k));
-                    if (flags[c] == flags[i] && leaps(flags[c])) continue;
+                    const bool alike = rule == MacrocellGrid::Leaping::AnyEmpty ? (flags[c] & MacrocellGrid::kEmpty) != 0
+                                                                                : flags[c] == flags[i];
+                    if (alike && leaps(flags[c])) continue;
                     const auto d = std::max({std::abs(m - x), std::abs(j - y), std::abs(k - z)});
                     distance = std::min<int>(distance, static_cast<int>(d));
                   }
@@ -178,7 +180,7 @@ TEST(Macrocells, LeapsAlongALongEmptyRowReachTheirCap) {
     return b[0] == 0 ? std::uint8_t{0} : empty;
   });
   ASSERT_EQ(grid.counts()[0], 258);
-  grid.findLeaps(MacrocellGrid::Leaping::SameFlags);
+  grid.findLeaps(MacrocellGrid::Leaping::AnyEmpty);
   EXPECT_EQ(grid.leapOf(0), 0);
   // Block i lies i blocks from the unlike one: a cube of radius R fits where R <= i - 1.
   const std::pair<int, int> expected[] = {{1, 1}, {2, 2}, {3, 3}, {4, 3}, {5, 5}, {8, 5}, {9, 9}, {16, 9}, {17, 17},

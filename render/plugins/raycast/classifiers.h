@@ -99,7 +99,7 @@ class ScalarClassifier {
       return static_cast<std::uint8_t>((empty ? MacrocellGrid::kEmpty : 0) | (level << MacrocellGrid::kLevelShift));
     });
     if (budgeted) macrocells_->lowerLevelsToNeighbours();
-    macrocells_->findLeaps(pre ? MacrocellGrid::Leaping::SameNumberedRun : MacrocellGrid::Leaping::SameFlags);
+    macrocells_->findLeaps(pre ? MacrocellGrid::Leaping::SameNumberedRun : MacrocellGrid::Leaping::AnyEmpty);
     blocksOverBudget_ = overBudget.load();
   }
   // Budgeted views: the tables of every step level back to back (level m's

@@ -44,8 +44,8 @@ void filterAxis(const std::uint8_t* in, std::uint8_t* out, const std::int64_t (&
 }  // namespace
 
 void MacrocellGrid::findLeaps(Leaping rule) {
-  // Each block's key: its flags where it may leap (always odd: kEmpty is
-  // set), else 0. An erosion keeps a key where the blocks s away on both
+  // Each block's key: kEmpty where any empty block is alike (AnyEmpty),
+  // its flags where only its run is (always odd: kEmpty is set), else 0. An erosion keeps a key where the blocks s away on both
   // sides along an axis hold the same key, else gives 0; three of them (x,
   // y, z) turn "the cube of radius R around each block is alike" into
   // radius R + s, so the radius doubles each round (1, 2, 4, ...), the
@@ -61,7 +61,7 @@ void MacrocellGrid::findLeaps(Leaping rule) {
   for (std::size_t i = 0; i < total; ++i) {
     const std::uint8_t f = blocks_[2 * i];
     const bool leaps = (f & kEmpty) && (numbered == 0 || (f & numbered) != 0);
-    key[i] = leaps ? f : 0;
+    key[i] = !leaps ? 0 : numbered == 0 ? kEmpty : f;
     reach[i] = f & kEmpty;
     anyLeaps |= leaps;
   }

@@ -129,15 +129,14 @@ class MacrocellGrid {
     return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(std::min(steps, 1e9f) - margin)));
   }
 
-  // How blocks may share a leap: point-sampled and budgeted views, empty
-  // blocks with the same flags (a skipped sample adds nothing; with a budget
-  // this also stops a leap at an empty block of another step level, which
-  // is only cautious); pre-integrated ones, only blocks of one numbered
-  // transparent run (a step between two runs may cross the band between them).
-  enum class Leaping { SameFlags, SameNumberedRun };
+  // How blocks may share a leap: point-sampled and budgeted views, any
+  // empty blocks (a skipped sample adds nothing, whatever its block's step
+  // level); pre-integrated ones, only blocks of one numbered transparent run
+  // (a step between two runs may cross the band between them).
+  enum class Leaping { AnyEmpty, SameNumberedRun };
   // Each empty block's leap r: every block within r - 1 blocks of it along
   // each axis (a cube, cut at the grid's faces: no sample lies beyond them)
-  // is empty with its flags, for r - 1 in 0, 1, 2, 4, ..., kMaxLeapRadius
+  // is empty (and, by SameNumberedRun, of its run), for r - 1 in 0, 1, 2, 4, ..., kMaxLeapRadius
   // (at most 2x short of the chessboard distance to the nearest unlike
   // block); 1 for an empty block that may not leap, 0 for a block that is
   // not empty. Called once the flags are final.
