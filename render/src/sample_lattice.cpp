@@ -282,8 +282,12 @@ OwnedRange ownedRange(const Ray& ray, const Box3& owned, double step) {
   // The exact half-open test on the bit-identical position, at both ends of
   // the range (a straight ray meets a box in one contiguous run of k).
   const auto owns = [&](std::int64_t k) { return owned.contains(ray.origin + (static_cast<double>(k) * step) * ray.direction); };
-  auto kFirst = static_cast<std::int64_t>(std::ceil(tEnter / step)) - 1;
-  auto kLast = static_cast<std::int64_t>(std::floor(tExit / step)) + 1;
+  // Rounded inline (libm's ceil and floor are calls on baseline x86-64);
+  // the guesses only start the exact search below.
+  const double first = tEnter / step, last = tExit / step;
+  auto kFirst = static_cast<std::int64_t>(first), kLast = static_cast<std::int64_t>(last);
+  kFirst += static_cast<double>(kFirst) < first ? 0 : -1;  // ceil - 1
+  kLast += static_cast<double>(kLast) > last ? 0 : 1;      // floor + 1
   while (kFirst <= kLast && !owns(kFirst)) ++kFirst;
   while (kLast >= kFirst && !owns(kLast)) --kLast;
   range.first = kFirst, range.last = kLast;
