@@ -441,11 +441,16 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
       for (PartialPlane& partial : partials) {
         std::uint64_t scalar = 0;
         for (int l = 0; l < width; ++l) {
-          RayPlan& p = plan[l];
+          plan[l].pieces = 0;
+          if (!ranges[l].empty())
+            planRay(laneRays[l], layeredRuns(laneRays[l], ranges[l], partial.layer), view, classify.sampler(), plan[l]);
+        }
+        // The lanes are read from the plans once all are made: read right
+        // after planRay, a lane's du pair came in one 8-byte load from two
+        // 4-byte stores still in flight (a store-forwarding stall per lane).
+        for (int l = 0; l < width; ++l) {
+          const RayPlan& p = plan[l];
           lanes[l] = {};
-          p.pieces = 0;
-          if (ranges[l].empty()) continue;
-          planRay(laneRays[l], layeredRuns(laneRays[l], ranges[l], partial.layer), view, classify.sampler(), p);
           const std::int64_t steps = p.kB[0] - p.kA[0] + 1;
           if (p.pieces == 1 && steps < kMaxLaneSteps)
             lanes[l] = {true, steps, {p.u0[0][0], p.u0[0][1], p.u0[0][2]}, {p.du[0], p.du[1], p.du[2]},
