@@ -47,6 +47,23 @@ Ray CameraRays::throughPixel(int x, int y) const {
   return {c.eye + (sx * halfWidth_) * right_ + (sy * halfHeight_) * up_, forward_};
 }
 
+void CameraRays::throughRow(int x0, int y, int count, Ray* out) const {
+  const Camera& c = view_.camera;
+  if (fromCentre(c.projection)) {
+    for (int i = 0; i < count; ++i) out[i] = throughPixel(x0 + i, y);
+    return;
+  }
+  // throughPixel's expressions, in its order: the same rounding.
+  const double sy = 1.0 - 2.0 * (y + 0.5) / view_.height;
+  const Vec3 alongY = (sy * halfHeight_) * up_;
+  const bool perspective = c.projection == Projection::Perspective;
+  for (int i = 0; i < count; ++i) {
+    const double sx = 2.0 * (x0 + i + 0.5) / view_.width - 1.0;
+    const Vec3 alongX = (sx * halfWidth_) * right_;
+    out[i] = perspective ? Ray{c.eye, normalize(forward_ + alongX + alongY)} : Ray{c.eye + alongX + alongY, forward_};
+  }
+}
+
 bool CameraRays::pixelOfDirection(Vec3 direction, double& px, double& py) const {
   const Projection projection = view_.camera.projection;
   if (!fromCentre(projection)) return false;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Camera rays and screen footprints: the footprint of a box must hold every
 // pixel whose ray meets the box (it may hold more).
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "kiln/core/camera_rays.h"
@@ -29,6 +31,26 @@ TEST(CameraRays, CentreRayLooksAtTarget) {
   EXPECT_NEAR(r.direction.x, 0.0, 1e-12);
   // Row 0 is at the top: its rays point up.
   EXPECT_GT(CameraRays(v).throughPixel(32, 0).direction.z, 0);
+}
+
+// A row of rays at once is bit for bit each pixel's ray, for every projection.
+TEST(CameraRays, ARowOfRaysIsEachPixelsRayBitForBit) {
+  for (const Projection projection : {Projection::Perspective, Projection::Orthographic, Projection::LonLat,
+                                      Projection::Sphere, Projection::NorthPole, Projection::SouthPole}) {
+    const View v = smallView(projection, {0.7, -3.1, 1.3});
+    const CameraRays rays(v);
+    Ray row[8];
+    for (int y = 0; y < v.height; ++y)
+      for (int x0 = 0; x0 < v.width; x0 += 5) {
+        const int count = std::min(8, v.width - x0);
+        rays.throughRow(x0, y, count, row);
+        for (int i = 0; i < count; ++i) {
+          const Ray one = rays.throughPixel(x0 + i, y);
+          ASSERT_EQ(row[i].origin, one.origin) << "projection " << static_cast<int>(projection) << " pixel " << x0 + i << "," << y;
+          ASSERT_EQ(row[i].direction, one.direction) << "projection " << static_cast<int>(projection) << " pixel " << x0 + i << "," << y;
+        }
+      }
+  }
 }
 
 TEST(CameraRays, FootprintHoldsEveryPixelThatMeetsTheBox) {

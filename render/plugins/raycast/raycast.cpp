@@ -8,10 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 #include <optional>
 #include <span>
-#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -424,13 +422,11 @@ void castRays(const Classifier& classify, const View& view, const Brick& brick, 
     OwnedRange ranges[kMaxPacketLanes];
     for (int x0 = rect.x0; x0 < rect.x1; x0 += width) {
       bool anyRay = false;
+      const int here = std::min(width, rect.x1 - x0);
+      rays.throughRow(x0, y, here, laneRays);
       for (int l = 0; l < width; ++l) {
         ranges[l] = {};
-        if (x0 + l >= rect.x1) continue;
-        // Made in place (a returned Ray copied over would be read in 16-byte
-        // halves of its separate 8-byte stores: a store-forwarding stall).
-        static_assert(std::is_trivially_destructible_v<Ray>, "a Ray is overwritten in place");
-        ::new (static_cast<void*>(&laneRays[l])) Ray(rays.throughPixel(x0 + l, y));
+        if (l >= here) continue;
         ranges[l] = ownedRange(laneRays[l], owned, view.step);
         anyRay |= !ranges[l].empty();
       }

@@ -21,6 +21,10 @@ class CameraRays {
   // The ray through the centre of pixel (x, y), row 0 at the top. Every brick
   // gets bit-identical rays, so all bricks share one sample lattice.
   Ray throughPixel(int x, int y) const;
+  // out[i] = throughPixel(x0 + i, y), bit for bit, for i < count: a row's
+  // share of the work done once and the rays' chains side by side (a
+  // packet's lanes).
+  void throughRow(int x0, int y, int count, Ray* out) const;
 
   // Pixels whose rays may meet the box: a conservative rectangle, clamped to
   // the image. The whole image when the box reaches behind a perspective eye.
