@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugins/raycast/macrocells.h"
 
+#include <algorithm>
 #include <memory>
 
 namespace kiln::render::raycast {
@@ -59,7 +60,7 @@ void MacrocellGrid::findLeaps(Leaping rule) {
   std::uint8_t anyLeaps = 0;
 #pragma omp simd reduction(| : anyLeaps)
   for (std::size_t i = 0; i < total; ++i) {
-    const std::uint8_t f = blocks_[2 * i];
+    const std::uint8_t f = flags_[i];
     const bool leaps = (f & kEmpty) && (numbered == 0 || (f & numbered) != 0);
     key[i] = !leaps ? 0 : numbered == 0 ? kEmpty : f;
     reach[i] = f & kEmpty;
@@ -85,7 +86,7 @@ void MacrocellGrid::findLeaps(Leaping rule) {
       anyLeaps |= key[i];
     }
   }
-  for (std::size_t i = 0; i < total; ++i) blocks_[2 * i + 1] = reach[i];
+  std::copy_n(reach, total, leaps_.begin());
 }
 
 }  // namespace kiln::render::raycast

@@ -22,9 +22,9 @@ namespace kiln::render::raycast {
 // callback returns for the block's range: with an error budget its step
 // level (step_levels.h), which the classifier then lowers to the least of
 // the 27 blocks around it; pre-integrated, an empty block's transparent run.
-// Beside each flag byte is the block's leap (findLeaps): how far the cube of
-// blocks just like it reaches, so a ray in empty space leaves that cube in
-// one jump, not a block at a time.
+// Each block also has a leap (findLeaps): how far the cube of blocks just
+// like it reaches, so a ray in empty space leaves that cube in one jump,
+// not a block at a time.
 class MacrocellGrid {
  public:
   static constexpr int kShift = 2;
@@ -53,7 +53,8 @@ class MacrocellGrid {
     const auto span = [](std::int64_t block, std::int64_t cells) {
       return std::pair{block * kSize, std::min((block + 1) * kSize, cells - 1)};
     };
-    blocks_.assign(2 * static_cast<std::size_t>(bx * by * bz) + 4, 0);
+    flags_.assign(static_cast<std::size_t>(bx * by * bz) + 4, 0);
+    leaps_.assign(flags_.size(), 0);
     // Integer cells fold as they are (no NaN; 16 bytes to a vector), floats as floats.
     using Fold = std::conditional_t<std::is_integral_v<T>, T, float>;
     const Fold kLow = std::is_integral_v<T> ? std::numeric_limits<Fold>::max() : std::numeric_limits<Fold>::infinity();
@@ -80,17 +81,20 @@ class MacrocellGrid {
               hi = h > hi ? h : hi;
             }
             const std::int64_t block[3] = {mx, my, mz};
-            blocks_[2 * static_cast<std::size_t>(mx + bx * (my + by * mz))] = lo > hi ? kEmpty : flagsOf(lo, hi, block);
+            flags_[static_cast<std::size_t>(mx + bx * (my + by * mz))] = lo > hi ? kEmpty : flagsOf(lo, hi, block);
           }
         }
       }
     }
   }
 
-  // Block i's flags at byte 2 i, its leap at 2 i + 1 (padded: 4-byte gathers stay inside).
-  const std::uint8_t* flagsAndLeaps() const { return blocks_.data(); }
-  std::uint8_t flagsOf(std::size_t block) const { return blocks_[2 * block]; }
-  std::uint8_t leapOf(std::size_t block) const { return blocks_[2 * block + 1]; }
+  // Block i's flags, and its leap, at byte i of each (padded: 4-byte
+  // gathers stay inside). Apart, so the flags every step reads stay as
+  // small as they were (a 256³ brick's fit this CPU's L2).
+  const std::uint8_t* flags() const { return flags_.data(); }
+  const std::uint8_t* leaps() const { return leaps_.data(); }
+  std::uint8_t flagsOf(std::size_t block) const { return flags_[block]; }
+  std::uint8_t leapOf(std::size_t block) const { return leaps_[block]; }
   const std::int64_t (&counts() const)[3] { return count_; }
 
   // The block of local position u, and its flags.
@@ -100,19 +104,19 @@ class MacrocellGrid {
       if (static_cast<float>(i) > u[a]) --i;
       m[a] = std::clamp<std::int64_t>(i < 0 ? 0 : i / kSize, 0, count_[a] - 1);
     }
-    return blocks_[2 * index(m)];
+    return flags_[index(m)];
   }
   // The block of local position u, and whether it is empty.
   bool emptyAt(const float (&u)[3], std::int64_t (&m)[3]) const { return flagsAt(u, m) & kEmpty; }
   // Pre-integrated views: whether blocks of these flags are empty blocks of one numbered transparent run.
   static bool oneEmptyRun(std::uint8_t f, std::uint8_t g) { return (f & kEmpty) && f == g && (f >> kLevelShift) != 0; }
   // Block m's step level (0 without an error budget).
-  int levelOf(const std::int64_t (&m)[3]) const { return blocks_[2 * index(m)] >> kLevelShift; }
+  int levelOf(const std::int64_t (&m)[3]) const { return flags_[index(m)] >> kLevelShift; }
 
   // Samples u + j du, j = 0, 1, ..., that surely stay in block m or, for an
   // empty block, in the cube of blocks its leap spans (at least 1).
   std::int64_t stepsInside(const float (&u)[3], const float (&du)[3], const std::int64_t (&m)[3]) const {
-    const std::int64_t reach = std::max<std::int64_t>(1, blocks_[2 * index(m) + 1]);
+    const std::int64_t reach = std::max<std::int64_t>(1, leaps_[index(m)]);
     float steps = std::numeric_limits<float>::infinity();
     for (int a = 0; a < 3; ++a) {
       if (du[a] > 0) steps = std::min(steps, (static_cast<float>((m[a] + reach) * kSize) - u[a]) / du[a]);
@@ -147,8 +151,7 @@ class MacrocellGrid {
   // neighbours' (a step taken in one block may end in the next).
   void lowerLevelsToNeighbours() {
     const std::int64_t bx = count_[0], by = count_[1], bz = count_[2];
-    std::vector<std::uint8_t> raw(static_cast<std::size_t>(bx * by * bz));
-    for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = blocks_[2 * i];
+    const std::vector<std::uint8_t> raw(flags_.begin(), flags_.begin() + bx * by * bz);
     if (std::none_of(raw.begin(), raw.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
     for (std::int64_t z = 0; z < bz; ++z)
       for (std::int64_t y = 0; y < by; ++y)
@@ -158,7 +161,7 @@ class MacrocellGrid {
             for (std::int64_t j = std::max<std::int64_t>(y - 1, 0); j <= std::min(y + 1, by - 1); ++j)
               for (std::int64_t i = std::max<std::int64_t>(x - 1, 0); i <= std::min(x + 1, bx - 1); ++i)
                 level = std::min(level, raw[static_cast<std::size_t>(i + bx * (j + by * k))] >> kLevelShift);
-          std::uint8_t& f = blocks_[2 * static_cast<std::size_t>(x + bx * (y + by * z))];
+          std::uint8_t& f = flags_[static_cast<std::size_t>(x + bx * (y + by * z))];
           f = static_cast<std::uint8_t>((f & kEmpty) | (level << kLevelShift));
         }
   }
@@ -192,7 +195,7 @@ class MacrocellGrid {
   }
 
   std::int64_t count_[3];
-  std::vector<std::uint8_t> blocks_;  // flags, leap; per block
+  std::vector<std::uint8_t> flags_, leaps_;  // per block
 };
 
 }  // namespace kiln::render::raycast

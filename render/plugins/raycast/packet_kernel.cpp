@@ -366,18 +366,17 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
     MF skipping = hn::FirstN(df, 0);
     [[maybe_unused]] VI flags = hn::Zero(di);
     if (c.empty) {
-      // The lane's block (always one of the grid's) with its leap, in one
-      // gather; empty ones are jumped over, lane by lane.
+      // The lane's block (always one of the grid's); empty ones are jumped over, lane by lane.
       const VI bx = BlockOf(ix, c.blocks[0]), by = BlockOf(iy, c.blocks[1]), bz = BlockOf(iz, c.blocks[2]);
       const VI flat = hn::Add(bx, hn::Mul(nbx, hn::Add(by, hn::Mul(nby, bz))));
       const VI safe = Segments ? hn::IfThenElseZero(hn::RebindMask(di, running), flat) : flat;
-      const VI block = GatherWords(reading, c.empty, hn::ShiftLeft<1>(safe));
-      flags = hn::And(block, hn::Set(di, 0xff));
+      flags = hn::And(GatherWords(reading, c.empty, safe), hn::Set(di, 0xff));
       skipping = hn::And(Segments ? running : samplesLeft, hn::RebindMask(df, hn::Gt(hn::And(flags, one_i), hn::Zero(di))));
       if (!hn::AllFalse(df, skipping)) {
-        // Samples that surely stay in the leap's cube: min over axes of
-        // (face - u) / du, less MacrocellGrid::surelyInside's margin.
-        const VI reach = hn::Max(hn::And(hn::ShiftRight<8>(block), hn::Set(di, 0xff)), one_i);
+        // Samples that surely stay in the leap's cube (its leap gathered
+        // here, where lanes skip): min over axes of (face - u) / du, less
+        // MacrocellGrid::surelyInside's margin.
+        const VI reach = hn::Max(hn::And(GatherWords(skipping, c.leaps, flat), hn::Set(di, 0xff)), one_i);
         VF steps_ = hn::Min(hn::Min(StepsToFace(ux, dux, invX, bx, reach), StepsToFace(uy, duy, invY, by, reach)),
                             StepsToFace(uz, duz, invZ, bz, reach));
         steps_ = hn::Min(steps_, hn::Set(df, 1e9f));
@@ -400,7 +399,7 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
             const VI ny = BlockOf(ToIndex(hn::Floor(endY)), c.blocks[1]);
             const VI nz = BlockOf(ToIndex(hn::Floor(endZ)), c.blocks[2]);
             const VI nextFlat = hn::Add(nx, hn::Mul(nbx, hn::Add(ny, hn::Mul(nby, nz))));
-            const VI next = hn::And(GatherWords(atFace, c.empty, hn::ShiftLeft<1>(nextFlat)), hn::Set(di, 0xff));
+            const VI next = hn::And(GatherWords(atFace, c.empty, nextFlat), hn::Set(di, 0xff));
             // One numbered run, or still the same block (as the scalar loop tests it).
             const auto numbered = hn::Gt(hn::ShiftRight<MacrocellGrid::kLevelShift>(flags), hn::Zero(di));
             const auto sameRun = hn::And(hn::Eq(next, flags), hn::Or(numbered, hn::Eq(nextFlat, flat)));

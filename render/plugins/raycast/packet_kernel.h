@@ -51,8 +51,10 @@ struct PacketContext {
   // 1-2 of its `empty` flag; a lane steps budgetStep() samples (step_levels.h).
   int stepLevels = 0;
   float scale = 1, offset = 0;  // value -> table position
-  // Per empty-space block, its flags and its leap (MacrocellGrid::flagsAndLeaps; may be null).
+  // Per empty-space block, its flags and its leap (MacrocellGrid::flags,
+  // leaps; may be null), padded for 4-byte gathers.
   const std::uint8_t* empty = nullptr;
+  const std::uint8_t* leaps = nullptr;
   int blocks[3] = {1, 1, 1};
   float stopAt = 1;
   // Depth cueing: colour times 1 - cue * clamp((t - cueNear) * cueScale, 0, 1), t = t0 + j * step.

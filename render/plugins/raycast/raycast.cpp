@@ -206,7 +206,8 @@ std::optional<PacketContext> packetContext(const Classifier& classify, const Vie
       for (int a = 0; a < 3; ++a) c.lastPosition[a] = static_cast<float>(alloc[a] - 1) - 1.0f / 1024;
     }
     // Maximum intensity ignores the classification, so blocks it calls empty are not.
-    c.empty = empty && !(KILN_RAYCAST_EFFECTS && fx.maximumIntensity) ? empty->flagsAndLeaps() : nullptr;
+    c.empty = empty && !(KILN_RAYCAST_EFFECTS && fx.maximumIntensity) ? empty->flags() : nullptr;
+    c.leaps = c.empty ? empty->leaps() : nullptr;
     for (int a = 0; a < 3; ++a) c.blocks[a] = empty ? static_cast<int>(empty->counts()[a]) : 1;
     if (classify.stepTables() && c.empty) {  // the error budget's steps
       c.table = classify.stepTables();
