@@ -46,13 +46,14 @@ void filterAxis(const std::uint8_t* in, std::uint8_t* out, const std::int64_t (&
 
 void MacrocellGrid::findLeaps(Leaping rule) {
   // Each block's key: kEmpty where any empty block is alike (AnyEmpty),
-  // its flags where only its run is (always odd: kEmpty is set), else 0. An erosion keeps a key where the blocks s away on both
-  // sides along an axis hold the same key, else gives 0; three of them (x,
-  // y, z) turn "the cube of radius R around each block is alike" into
-  // radius R + s, so the radius doubles each round (1, 2, 4, ...), the
-  // windows cut at the grid's faces (nothing lies beyond them). A leap is
-  // 1 + the largest such R that fits: at most 2x short of the chessboard
-  // distance to the nearest unlike block, never past it.
+  // its flags where only its run is (always odd: kEmpty is set), else 0.
+  // An erosion keeps a key where the blocks s away on both sides along an
+  // axis hold the same key, else gives 0; three of them (x, y, z) turn "the
+  // cube of radius R around each block is alike" into radius R + s, so the
+  // radius doubles each round (1, 2, 4, ...), the windows cut at the grid's
+  // faces (nothing lies beyond them). A leap is 1 + the largest such R that
+  // fits: at most 2x short of the chessboard distance to the nearest unlike
+  // block, never past it.
   const auto total = static_cast<std::size_t>(count_[0] * count_[1] * count_[2]);
   const auto buffers = std::make_unique_for_overwrite<std::uint8_t[]>(3 * total);
   std::uint8_t *key = buffers.get(), *scratch = key + total, *reach = scratch + total;

@@ -140,19 +140,19 @@ class MacrocellGrid {
   enum class Leaping { AnyEmpty, SameNumberedRun };
   // Each empty block's leap r: every block within r - 1 blocks of it along
   // each axis (a cube, cut at the grid's faces: no sample lies beyond them)
-  // is empty (and, by SameNumberedRun, of its run), for r - 1 in 0, 1, 2, 4, ..., kMaxLeapRadius
-  // (at most 2x short of the chessboard distance to the nearest unlike
-  // block); 1 for an empty block that may not leap, 0 for a block that is
-  // not empty. Called once the flags are final.
+  // is empty (and, by SameNumberedRun, of its run), for r - 1 in 0, 1, 2,
+  // 4, ..., kMaxLeapRadius (at most 2x short of the chessboard distance to
+  // the nearest unlike block); 1 for an empty block that may not leap, 0
+  // for a block that is not empty. Called once the flags are final.
   static constexpr int kMaxLeapRadius = 128;
   void findLeaps(Leaping rule);
 
   // Error budgets: each block's level becomes the lowest of its own and its
   // neighbours' (a step taken in one block may end in the next).
   void lowerLevelsToNeighbours() {
+    if (std::none_of(flags_.begin(), flags_.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
+    const std::vector<std::uint8_t> raw = flags_;
     const std::int64_t bx = count_[0], by = count_[1], bz = count_[2];
-    const std::vector<std::uint8_t> raw(flags_.begin(), flags_.begin() + bx * by * bz);
-    if (std::none_of(raw.begin(), raw.end(), [](std::uint8_t f) { return f >> kLevelShift; })) return;
     for (std::int64_t z = 0; z < bz; ++z)
       for (std::int64_t y = 0; y < by; ++y)
         for (std::int64_t x = 0; x < bx; ++x) {

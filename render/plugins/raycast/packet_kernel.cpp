@@ -382,8 +382,8 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
         steps_ = hn::Min(steps_, hn::Set(df, 1e9f));
         steps_ = hn::Max(hn::Ceil(hn::Sub(steps_, hn::MulAdd(steps_, hn::Set(df, 1e-6f), hn::Set(df, 1e-3f)))), one);
         if constexpr (Segments) {
-          // Steps with both ends surely in the block are skipped; the last
-          // sample inside becomes a new front (its step may leave the block).
+          // Steps with both ends surely in the leap's cube are skipped; the
+          // last sample inside becomes a new front (its step may leave it).
           const MF jumping = hn::And(skipping, hn::Ge(steps_, hn::Set(df, 2.0f)));
           j = hn::IfThenElse(hn::RebindMask(di, jumping), hn::Add(j, ToIndex(hn::Sub(steps_, one))), j);
           needFront = hn::Or(needFront, jumping);
