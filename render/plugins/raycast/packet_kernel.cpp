@@ -64,12 +64,13 @@ HWY_INLINE VF GatherFloats(MF active, const float* base, VI index) {
 // lane on its own, and gathers are slow where they exist (AMD's Zen; on
 // this 2-core EPYC the thin reference render went 142 -> 154 M samples/s
 // for float cells from the table alone) or emulated.
-// Only SSE4 and AVX2 so far: the AVX-512 form (four blocks, combined from
-// two halves) has not run on a CPU that has it, and the packet tests must
-// see a path before it ships; AVX-512 gathers as before.
+// On Intel's AVX-512 too (a 2.6 GHz Xeon with VBMI2 and VNNI, one thread,
+// the thin reference render): 16-lane gathers ran at 146 / 157 M samples/s
+// (float / byte cells), the 8-lane AVX2 loads at 190-195 / 183-195, and
+// these loads at 16 lanes (four blocks) at 247-255 / 231-234.
 // (Set anew for each target this file is compiled for.)
 #undef KILN_LANE_LOADS
-#if HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_SSE4
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_SSE4
 #define KILN_LANE_LOADS 1
 #else
 #define KILN_LANE_LOADS 0
@@ -86,8 +87,11 @@ HWY_INLINE void TransposeLanes(const LaneLoad& load, VF& x0, VF& x1, VF& x2, VF&
 #if HWY_TARGET == HWY_SSE4
     (void)df;
     return load(k);
-#else
+#elif HWY_TARGET == HWY_AVX2
     return hn::Combine(df, load(k + 4), load(k));
+#else
+    const hn::Half<DF> dh;
+    return hn::Combine(df, hn::Combine(dh, load(k + 12), load(k + 8)), hn::Combine(dh, load(k + 4), load(k)));
 #endif
   };
   const VF t0 = row(0), t1 = row(1), t2 = row(2), t3 = row(3);
