@@ -9,12 +9,14 @@
 #include "kiln_test.h"
 
 #include <cmath>
+#include <cstring>
 
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
 #include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
+#include "plugins/raycast/preintegration.h"
 
 namespace kiln::render {
 namespace {
@@ -187,6 +189,60 @@ TEST(PreIntegration, EmptySpaceIsSkippedWithinATransparentRunNotAcrossTheBand) {
       // sample lands in the jump's block; every other step is skipped unread.
       for (const RenderStats* stats : {&fastStats, &slowStats})
         EXPECT_LE(stats->samplesTaken, 3u * 64) << what << ", " << stats->kernel;
+    }
+  }
+}
+
+// The table's clear runs are its transfer function's transparent runs,
+// longest first, and every entry with both ends in one is +0 in every
+// channel (what lets the packets leave those steps unread).
+TEST(PreIntegration, ClearRunsAreTheTransparentRunsAndHoldOnlyZeros) {
+  constexpr int n = raycast::PreIntegrationTable::kEntries;
+  std::vector<StraightRgba> samples(n, StraightRgba{0.8f, 0.6f, 0.2f, 0.0f});
+  for (int i = 101; i <= 200; ++i) samples[static_cast<std::size_t>(i)].a = 0.5f;
+  samples[300].a = 0.25f;  // a one-position peak: the runs around it stay apart
+  const raycast::PreIntegrationTable table(samples, 2.0);
+  const auto& runs = table.clearRuns();
+  ASSERT_EQ(runs.size(), 3u);
+  EXPECT_EQ(runs[0].from, 301);
+  EXPECT_EQ(runs[0].to, n - 1);
+  EXPECT_EQ(runs[1].from, 0);
+  EXPECT_EQ(runs[1].to, 100);
+  EXPECT_EQ(runs[2].from, 201);
+  EXPECT_EQ(runs[2].to, 299);
+  const PremultipliedRgba* entries = reinterpret_cast<const PremultipliedRgba*>(table.data());
+  static constexpr PremultipliedRgba kZero{};
+  for (const auto& run : runs)
+    for (int i = run.from; i <= run.to; ++i)
+      for (int j = run.from; j <= run.to; ++j)
+        ASSERT_EQ(std::memcmp(&entries[static_cast<std::size_t>(i) * n + static_cast<std::size_t>(j)], &kZero, sizeof kZero), 0)
+            << i << ", " << j;
+  // One position past a run's end the step reaches into opacity.
+  EXPECT_GT(entries[100 * n + 101].a, 0.0f);
+  EXPECT_GT(entries[299 * n + 300].a, 0.0f);
+}
+
+// A step inside a transparent run's last bin reads the table (the bilinear
+// lookup takes the next position's entries, which are not zero); one a bin
+// further in adds exact zeros. Uniform cells, so every step of a ray is the
+// same (front = back): the packets' lookup rule against the scalar loop's
+// table.
+TEST(PreIntegration, AStepInARunsLastBinIsLookedUpOneFurtherInIsClear) {
+  LinearBrick data;
+  data.transfer = TransferFunction({{0, 1.0f, 0.5f, 0.2f}, {1, 1.0f, 0.5f, 0.2f}},
+                                   {{0, 0.0f}, {255.0f / 510, 0.0f}, {256.0f / 510, 0.9f}, {1, 0.9f}});
+  data.table = bakeColorTable(data.transfer);
+  const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
+  for (const double position : {255.5, 254.5}) {
+    for (float& v : data.cells) v = static_cast<float>(position / 510);
+    RenderStats stats;
+    const PartialPlane fast = packets->render(data.brick(), alongX(4 / 255.0), 0, {1, &stats});
+    const PartialPlane slow = scalar->render(data.brick(), alongX(4 / 255.0), 0, {1, nullptr});
+    const std::string what = fmt::format("values at table position {}, {}", position, stats.kernel);
+    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
+      if (position > 255) EXPECT_GT(slow.pixels[i].a, 0.05f) << what;
+      else EXPECT_EQ(slow.pixels[i].a, 0.0f) << what;
+      EXPECT_LT(worstChannel(fast.pixels[i], slow.pixels[i]), 1e-5f) << what;
     }
   }
 }

@@ -528,18 +528,30 @@ HWY_NOINLINE std::uint64_t March(const PacketContext& c, const PacketLane* lanes
       // Bilinear in the table, as PreIntegrationTable::at.
       const VF lastBin = hn::Set(df, static_cast<float>(PreIntegrationTable::kEntries - 2));
       const VF f0 = hn::Min(hn::Floor(front), lastBin), b0 = hn::Min(hn::Floor(segmentPos), lastBin);
-      const VF wf = hn::Sub(front, f0), wb = hn::Sub(segmentPos, b0);
-      const VI e00 = hn::ShiftLeft<2>(hn::IfThenElseZero(
-          stepI, hn::Add(hn::Mul(ToIndex(f0), hn::Set(di, PreIntegrationTable::kEntries)), ToIndex(b0))));
-      const VI e01 = hn::Add(e00, hn::Set(di, 4)), e10 = hn::Add(e00, hn::Set(di, 4 * PreIntegrationTable::kEntries));
-      const VI e11 = hn::Add(e10, hn::Set(di, 4));
-      VF q00[4], q01[4], q10[4], q11[4];  // the four entries' RGBA
-      LoadEntries(stepping, c.segments, e00, q00[0], q00[1], q00[2], q00[3]);
-      LoadEntries(stepping, c.segments, e01, q01[0], q01[1], q01[2], q01[3]);
-      LoadEntries(stepping, c.segments, e10, q10[0], q10[1], q10[2], q10[3]);
-      LoadEntries(stepping, c.segments, e11, q11[0], q11[1], q11[2], q11[3]);
-      const auto channel = [&](int k) { return Lerp(Lerp(q00[k], q01[k], wb), Lerp(q10[k], q11[k], wb), wf); };
-      const VF sr = channel(0), sg = channel(1), sb = channel(2), sa = channel(3);
+      // Steps whose four entries lie in one clear run add exact zeros, as
+      // their entries would: not looked up (most of a narrow band's steps;
+      // the table is mostly out of cache).
+      const VF lo = hn::Min(f0, b0), hi = hn::Add(hn::Max(f0, b0), one);
+      MF lookup = stepping;
+      for (int k = 0; k < c.clearRuns; ++k)
+        lookup = hn::AndNot(hn::And(hn::Ge(lo, hn::Set(df, c.clearFrom[k])), hn::Le(hi, hn::Set(df, c.clearTo[k]))), lookup);
+      VF sr = zero, sg = zero, sb = zero, sa = zero;
+      if (!hn::AllFalse(df, lookup)) {
+        const VF wf = hn::Sub(front, f0), wb = hn::Sub(segmentPos, b0);
+        const VI e00 = hn::ShiftLeft<2>(hn::IfThenElseZero(
+            hn::RebindMask(di, lookup), hn::Add(hn::Mul(ToIndex(f0), hn::Set(di, PreIntegrationTable::kEntries)), ToIndex(b0))));
+        const VI e01 = hn::Add(e00, hn::Set(di, 4)), e10 = hn::Add(e00, hn::Set(di, 4 * PreIntegrationTable::kEntries));
+        const VI e11 = hn::Add(e10, hn::Set(di, 4));
+        VF q00[4], q01[4], q10[4], q11[4];  // the four entries' RGBA
+        LoadEntries(lookup, c.segments, e00, q00[0], q00[1], q00[2], q00[3]);
+        LoadEntries(lookup, c.segments, e01, q01[0], q01[1], q01[2], q01[3]);
+        LoadEntries(lookup, c.segments, e10, q10[0], q10[1], q10[2], q10[3]);
+        LoadEntries(lookup, c.segments, e11, q11[0], q11[1], q11[2], q11[3]);
+        const auto channel = [&](int k) {
+          return hn::IfThenElseZero(lookup, Lerp(Lerp(q00[k], q01[k], wb), Lerp(q10[k], q11[k], wb), wf));
+        };
+        sr = channel(0), sg = channel(1), sb = channel(2), sa = channel(3);
+      }
       front = hn::IfThenElse(stepping, segmentPos, front);
       Accumulate<Effect>(stepping, sr, sg, sb, sa, j, tStart, tStep, cue, cueNear, cueScale, r, g, b, a, tr, cr, cg, cb);
       j = hn::IfThenElse(stepI, hn::Add(j, one_i), j);

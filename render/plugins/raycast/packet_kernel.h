@@ -64,6 +64,11 @@ struct PacketContext {
   // the back end clamped into the array at lastPosition.
   const float* segments = nullptr;
   float segmentScale = 1, segmentOffset = 0;
+  // The longest of the table's clear runs (PreIntegrationTable::clearRuns),
+  // as positions: a step inside one is not looked up (its entries are zero).
+  static constexpr int kMaxClearRuns = 4;
+  int clearRuns = 0;
+  float clearFrom[kMaxClearRuns] = {}, clearTo[kMaxClearRuns] = {};
   float lastPosition[3] = {0, 0, 0};
 };
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <mutex>
 
 namespace kiln::render::raycast {
@@ -105,6 +106,31 @@ PreIntegrationTable::PreIntegrationTable(const std::vector<StraightRgba>& sample
       }
     }
   }
+  findClearRuns();
+}
+
+void PreIntegrationTable::findClearRuns() {
+  constexpr int n = kEntries;
+  const auto zero = [](const PremultipliedRgba& e) {  // +0 in every channel, bit for bit
+    static constexpr PremultipliedRgba kZero{};
+    return std::memcmp(&e, &kZero, sizeof e) == 0;
+  };
+  for (int from = 0; from < n;) {
+    if (samples_[static_cast<std::size_t>(from)].a != 0) {
+      ++from;
+      continue;
+    }
+    int to = from;
+    while (to + 1 < n && samples_[static_cast<std::size_t>(to + 1)].a == 0) ++to;
+    bool clear = to > from;  // a single position holds no step's four entries
+    for (int i = from; clear && i <= to; ++i)
+      for (int j = from; clear && j <= to; ++j)
+        clear = zero(entries_[static_cast<std::size_t>(i) * n + static_cast<std::size_t>(j)]);
+    if (clear) clearRuns_.push_back({from, to});
+    from = to + 1;
+  }
+  std::stable_sort(clearRuns_.begin(), clearRuns_.end(),
+                   [](const ClearRun& x, const ClearRun& y) { return x.to - x.from > y.to - y.from; });
 }
 
 std::shared_ptr<const PreIntegrationTable> PreIntegrationTable::get(const std::vector<StraightRgba>& samples,

@@ -31,6 +31,15 @@ class PreIntegrationTable {
 
   PreIntegrationTable(const std::vector<StraightRgba>& samples, double exponent);
 
+  // Positions [from, to] of the transfer function's transparent runs: every
+  // entry with both ends in one run is exactly zero (checked when built).
+  // A step whose four bilinear entries all lie in one adds nothing, so the
+  // packet kernel need not read them (the table, 4 MiB, is mostly out of cache).
+  struct ClearRun {
+    int from = 0, to = 0;
+  };
+  const std::vector<ClearRun>& clearRuns() const { return clearRuns_; }
+
   // Premultiplied r, g, b, a of entry (front, back) at ((front * kEntries) + back) * 4.
   const float* data() const { return &entries_.front().r; }
   const std::vector<StraightRgba>& samples() const { return samples_; }
@@ -56,7 +65,10 @@ class PreIntegrationTable {
  private:
   std::vector<StraightRgba> samples_;
   double exponent_;
+  void findClearRuns();
+
   std::vector<PremultipliedRgba> entries_;
+  std::vector<ClearRun> clearRuns_;  // longest first
 };
 
 }  // namespace kiln::render::raycast

@@ -201,6 +201,11 @@ std::optional<PacketContext> packetContext(const Classifier& classify, const Vie
       c.segments = classify.segments()->data();
       c.segmentScale = classify.segmentScale();
       c.segmentOffset = classify.segmentOffset();
+      for (const PreIntegrationTable::ClearRun& run : classify.segments()->clearRuns()) {
+        if (c.clearRuns == PacketContext::kMaxClearRuns) break;
+        c.clearFrom[c.clearRuns] = static_cast<float>(run.from), c.clearTo[c.clearRuns] = static_cast<float>(run.to);
+        ++c.clearRuns;
+      }
       // A step's back end may lie a step past the brick: clamped into the array.
       const auto alloc = brick.allocatedSize();
       for (int a = 0; a < 3; ++a) c.lastPosition[a] = static_cast<float>(alloc[a] - 1) - 1.0f / 1024;
