@@ -69,6 +69,17 @@ class MacrocellGrid {
           const auto [y0, y1] = span(my, ny);
           std::fill(rowLo.begin(), rowLo.end(), kLow);
           std::fill(rowHi.begin(), rowHi.end(), kHigh);
+          // The next row of blocks' new rows, asked for now: the fold waits
+          // on memory, five planes a plane apart (float prepare of a 256³
+          // brick 17.6 -> 14.1 ms median on the Xeon; byte cells unchanged).
+          if (my + 1 < by) {
+            const std::int64_t nextY0 = y1 + 1, nextY1 = std::min(ny - 1, y1 + kSize);
+            for (std::int64_t z = z0; z <= z1; ++z) {
+              const char* from = reinterpret_cast<const char*>(values + (nextY0 + ny * z) * nx);
+              const char* to = reinterpret_cast<const char*>(values + (nextY1 + 1 + ny * z) * nx);
+              for (const char* p = from; p < to; p += 64) __builtin_prefetch(p);
+            }
+          }
           for (std::int64_t z = z0; z <= z1; ++z)
             foldRows(values + (y0 + ny * z) * nx, y1 - y0 + 1, nx, rowLo.data(), rowHi.data());
           for (std::int64_t mx = 0; mx < bx; ++mx) {
