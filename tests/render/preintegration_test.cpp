@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -201,15 +202,20 @@ TEST(PreIntegration, ClearRunsAreTheTransparentRunsAndHoldOnlyZeros) {
   std::vector<StraightRgba> samples(n, StraightRgba{0.8f, 0.6f, 0.2f, 0.0f});
   for (int i = 101; i <= 200; ++i) samples[static_cast<std::size_t>(i)].a = 0.5f;
   samples[300].a = 0.25f;  // a one-position peak: the runs around it stay apart
+  samples[400].a = samples[402].a = 0.25f;  // position 401 alone: no step's four entries fit in it
+  // A transparent run with a NaN colour holds NaN entries: not clear.
+  for (int i = 450; i <= 460; ++i) samples[static_cast<std::size_t>(i)].a = 0.25f;
+  for (int i = 462; i <= 470; ++i) samples[static_cast<std::size_t>(i)].r = std::numeric_limits<float>::quiet_NaN();
+  samples[471].a = 0.25f;
   const raycast::PreIntegrationTable table(samples, 2.0);
   const auto& runs = table.clearRuns();
-  ASSERT_EQ(runs.size(), 3u);
-  EXPECT_EQ(runs[0].from, 301);
-  EXPECT_EQ(runs[0].to, n - 1);
-  EXPECT_EQ(runs[1].from, 0);
-  EXPECT_EQ(runs[1].to, 100);
-  EXPECT_EQ(runs[2].from, 201);
-  EXPECT_EQ(runs[2].to, 299);
+  // Five (the packets take the longest four), longest first, ties in order.
+  const std::vector<std::pair<int, int>> expected = {{0, 100}, {201, 299}, {301, 399}, {403, 449}, {472, n - 1}};
+  ASSERT_EQ(runs.size(), expected.size());
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    EXPECT_EQ(runs[r].from, expected[r].first) << "run " << r;
+    EXPECT_EQ(runs[r].to, expected[r].second) << "run " << r;
+  }
   const PremultipliedRgba* entries = reinterpret_cast<const PremultipliedRgba*>(table.data());
   static constexpr PremultipliedRgba kZero{};
   for (const auto& run : runs)
@@ -220,6 +226,7 @@ TEST(PreIntegration, ClearRunsAreTheTransparentRunsAndHoldOnlyZeros) {
   // One position past a run's end the step reaches into opacity.
   EXPECT_GT(entries[100 * n + 101].a, 0.0f);
   EXPECT_GT(entries[299 * n + 300].a, 0.0f);
+  EXPECT_TRUE(std::isnan(entries[465 * n + 466].r)) << "the NaN run's entries, which keep it from being clear";
 }
 
 // A step inside a transparent run's last bin reads the table (the bilinear
@@ -228,22 +235,45 @@ TEST(PreIntegration, ClearRunsAreTheTransparentRunsAndHoldOnlyZeros) {
 // same (front = back): the packets' lookup rule against the scalar loop's
 // table.
 TEST(PreIntegration, AStepInARunsLastBinIsLookedUpOneFurtherInIsClear) {
+  if (raycastPacketTargets().empty()) GTEST_SKIP() << "no vector target compiled in: no packets to check";
   LinearBrick data;
   data.transfer = TransferFunction({{0, 1.0f, 0.5f, 0.2f}, {1, 1.0f, 0.5f, 0.2f}},
                                    {{0, 0.0f}, {255.0f / 510, 0.0f}, {256.0f / 510, 0.9f}, {1, 0.9f}});
   data.table = bakeColorTable(data.transfer);
   const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
+  const auto compare = [&](const View& view, const std::string& what, bool opaque) {
+    RenderStats stats;
+    const PartialPlane fast = packets->render(data.brick(), view, 0, {1, &stats});
+    const PartialPlane slow = scalar->render(data.brick(), view, 0, {1, nullptr});
+    ASSERT_THAT(stats.kernel, ::testing::StartsWith("packets")) << what;
+    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
+      if (opaque) {
+        EXPECT_GT(slow.pixels[i].a, 0.05f) << what;
+        EXPECT_LT(worstChannel(fast.pixels[i], slow.pixels[i]), 1e-5f) << what << ", " << stats.kernel;
+      } else {
+        EXPECT_EQ(fast.pixels[i], PremultipliedRgba{}) << what << ", " << stats.kernel;
+        EXPECT_EQ(slow.pixels[i], PremultipliedRgba{}) << what;
+      }
+    }
+  };
+  // Front = back: uniform cells at table position 255.5 (the run's last
+  // bin: looked up, and opaque) and 254.5 (clear: exact zeros).
   for (const double position : {255.5, 254.5}) {
     for (float& v : data.cells) v = static_cast<float>(position / 510);
-    RenderStats stats;
-    const PartialPlane fast = packets->render(data.brick(), alongX(4 / 255.0), 0, {1, &stats});
-    const PartialPlane slow = scalar->render(data.brick(), alongX(4 / 255.0), 0, {1, nullptr});
-    const std::string what = fmt::format("values at table position {}, {}", position, stats.kernel);
-    for (std::size_t i = 0; i < fast.pixels.size(); ++i) {
-      if (position > 255) EXPECT_GT(slow.pixels[i].a, 0.05f) << what;
-      else EXPECT_EQ(slow.pixels[i].a, 0.0f) << what;
-      EXPECT_LT(worstChannel(fast.pixels[i], slow.pixels[i]), 1e-5f) << what;
-    }
+    compare(alongX(4 / 255.0), fmt::format("uniform cells at table position {}", position), position > 255);
+  }
+  // Front != back, both ways: a ramp from position 200 to 257 along x, whose
+  // steps into and out of the run's last bin must be looked up; looking
+  // down -x reverses every step.
+  for (int k = 0; k < LinearBrick::a; ++k)
+    for (int j = 0; j < LinearBrick::a; ++j)
+      for (int i = 0; i < LinearBrick::a; ++i)
+        data.cells[static_cast<std::size_t>(i + LinearBrick::a * (j + LinearBrick::a * k))] =
+            static_cast<float>((200 + 57.0 * i / (LinearBrick::a - 1)) / 510);
+  for (const bool reversed : {false, true}) {
+    View view = alongX(4 / 255.0);
+    if (reversed) view.camera.eye = {3, 0, 0};
+    compare(view, reversed ? "a ramp into the last bin, looking down -x" : "a ramp into the last bin", true);
   }
 }
 

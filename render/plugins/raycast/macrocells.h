@@ -75,9 +75,11 @@ class MacrocellGrid {
           if (my + 1 < by) {
             const std::int64_t nextY0 = y1 + 1, nextY1 = std::min(ny - 1, y1 + kSize);
             for (std::int64_t z = z0; z <= z1; ++z) {
+              // Offsets, not a pointer stepped past the end (itself undefined).
               const char* from = reinterpret_cast<const char*>(values + (nextY0 + ny * z) * nx);
-              const char* to = reinterpret_cast<const char*>(values + (nextY1 + 1 + ny * z) * nx);
-              for (const char* p = from; p < to; p += 64) __builtin_prefetch(p);
+              const auto bytes = static_cast<std::ptrdiff_t>((nextY1 + 1 - nextY0) * nx * static_cast<std::int64_t>(sizeof(T)));
+              for (std::ptrdiff_t at = 0; at < bytes; at += 64) __builtin_prefetch(from + at);
+              __builtin_prefetch(from + bytes - 1);
             }
           }
           for (std::int64_t z = z0; z <= z1; ++z)

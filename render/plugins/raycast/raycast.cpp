@@ -6,7 +6,9 @@
 // or eight at a time where the CPU has the vectors (packet_kernel.h), one at
 // a time otherwise (ray_march.h).
 #include <algorithm>
+#include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <optional>
 #include <span>
@@ -308,6 +310,8 @@ bool marchLayersTogether(const PacketContext& context, const Sampler& sampler, c
     // Streamed past the cache (castRays fences each row): 16 layers of a
     // frame are far more than it holds, and an ordinary store would first
     // read each line back (1.19-1.21x one layer against 1.23-1.25x, Xeon).
+    static_assert(sizeof(PremultipliedRgba) == 16, "a pixel is one aligned 16-byte store");
+    assert(reinterpret_cast<std::uintptr_t>(to) % 16 == 0);  // operator new's alignment, pixels of 16 bytes
     for (std::size_t l = 0; l < lanesHere; ++l) _mm_stream_ps(&to[l].r, _mm_loadu_ps(&from[l].r));
 #else
     for (std::size_t l = 0; l < lanesHere; ++l) to[l] = from[l];  // a few pixels: no memmove call
