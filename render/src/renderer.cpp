@@ -115,6 +115,9 @@ bool scrubPixel(PremultipliedRgba& p) {
   const __m128 a = _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 3, 3));
   const __m128 alphaLane = _mm_castsi128_ps(_mm_set_epi32(-1, 0, 0, 0));
   const auto select = [](__m128 mask, __m128 yes, __m128 no) { return _mm_or_ps(_mm_and_ps(mask, yes), _mm_andnot_ps(mask, no)); };
+  // Most pixels are already clean (0 <= r, g, b <= a <= 1, no NaN), and the
+  // rest of this function would leave them bit for bit as they are.
+  if (_mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(v, zero), _mm_cmple_ps(v, select(alphaLane, one, a)))) == 15) return false;
   const __m128 lower = _mm_set_ps(0.0f, -kScrubSlack, -kScrubSlack, -kScrubSlack);
   const __m128 upper = select(alphaLane, _mm_set1_ps(1.0f + kScrubSlack), _mm_add_ps(a, _mm_set1_ps(kScrubSlack)));
   if (_mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(v, lower), _mm_cmple_ps(v, upper))) != 15) {
@@ -143,31 +146,12 @@ bool scrubPixel(PremultipliedRgba& p) {
 }
 #endif
 
-#if defined(__SSE2__)
-// Already clean (0 <= r, g, b <= a <= 1, no NaN): scrubPixel would leave it
-// bit for bit as it is. Most pixels are; this test is a third of its work.
-bool cleanPixel(const PremultipliedRgba& p) {
-  const __m128 v = _mm_loadu_ps(&p.r);
-  const __m128 a = _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 3, 3));
-  const __m128 alphaLane = _mm_castsi128_ps(_mm_set_epi32(-1, 0, 0, 0));
-  const __m128 upper = _mm_or_ps(_mm_and_ps(alphaLane, _mm_set1_ps(1.0f)), _mm_andnot_ps(alphaLane, a));
-  return _mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(v, _mm_setzero_ps()), _mm_cmple_ps(v, upper))) == 15;
-}
-#else
-bool cleanPixel(const PremultipliedRgba& p) {
-  return (p.r >= 0) & (p.g >= 0) & (p.b >= 0) & (p.r <= p.a) & (p.g <= p.a) & (p.b <= p.a) & (p.a <= 1);
-}
-#endif
-
 void scrubPixels(PartialPlane& partial, const RenderOptions& options) {
   const auto count = static_cast<std::ptrdiff_t>(partial.pixels.size());
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   std::uint64_t bad = 0;
 #pragma omp parallel for num_threads(threads) schedule(static) if (count > 65536) reduction(+ : bad)
-  for (std::ptrdiff_t i = 0; i < count; ++i) {
-    PremultipliedRgba& p = partial.pixels[static_cast<std::size_t>(i)];
-    if (!cleanPixel(p)) bad += scrubPixel(p);
-  }
+  for (std::ptrdiff_t i = 0; i < count; ++i) bad += scrubPixel(partial.pixels[static_cast<std::size_t>(i)]);
   if (options.stats) options.stats->nonFinitePixels += bad;
 }
 

@@ -231,9 +231,8 @@ TEST(PreIntegration, ClearRunsAreTheTransparentRunsAndHoldOnlyZeros) {
 
 // A step inside a transparent run's last bin reads the table (the bilinear
 // lookup takes the next position's entries, which are not zero); one a bin
-// further in adds exact zeros. Uniform cells, so every step of a ray is the
-// same (front = back): the packets' lookup rule against the scalar loop's
-// table.
+// further in adds exact zeros: the packets' lookup rule against the scalar
+// loop's table, on uniform cells (front = back) and on ramps both ways.
 TEST(PreIntegration, AStepInARunsLastBinIsLookedUpOneFurtherInIsClear) {
   if (raycastPacketTargets().empty()) GTEST_SKIP() << "no vector target compiled in: no packets to check";
   LinearBrick data;

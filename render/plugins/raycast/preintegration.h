@@ -63,10 +63,10 @@ class PreIntegrationTable {
   }
 
  private:
-  std::vector<StraightRgba> samples_;
-  double exponent_;
   void findClearRuns();
 
+  std::vector<StraightRgba> samples_;
+  double exponent_;
   std::vector<PremultipliedRgba> entries_;
   std::vector<ClearRun> clearRuns_;  // longest first
 };
