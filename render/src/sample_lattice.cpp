@@ -179,23 +179,6 @@ NearFarRun nearFarRun(const View& view, std::uint32_t layer) {
 
 }  // namespace
 
-LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
-  // A ray that starts at the centre has b = 0 and c0 = 0 (b may be -0, which
-  // gives the same roots): its balls are these whatever its direction.
-  RayClip fromCentre;
-  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) {
-    const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
-    Ball balls[2] = {ballIfNeeded(fromCentre, inner, innerNeeded(inner)),
-                     ballIfNeeded(fromCentre, outer, outerNeeded(outer))};
-    Sphere spheres[2];
-    for (int i = 0; i < 2; ++i)
-      if (balls[i].hit)
-        spheres[i] = {true, balls[i].enter.t, balls[i].exit.t, balls[i].enter.first(view.step), balls[i].exit.first(view.step)};
-    const NearFarRun run = nearFarRun(view, layer);
-    layers_.push_back({inner, outer, spheres[0], spheres[1], run.only, run.kA, run.kB});
-  }
-}
-
 namespace {
 
 // The runs of one layer for a ray from the centre, in lattice indices: the
@@ -224,8 +207,53 @@ void centredLayerRuns(std::int64_t from, std::int64_t to, bool innerNeeded, bool
 
 }  // namespace
 
+LayeredSampleRuns::LayeredSampleRuns(const View& view) : view_(&view) {
+  // A ray that starts at the centre has b = 0 and c0 = 0 (b may be -0, which
+  // gives the same roots): its balls are these whatever its direction.
+  RayClip fromCentre;
+  for (std::uint32_t layer = 0; layer < layerCount(view); ++layer) {
+    const double inner = innerRadius(view, layer), outer = outerRadius(view, layer);
+    Ball balls[2] = {ballIfNeeded(fromCentre, inner, innerNeeded(inner)),
+                     ballIfNeeded(fromCentre, outer, outerNeeded(outer))};
+    Sphere spheres[2];
+    for (int i = 0; i < 2; ++i)
+      if (balls[i].hit)
+        spheres[i] = {true, balls[i].enter.t, balls[i].exit.t, balls[i].enter.first(view.step), balls[i].exit.first(view.step)};
+    const NearFarRun run = nearFarRun(view, layer);
+    layers_.push_back({inner, outer, spheres[0], spheres[1], run.only, run.kA, run.kB});
+  }
+  // As operator() below solves them for a ray from the centre, uncut (the
+  // cut to the brick is a max and a min, so it may come last).
+  if (!view.halfSpaces.empty()) return;
+  const Bound near{view.nearDistance}, far{view.farDistance};
+  const std::int64_t from = near.first(view.step);
+  const std::int64_t to = view.farDistance >= Box3::kInf ? std::numeric_limits<std::int64_t>::max() / 2 + 1
+                                                         : far.first(view.step);
+  for (const Layer& l : layers_) {
+    SampleRuns& runs = centredRuns_.emplace_back();
+    if (view.nearDistance < view.farDistance)
+      centredLayerRuns(from, to, innerNeeded(l.inner), outerNeeded(l.outer), l.innerFromCentre, l.outerFromCentre,
+                       std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max(), runs);
+  }
+}
+
 void LayeredSampleRuns::operator()(const Ray& ray, const OwnedRange& owned, std::span<SampleRuns> runs) const {
   const View& view = *view_;
+  if (!centredRuns_.empty() && !owned.empty() && ray.origin == view.sphereClip.centre) {
+    // The view's runs cut to the brick (a fifth of the shells' own cost, solved per ray).
+    for (std::uint32_t layer = 0; layer < runs.size(); ++layer) {
+      const SampleRuns& whole = centredRuns_[layer];
+      SampleRuns& cut = runs[layer];
+      cut.count = 0;
+      for (int i = 0; i < whole.count; ++i) {
+        const std::int64_t kA = std::max(whole.first[i], owned.first), kB = std::min(whole.last[i], owned.last);
+        if (kA > kB) continue;
+        cut.first[cut.count] = kA, cut.last[cut.count] = kB;
+        ++cut.count;
+      }
+    }
+    return;
+  }
   const RayClip c = clipRay(ray, view);
   if (owned.empty() || c.none) {
     for (SampleRuns& r : runs) r = {};

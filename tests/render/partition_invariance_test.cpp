@@ -230,8 +230,9 @@ TEST(ShellLayers, CompositeToTheWholeShell) {
 
 // Planning every layer of a ray at once gives each layer's runs exactly as
 // planning it alone does: for rays from the shells' centre (whose spheres are
-// solved once per view) and from elsewhere, with the sphere clip cutting
-// into the shells, near/far and a half-space, on a lattice and off it.
+// solved once per view, and without a half-space their runs too) and from
+// elsewhere, with the sphere clip cutting into the shells, near/far with
+// and without a half-space, on a lattice and off it.
 TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
   View view = makeView("shells", Projection::LonLat, {0.11, -0.07, 0.05}, {1, 0.2, 0}, 32, 16);
   view.sphereClip.centre = view.camera.eye;
@@ -240,6 +241,8 @@ TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
   View clipped = view;
   clipped.sphereClip.innerRadius = 0.3, clipped.sphereClip.outerRadius = 0.9;
   clipped.nearDistance = 0.12, clipped.farDistance = 1.2;
+  // Without the half-space, a ray from the centre takes the runs solved once per view.
+  View nearFar = clipped;
   clipped.halfSpaces = {{{0, 1, 0}, {0, -0.2, 0}}};
   // Bounds 2^62 steps away and more (an outer radius of 1e18, a far plane)
   // saturate instead of searching for ever.
@@ -248,7 +251,7 @@ TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
   huge.farDistance = 10;
   std::vector<SampleRuns> runs(view.shellRadii.size() - 1);
   int fromCentre = 0, compared = 0, sampled = 0;
-  for (const View* v : {&view, &clipped, &huge}) {
+  for (const View* v : {&view, &clipped, &nearFar, &huge}) {
     const LayeredSampleRuns layered(*v);
     const CameraRays rays(*v);
     for (const Vec3 shift : {Vec3{0, 0, 0}, Vec3{0.03, -0.2, 0.4}, Vec3{0, 0, 0.5 * 0.013}}) {
@@ -271,7 +274,7 @@ TEST(ShellLayers, AllLayersPlannedAtOnceEqualEachLayerAlone) {
         }
     }
   }
-  EXPECT_EQ(fromCentre, 3 * 32 * 16);  // the cached path was taken
+  EXPECT_EQ(fromCentre, 4 * 32 * 16);  // the cached paths were taken
   EXPECT_GT(sampled, compared / 2);    // most layers have samples to compare
 }
 

@@ -67,6 +67,10 @@ class LayeredSampleRuns {
   };
   const View* view_;
   std::vector<Layer> layers_;
+  // Without half-spaces, a ray from the centre has the same runs in every
+  // layer whatever its direction, before they are cut to the brick: solved
+  // once per view (empty otherwise).
+  std::vector<SampleRuns> centredRuns_;
 };
 
 }  // namespace kiln::render
