@@ -1,18 +1,48 @@
 // SPDX-License-Identifier: Apache-2.0
-// kiln dump info | verify FILE.kiln...
+// kiln dump info | verify FILE.kiln|FOLDER...
+#include <filesystem>
+
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "cli_support.h"
 #include "kiln/core/error.h"
+#include "kiln/formats/dump_folder.h"
 #include "kiln/formats/dump_reader.h"
 
 namespace {
 
 using namespace kiln;
+namespace fs = std::filesystem;
 
-int info(const std::vector<std::string>& files) {
-  int status = 0;
+// The files named, a folder standing for every dump file in it and below;
+// a folder without any is reported (false) and left out.
+bool expandFolders(const char* command, const std::vector<std::string>& args, std::vector<std::string>& files) {
+  bool all = true;
+  for (const std::string& arg : args) {
+    std::error_code ec;
+    if (!fs::is_directory(arg, ec)) {
+      files.push_back(arg);
+      continue;
+    }
+    try {
+      const std::vector<fs::path> found = formats::dumpFilesUnder(arg);
+      if (found.empty()) {
+        fmt::print(stderr, "kiln dump {}: {}: no dump files (*.kiln) in this folder or below\n", command, arg);
+        all = false;
+      }
+      for (const fs::path& f : found) files.push_back(f.string());
+    } catch (const Error& e) {
+      fmt::print(stderr, "kiln dump {}: {}\n", command, e.what());
+      all = false;
+    }
+  }
+  return all;
+}
+
+int info(const std::vector<std::string>& args) {
+  std::vector<std::string> files;
+  int status = expandFolders("info", args, files) ? 0 : 1;
   for (const std::string& file : files) {
     try {
       const formats::DumpReader dump(file);
@@ -48,7 +78,9 @@ int info(const std::vector<std::string>& files) {
   return status;
 }
 
-int verify(const std::vector<std::string>& files) {
+int verify(const std::vector<std::string>& args) {
+  std::vector<std::string> files;
+  const bool found = expandFolders("verify", args, files);
   int bad = 0;
   for (const std::string& file : files) {
     try {
@@ -60,7 +92,7 @@ int verify(const std::vector<std::string>& files) {
     }
   }
   fmt::print("{} of {} dump files verified\n", files.size() - static_cast<std::size_t>(bad), files.size());
-  return bad == 0 ? 0 : 1;
+  return bad == 0 && found ? 0 : 1;
 }
 
 }  // namespace
@@ -70,9 +102,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<std::string> files;
   auto* infoCmd = app.add_subcommand("info", "Views, partials, sizes, precision and compression ratio");
-  infoCmd->add_option("FILE", files, "Dump files (*.kiln)")->required();
+  infoCmd->add_option("FILE", files, "Dump files (*.kiln), or folders: every dump file in them")->required();
   auto* verifyCmd = app.add_subcommand("verify", "Check structure and every checksum; exit 1 if any file is bad");
-  verifyCmd->add_option("FILE", files, "Dump files (*.kiln)")->required();
+  verifyCmd->add_option("FILE", files, "Dump files (*.kiln), or folders: every dump file in them")->required();
   CLI11_PARSE(app, argc, argv);
   return cli::runCommand("dump", [&] { return infoCmd->parsed() ? info(files) : verify(files); });
 }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The finding that started the reliability work, as a user meets it: flip
 # the sign of x1 in one partial record of a demo dump. `kiln dump verify`
-# reports it, and `kiln finish` must too: exit status 1, the file, dump and
+# reports it (named, also when given the whole folder), and `kiln finish` must too: exit status 1, the file, dump and
 # view named, that view's image not written, the other view's image written.
 # Usage: check_damaged_partial.sh KILN
 set -euo pipefail
@@ -25,6 +25,13 @@ for i in range(count):
 open(path, "wb").write(data)
 PY
 if "$kiln" dump verify "$file" >/dev/null; then echo "dump verify took the damaged file"; exit 1; fi
+# The folder stands for every dump file in it: the damaged one named BAD, the others ok.
+if "$kiln" dump verify "$work/demo/dumps" > "$work/verify"; then echo "dump verify took the folder"; exit 1; fi
+grep -q "^BAD $file: " "$work/verify" && grep -q "^3 of 4 dump files verified" "$work/verify" ||
+  { echo "dump verify of the folder:"; cat "$work/verify"; exit 1; }
+mkdir "$work/none"
+if "$kiln" dump verify "$work/none" 2> "$work/err"; then echo "dump verify took a folder without dumps"; exit 1; fi
+grep -q "no dump files" "$work/err" || { echo "a folder without dumps:"; cat "$work/err"; exit 1; }
 set +e
 "$kiln" finish "$work/demo/dumps" --out "$work/images" -q > "$work/out" 2> "$work/err"
 status=$?

@@ -52,6 +52,17 @@ std::vector<fs::path> listDumpFiles(const fs::path& root, std::uint64_t dumpNumb
   return files;
 }
 
+std::vector<fs::path> dumpFilesUnder(const fs::path& folder) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(folder, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+    if (it->is_regular_file() && it->path().extension() == ".kiln" && !isAtomicTemporary(it->path()))
+      files.push_back(it->path());
+  if (ec) throw IoError(fmt::format("{}: cannot list folder: {}", folder.string(), ec.message()));
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
 fs::path endMarkerPath(const fs::path& root) { return root / "run.end"; }
 
 void writeEndMarker(const fs::path& root, std::uint64_t lastDump) {

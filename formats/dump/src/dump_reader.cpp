@@ -41,6 +41,11 @@ DumpReader::DumpReader(const std::filesystem::path& path) : source_(path.string(
     ::close(fd);
     failIo(path, "cannot stat dump", err);
   }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw IoError(fmt::format("{}: not a dump file: {}; expected a *.kiln file", path.string(),
+                              S_ISDIR(st.st_mode) ? "a folder" : "not a regular file"));
+  }
   mappingLength_ = static_cast<std::size_t>(st.st_size);
   if (mappingLength_ > 0) {
     mapping_ = ::mmap(nullptr, mappingLength_, PROT_READ, MAP_PRIVATE, fd, 0);

@@ -21,6 +21,7 @@ namespace kiln::formats {
 namespace {
 
 using kiln::testing::TempFolder;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 PartialPlane rampPartial(std::uint32_t viewId, std::uint32_t brickId, PixelRect rect) {
@@ -277,6 +278,21 @@ TEST(Dump, UnwritableFolderIsAnIoErrorNamingThePath) {
 
 TEST(Dump, MissingRootIsAnIoError) {
   KILN_EXPECT_THROW_WITH(listDumpSteps("/nonexistent/kiln"), IoError, HasSubstr("/nonexistent/kiln"));
+}
+
+// `kiln dump verify dumps/` takes a folder for every dump file in it; a
+// folder handed to the reader itself is named as one (not "cannot map").
+TEST(Dump, AFolderStandsForItsDumpFilesAndIsNoDumpFile) {
+  TempFolder tmp;
+  const auto a = dumpFilePath(tmp.path(), 7, 1), b = dumpFilePath(tmp.path(), 3, 0), c = dumpFilePath(tmp.path(), 7, 0);
+  for (const auto& path : {a, b, c}) writeDumpFile(path, sampleContents());
+  writeBytes(tmp.path() / "dump.000007" / ".rank.000002.kiln.tmp-1-2", {std::byte{1}});  // a writer's temporary
+  writeBytes(tmp.path() / "notes.txt", {std::byte{1}});
+  EXPECT_EQ(dumpFilesUnder(tmp.path()), (std::vector<std::filesystem::path>{b, c, a}));
+  EXPECT_EQ(dumpFilesUnder(a.parent_path()), (std::vector<std::filesystem::path>{c, a}));
+  KILN_EXPECT_THROW_WITH(DumpReader(a.parent_path()), IoError,
+                         AllOf(HasSubstr(a.parent_path().string()), HasSubstr("not a dump file: a folder")));
+  KILN_EXPECT_THROW_WITH(dumpFilesUnder(tmp.path() / "missing"), IoError, HasSubstr("missing"));
 }
 
 }  // namespace

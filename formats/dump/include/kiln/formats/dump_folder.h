@@ -17,6 +17,10 @@ std::filesystem::path dumpFilePath(const std::filesystem::path& root, std::uint6
 std::vector<std::uint64_t> listDumpSteps(const std::filesystem::path& root);
 // The *.kiln files of one dump step, sorted by name (temporaries excluded).
 std::vector<std::filesystem::path> listDumpFiles(const std::filesystem::path& root, std::uint64_t dumpNumber);
+// Every *.kiln file in `folder` and below (a dump root, one step's folder,
+// anything holding them), sorted by path, temporaries excluded. Throws
+// IoError if `folder` cannot be listed.
+std::vector<std::filesystem::path> dumpFilesUnder(const std::filesystem::path& folder);
 
 // The end-of-run marker ROOT/run.end: a solver writes it once, after its
 // last dump is published, so `kiln finish --follow` knows to stop. It holds
