@@ -30,6 +30,20 @@ std::vector<std::string> splitList(const std::string& text, char separator) {
   return items;
 }
 
+std::vector<int> parsePositiveList(const std::string& text, const char* flag) {
+  std::vector<int> values;
+  for (const std::string& item : splitList(text)) {
+    int v = 0;
+    char rest = 0;
+    if (std::sscanf(item.c_str(), "%d%c", &v, &rest) != 1 || v < 1)
+      throw InvalidArgument(fmt::format("{} '{}': '{}' is not a count; expected whole numbers of at least 1, "
+                                        "comma-separated, e.g. 1,16,216", flag, text, item));
+    values.push_back(v);
+  }
+  if (values.empty()) throw InvalidArgument(fmt::format("{} '{}': expected at least one count, e.g. 1,16,216", flag, text));
+  return values;
+}
+
 std::pair<int, int> parseSize(const std::string& text, const char* flag) {
   int w = 0, h = 0;
   char rest = 0;

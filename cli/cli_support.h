@@ -21,6 +21,8 @@ void progressLine(const std::string& line);
 
 // Comma-separated items, empties dropped.
 std::vector<std::string> splitList(const std::string& text, char separator = ',');
+// Comma-separated integers, each at least 1; `flag` names the option in errors.
+std::vector<int> parsePositiveList(const std::string& text, const char* flag);
 // "WxH" with both positive; `flag` names the option in errors.
 std::pair<int, int> parseSize(const std::string& text, const char* flag);
 // "LOW:HIGH".

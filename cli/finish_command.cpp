@@ -46,6 +46,10 @@ int report(const finish::FinishSummary& s, const std::filesystem::path& folder, 
              s.partials, static_cast<double>(s.partialPixels) / 1e6, floatMiB, seconds > 0 ? floatMiB / seconds : 0.0,
              folder.empty() ? "" : ", in " + folder.string());
   if (s.nonFinitePixels > 0) fmt::print("warning: {} non-finite pixels replaced\n", s.nonFinitePixels);
+  if (!s.ok() && s.items == 0) {  // nothing to finish: not a failed item
+    for (const std::string& f : s.failures) fmt::print(stderr, "kiln finish: {}\n", f);
+    return 1;
+  }
   if (!s.ok()) {
     fmt::print(stderr, "kiln finish: {} items failed (no image of a failed item was written; the others were):\n",
                s.failures.size());

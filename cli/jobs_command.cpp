@@ -103,10 +103,11 @@ int main(int argc, char** argv) {
     for (const std::string& v : planViews) shape.views.push_back(parsePlannedView(v));
     if (shape.views.empty()) shape.views.push_back({});
     shape.precision = cli::parsePrecision(precision);
-    if (!finishRanks.empty()) {
-      shape.finishRanks.clear();
-      for (const std::string& r : cli::splitList(finishRanks)) shape.finishRanks.push_back(std::stoi(r));
-    }
+    if (!finishRanks.empty()) shape.finishRanks = cli::parsePositiveList(finishRanks, "--finish-ranks");
+    if (shape.ranks < 1 || shape.teams < 1 || shape.teams > shape.ranks)
+      throw InvalidArgument(fmt::format("--ranks {} --teams {}: expected --ranks of at least 1 and --teams from 1 "
+                                        "to --ranks (each team writes the files of one or more ranks)",
+                                        shape.ranks, shape.teams));
     std::string note;
     const jobs::MeasuredRates rates = jobs::cachedRates(shape.precision, measure, &note);
     fmt::print("{}", jobs::formatPlan(shape, rates, jobs::planRun(shape, rates)));

@@ -111,7 +111,13 @@ int main(int argc, char** argv) {
     }
     if (!symmetric.empty()) {
       sc.mode = pipelines::Scaling::Mode::Symmetric;
-      if (symmetric != "auto") sc.high = std::stod(symmetric);
+      if (symmetric != "auto") {
+        double m = 0;
+        char rest = 0;
+        if (std::sscanf(symmetric.c_str(), "%lf%c", &m, &rest) != 1 || !(m > 0))
+          throw InvalidArgument(fmt::format("--symmetric '{}': expected auto or a number M > 0 (the range -M:M)", symmetric));
+        sc.high = m;
+      }
     }
     if (!percentiles.empty()) std::tie(sc.lowPercentile, sc.highPercentile) = cli::parsePair(percentiles, "--percentiles");
     if (!bricks.empty()) render.bricks = scenes::parseBrickCounts(bricks);

@@ -55,7 +55,8 @@ FinishSummary finishSpan(const FinishOptions& options) {
   const std::vector<WorkItem> items = planSpan(options);
   FinishSummary summary;
   if (items.empty()) {
-    summary.failures.push_back(fmt::format("{}: no dump steps in the span", options.dumpRoot.string()));
+    summary.failures.push_back(fmt::format("{}: no dump steps to finish (expected dump.NNNNNN/ folders in it, "
+                                           "within the --dumps span where one is given)", options.dumpRoot.string()));
     return summary;
   }
   const std::vector<std::size_t> mine = itemsOfShare(items, options.share);

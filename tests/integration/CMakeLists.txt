@@ -9,6 +9,11 @@ add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
                  ${_kiln})
 set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit")
 
+# Arguments no command can act on: refused by name, exit status 2.
+add_test(NAME Cli.RefusesArgumentsItCannotActOnByName
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_cli_refusals.sh ${_kiln})
+set_tests_properties(Cli.RefusesArgumentsItCannotActOnByName PROPERTIES LABELS "unit")
+
 # The damaged partial that used to vanish, through the kiln tool.
 add_test(NAME Reliability.ADamagedPartialFailsItsItemByName
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_damaged_partial.sh ${_kiln})

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Arguments a command cannot act on are refused before any work: exit
+# status 2 and a message that names the flag, the value and what was
+# expected (never "internal error").
+# Usage: check_cli_refusals.sh KILN
+set -uo pipefail
+kiln=$1
+failed=0
+refuse() {  # expected-substring args...
+  local expected=$1
+  shift
+  local err status
+  err=$("$kiln" "$@" 2>&1 >/dev/null)
+  status=$?
+  if [ "$status" -ne 2 ] || [[ "$err" != *"$expected"* ]] || [[ "$err" == *"internal error"* ]]; then
+    echo "kiln $*: exit $status, said: $err (expected exit 2 and '$expected')"
+    failed=1
+  fi
+}
+refuse "--finish-ranks 'abc': 'abc' is not a count" jobs plan --finish-ranks abc
+refuse "'0' is not a count" jobs plan --finish-ranks 4,0
+refuse "--ranks 64 --teams 0: expected" jobs plan --teams 0
+refuse "--ranks -3 --teams 8: expected" jobs plan --ranks -3
+refuse "--ranks 10 --teams 100: expected" jobs plan --ranks 10 --teams 100
+refuse "--view '100x50x0': expected" jobs plan --view 100x50x0
+refuse "--bricks '0x1x1': expected" demo --bricks 0x1x1 --out /nonexistent/never-written
+refuse "--symmetric 'abc': expected auto or a number" render /nonexistent/solver.nc --var T --symmetric abc
+# A folder with nothing to finish is said so, not counted as a failed item.
+empty=$(mktemp -d)
+err=$("$kiln" finish "$empty" --out "$empty/images" -q 2>&1 >/dev/null)
+status=$?
+if [ "$status" -ne 1 ] || [[ "$err" != *"$empty: no dump steps to finish"* ]] || [[ "$err" == *"items failed"* ]]; then
+  echo "kiln finish of a folder without dumps: exit $status, said: $err"
+  failed=1
+fi
+rm -rf "$empty"
+[ "$failed" -eq 0 ] && echo "every refusal names its flag and value"
+exit "$failed"
