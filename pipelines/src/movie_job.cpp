@@ -190,9 +190,13 @@ MovieSummary makeMovieFromFolder(const MovieFolderOptions& o) {
   std::vector<std::string> names;
   for (const auto& [view, frames] : found) names.push_back(view);
   if (views.empty()) {
+    if (names.empty())
+      throw InvalidArgument(fmt::format("{}: no finished images in it (expected .png, .ppm or .exr files named {}, "
+                                        "as kiln finish writes them)", o.imageFolder.string(),
+                                        o.pattern.empty() ? "{view}.{dump}" : o.pattern));
     if (names.size() != 1)
-      throw InvalidArgument(fmt::format("{}: {} views ({}); choose with --view", o.imageFolder.string(),
-                                        names.size(), names.empty() ? fmt::format("no images named {}", o.pattern.empty() ? "{view}.{dump}" : o.pattern) : fmt::format("{}", fmt::join(names, ", "))));
+      throw InvalidArgument(fmt::format("{}: images of {} views ({}); choose one with --view", o.imageFolder.string(),
+                                        names.size(), fmt::join(names, ", ")));
     views = names;
   }
   std::set<std::uint64_t> dumps;

@@ -144,6 +144,10 @@ TEST(MovieJob, FolderErrorsNameTheViews) {
                          HasSubstr("no images of view 'c'"));
   KILN_EXPECT_THROW_WITH(makeMovieFromFolder(optionsFor(dir, tmp.path() / "m.gif", {"a"})), InvalidArgument,
                          HasSubstr("expected .webm, .mp4 or .mkv"));
+  const fs::path empty = tmp.path() / "empty";
+  fs::create_directories(empty);
+  KILN_EXPECT_THROW_WITH(makeMovieFromFolder(optionsFor(empty, tmp.path() / "m.mkv", {})), InvalidArgument,
+                         HasSubstr("no finished images in it (expected .png, .ppm or .exr files named {view}.{dump}"));
 }
 
 TEST(MovieJob, StraightFromAFinishRunWithoutImageFiles) {
