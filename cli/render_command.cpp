@@ -78,8 +78,18 @@ int main(int argc, char** argv) {
 #endif
   CLI11_PARSE(app, argc, argv);
 
+  // An option of the other mode would be ignored without a word: refused.
+  const auto refuseGiven = [&](std::initializer_list<const char*> flags, const char* why) {
+    for (const char* flag : flags)
+      if (app.count(flag) > 0) throw InvalidArgument(fmt::format("{}: {}", flag[0] == '-' ? flag : "INPUT", why));
+  };
   return cli::runCommand("render", [&]() -> int {
     if (!scene.scene.empty()) {
+#if KILN_HAVE_SOLVER_IO
+      refuseGiven({"INPUT", "--var", "--time", "--views", "--size", "--range", "--log", "--symmetric", "--percentiles",
+                   "--colormap", "--colormap-file", "--opacity", "--spacing", "--vertical-scale", "--order"},
+                  "applies to solver files, not to --scene (a scene's view and transfer function are in its scene.json)");
+#endif
       if (!bricks.empty()) scene.bricks = scenes::parseBrickCounts(bricks);
       if (const auto i = integrationFromString(integration)) scene.integration = *i;
       else throw InvalidArgument(fmt::format("--integration '{}': expected point-sampled or pre-integrated", integration));
@@ -89,6 +99,8 @@ int main(int argc, char** argv) {
       scene.dumpRoot = dumpRoot;
       return renderReferenceScene(scene);
     }
+    refuseGiven({"--volume", "--opacity-scale", "--repeat", "--integration", "--step-cells", "--max-error"},
+                "applies to --scene only (for solver files a views file sets integration = ... and error = ...)");
 #if KILN_HAVE_SOLVER_IO
     if (render.input.empty() || render.variable.empty())
       throw InvalidArgument("kiln render needs INPUT and --var NAME (or --scene SCENE.json --volume FILE)");

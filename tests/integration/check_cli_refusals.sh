@@ -25,6 +25,11 @@ refuse "--ranks 10 --teams 100: expected" jobs plan --ranks 10 --teams 100
 refuse "--view '100x50x0': expected" jobs plan --view 100x50x0
 refuse "--bricks '0x1x1': expected" demo --bricks 0x1x1 --out /nonexistent/never-written
 refuse "--symmetric 'abc': expected auto or a number" render /nonexistent/solver.nc --var T --symmetric abc
+refuse "--step-cells: applies to --scene only" render /nonexistent/solver.nc --var T --image /nonexistent/x.png --step-cells 2
+if "$kiln" features 2>/dev/null | grep -Eq "^(HDF5|netCDF) +yes"; then  # the solver-file options exist
+  refuse "--views: applies to solver files, not to --scene" render --scene builtin:reference --volume star \
+    --views /nonexistent/views.toml --image /nonexistent/x.png
+fi
 # A folder with nothing to finish is said so, not counted as a failed item.
 empty=$(mktemp -d)
 err=$("$kiln" finish "$empty" --out "$empty/images" -q 2>&1 >/dev/null)
