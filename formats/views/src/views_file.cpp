@@ -4,7 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <set>
+#include <sstream>
+#include <string_view>
+#include <type_traits>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
@@ -15,12 +19,62 @@ namespace kiln::formats {
 namespace fs = std::filesystem;
 namespace {
 
+std::string asToml(const toml::node& node) {
+  std::ostringstream text;
+  node.visit([&](const auto& value) { text << value; });
+  return text.str();
+}
+
+// A node's value as T, only from TOML's own type for it (a number from an
+// integer or a float; toml++'s value<T> also turns integers into booleans).
+template <class T>
+std::optional<T> strictly(const toml::node& node) {
+  if constexpr (std::is_same_v<T, bool>) return node.is_boolean() ? node.value<bool>() : std::nullopt;
+  else if constexpr (std::is_same_v<T, std::string>) return node.is_string() ? node.value<std::string>() : std::nullopt;
+  else if constexpr (std::is_integral_v<T>) return node.is_integer() ? node.value<T>() : std::nullopt;
+  else return node.is_number() ? node.value<T>() : std::nullopt;
+}
+
+// A key's value where present, of the type asked for; present with another
+// type is an error naming it, never the default in silence.
+template <class T>
+T valueOr(const toml::table& t, std::string_view key, T fallback, const std::string& where, const char* expected) {
+  const toml::node* node = t.get(key);
+  if (!node) return fallback;
+  if (const std::optional<T> v = strictly<T>(*node)) return *v;
+  throw InvalidArgument(fmt::format("{}: {} = {}; expected {}", where, key, asToml(*node), expected));
+}
+double number(const toml::table& t, std::string_view key, double fallback, const std::string& where) {
+  return valueOr<double>(t, key, fallback, where, "a number");
+}
+std::string text(const toml::table& t, std::string_view key, std::string fallback, const std::string& where) {
+  return valueOr<std::string>(t, key, std::move(fallback), where, "a string in quotes");
+}
+bool flag(const toml::table& t, std::string_view key, bool fallback, const std::string& where) {
+  return valueOr<bool>(t, key, fallback, where, "true or false");
+}
+
+// [x, y, z] of numbers where the key is present.
+std::optional<Vec3> triple(const toml::table& t, std::string_view key, const std::string& where) {
+  const toml::node* node = t.get(key);
+  if (!node) return std::nullopt;
+  const toml::array* a = node->as_array();
+  Vec3 v;
+  for (int i = 0; a && a->size() == 3 && i < 3; ++i) {
+    const std::optional<double> x = strictly<double>((*a)[static_cast<std::size_t>(i)]);
+    if (!x) break;
+    v[i] = *x;
+    if (i == 2) return v;
+  }
+  throw InvalidArgument(fmt::format("{}: {} = {}; expected three numbers [x, y, z]", where, key, asToml(*node)));
+}
+
 Vec3 domainPoint(const toml::node* node, const Box3& d, const std::string& where) {
   const toml::array* a = node ? node->as_array() : nullptr;
   if (!a || a->size() != 3) throw InvalidArgument(fmt::format("{}: expected [x, y, z] (fractions of the domain)", where));
   Vec3 f;
   for (int i = 0; i < 3; ++i) {
-    const auto v = (*a)[static_cast<std::size_t>(i)].value<double>();
+    const std::optional<double> v = strictly<double>((*a)[static_cast<std::size_t>(i)]);
     if (!v) throw InvalidArgument(fmt::format("{}: element {} is not a number", where, i));
     f[i] = d.lo[i] + *v * (d.hi[i] - d.lo[i]);
   }
@@ -69,87 +123,101 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     if (!t) throw InvalidArgument(fmt::format("{}: view {} is not a table", path.string(), i));
     View v = obliqueView(domain, cell, defaultWidth, defaultHeight);
     v.id = static_cast<std::uint32_t>(i);
-    v.name = t->get_as<std::string>("name") ? t->get_as<std::string>("name")->get() : fmt::format("view{}", i);
+    v.name = text(*t, "name", fmt::format("view{}", i), fmt::format("{}: view {}", path.string(), i));
     const std::string where = fmt::format("{}: view {} '{}'", path.string(), i, v.name);
     for (const auto& [key, value] : *t)
       if (!known.count(std::string(key.str())))
         warn(fmt::format("{}: unknown key '{}' ignored", where, key.str()));
-    const std::string projection = t->get_as<std::string>("projection") ? t->get_as<std::string>("projection")->get() : "perspective";
+    const std::string projection = text(*t, "projection", "perspective", where);
     const std::optional<Projection> parsed = projectionFromString(projection);
     if (!parsed)
       throw InvalidArgument(fmt::format("{}: projection '{}'; expected {}", where, projection, projectionNames()));
     v.camera.projection = *parsed;
-    v.outputPattern = (*t)["output"].value_or(std::string());
+    v.outputPattern = text(*t, "output", "", where);
     if (t->contains("eye")) v.camera.eye = domainPoint(t->get("eye"), domain, where + ": eye");
     if (t->contains("look_at")) v.camera.lookAt = domainPoint(t->get("look_at"), domain, where + ": look_at");
-    if (const toml::array* up = (*t)["up"].as_array(); up && up->size() == 3)
-      v.camera.up = {(*up)[0].value_or(0.0), (*up)[1].value_or(0.0), (*up)[2].value_or(0.0)};
-    v.camera.verticalFovDegrees = (*t)["fov"].value_or(v.camera.verticalFovDegrees);
+    if (const std::optional<Vec3> up = triple(*t, "up", where)) v.camera.up = *up;
+    v.camera.verticalFovDegrees = number(*t, "fov", v.camera.verticalFovDegrees, where);
     const double largest = std::max({domain.hi.x - domain.lo.x, domain.hi.y - domain.lo.y, domain.hi.z - domain.lo.z});
-    v.camera.orthoHeight = (*t)["height_fraction"].value_or(1.2) * largest;
-    v.width = (*t)["width"].value_or(defaultWidth);
-    v.height = (*t)["height"].value_or(defaultHeight);
-    v.step = (*t)["step"].value_or(0.5) * cell;
-    v.nearDistance = (*t)["near"].value_or(0.0);
-    const std::string precision = (*t)["precision"].value_or(std::string("f16"));
+    v.camera.orthoHeight = number(*t, "height_fraction", 1.2, where) * largest;
+    const auto side = [&](std::string_view key, int fallback) {
+      const std::int64_t n = valueOr<std::int64_t>(*t, key, fallback, where, "a whole number of pixels");
+      return static_cast<int>(std::clamp<std::int64_t>(n, -1, 1 << 30));  // out of range: validate() names it
+    };
+    v.width = side("width", defaultWidth);
+    v.height = side("height", defaultHeight);
+    v.step = number(*t, "step", 0.5, where) * cell;
+    v.nearDistance = number(*t, "near", 0.0, where);
+    const std::string precision = text(*t, "precision", "f16", where);
     if (precision == "u8") v.precision = PixelPrecision::U8;
     else if (precision == "u16") v.precision = PixelPrecision::U16;
     else if (precision == "f16") v.precision = PixelPrecision::F16;
     else if (precision == "f32") v.precision = PixelPrecision::F32;
     else throw InvalidArgument(fmt::format("{}: precision '{}'; expected u8, u16, f16 or f32", where, precision));
-    if (const toml::array* bg = (*t)["background"].as_array(); bg && bg->size() == 3)
-      v.background = {static_cast<float>((*bg)[0].value_or(0.0)), static_cast<float>((*bg)[1].value_or(0.0)),
-                      static_cast<float>((*bg)[2].value_or(0.0)), 1.0f};
+    if (const std::optional<Vec3> bg = triple(*t, "background", where))
+      v.background = {static_cast<float>(bg->x), static_cast<float>(bg->y), static_cast<float>(bg->z), 1.0f};
     // Clipping: half_spaces = [{normal = [..], point = [..]}], sphere = {centre = [..], inner = r, outer = r},
     // shells = [r0, r1, ...]; radii are fractions of the domain's largest side.
     if (const toml::array* hs = (*t)["half_spaces"].as_array()) {
       for (std::size_t h = 0; h < hs->size(); ++h) {
         const toml::table* ht = (*hs)[h].as_table();
         if (!ht) throw InvalidArgument(fmt::format("{}: half_spaces[{}] is not a table {{normal, point}}", where, h));
-        const toml::array* n = (*ht)["normal"].as_array();
-        if (!n || n->size() != 3) throw InvalidArgument(fmt::format("{}: half_spaces[{}].normal: expected [x, y, z]", where, h));
-        v.halfSpaces.push_back({{(*n)[0].value_or(0.0), (*n)[1].value_or(0.0), (*n)[2].value_or(0.0)},
-                                domainPoint(ht->get("point"), domain, fmt::format("{}: half_spaces[{}].point", where, h))});
+        const std::string at = fmt::format("{}: half_spaces[{}]", where, h);
+        const std::optional<Vec3> normal = triple(*ht, "normal", at);
+        if (!normal) throw InvalidArgument(fmt::format("{}: no normal; expected normal = [x, y, z]", at));
+        v.halfSpaces.push_back({*normal, domainPoint(ht->get("point"), domain, at + ".point")});
       }
     }
     if (const toml::table* sphere = (*t)["sphere"].as_table()) {
       v.sphereClip.centre = domainPoint(sphere->get("centre"), domain, where + ": sphere.centre");
-      v.sphereClip.innerRadius = (*sphere)["inner"].value_or(0.0) * largest;
-      if (const auto outer = (*sphere)["outer"].value<double>()) v.sphereClip.outerRadius = *outer * largest;
+      v.sphereClip.innerRadius = number(*sphere, "inner", 0.0, where + ": sphere") * largest;
+      if (sphere->contains("outer")) v.sphereClip.outerRadius = number(*sphere, "outer", 0.0, where + ": sphere") * largest;
     }
-    if (const toml::array* shells = (*t)["shells"].as_array())
-      for (const auto& r : *shells) v.shellRadii.push_back(r.value_or(0.0) * largest);
+    if (const toml::node* shells = t->get("shells")) {
+      const toml::array* radii = shells->as_array();
+      for (std::size_t k = 0; radii && k < radii->size(); ++k) {
+        const std::optional<double> r = strictly<double>((*radii)[k]);
+        if (!r) radii = nullptr;
+        else v.shellRadii.push_back(*r * largest);
+      }
+      if (!radii)
+        throw InvalidArgument(fmt::format("{}: shells = {}; expected radii [r0, r1, ...] as numbers", where, asToml(*shells)));
+    }
     // reconstruction = "trilinear" | "nearest" | "cubic-bspline"; opacity_correction = true;
     // effects = {shading = true, light = [x, y, z] (omit: headlight), depth_cue = 0.5, mip = true, highlight = 0.01}
-    const std::string reconstruction = (*t)["reconstruction"].value_or(std::string("trilinear"));
+    const std::string reconstruction = text(*t, "reconstruction", "trilinear", where);
     bool knownReconstruction = false;
     for (Reconstruction r : {Reconstruction::Trilinear, Reconstruction::Nearest, Reconstruction::CubicBSpline})
       if (reconstruction == toString(r)) v.reconstruction = r, knownReconstruction = true;
     if (!knownReconstruction)
       throw InvalidArgument(fmt::format("{}: reconstruction '{}'; expected trilinear, nearest or cubic-bspline", where,
                                         reconstruction));
-    v.opacityCorrection = (*t)["opacity_correction"].value_or(true);
+    v.opacityCorrection = flag(*t, "opacity_correction", true, where);
     // error = 1e-3 (the budget: each pixel within it of the converged render); integration = "point-sampled" | "pre-integrated"
-    v.maxError = (*t)["error"].value_or(0.0);
-    const std::string integration = (*t)["integration"].value_or(std::string("point-sampled"));
+    v.maxError = number(*t, "error", 0.0, where);
+    const std::string integration = text(*t, "integration", "point-sampled", where);
     if (const auto chosen = integrationFromString(integration)) v.integration = *chosen;
     else
       throw InvalidArgument(fmt::format("{}: integration '{}'; expected point-sampled or pre-integrated", where,
                                         integration));
+    if (t->contains("effects") && !(*t)["effects"].as_table())
+      throw InvalidArgument(fmt::format("{}: effects = {}; expected a table {{shading = true, ...}}", where,
+                                        asToml(*t->get("effects"))));
     if (const toml::table* fx = (*t)["effects"].as_table()) {
       Effects& e = v.effects;
-      e.shading = (*fx)["shading"].value_or(false);
-      if (const toml::array* light = (*fx)["light"].as_array(); light && light->size() == 3) {
+      const std::string at = where + ": effects";
+      e.shading = flag(*fx, "shading", false, at);
+      if (const std::optional<Vec3> light = triple(*fx, "light", at)) {
         e.headlight = false;
-        e.lightDirection = {(*light)[0].value_or(0.0), (*light)[1].value_or(0.0), (*light)[2].value_or(0.0)};
+        e.lightDirection = *light;
       }
-      e.depthCue = static_cast<float>((*fx)["depth_cue"].value_or(0.0));
+      e.depthCue = static_cast<float>(number(*fx, "depth_cue", 0.0, at));
       if (e.depthCue > 0) {  // fades across the domain, seen from the eye
         const double d = length(v.camera.eye - 0.5 * (domain.lo + domain.hi));
         e.cueNear = std::max(0.0, d - 0.5 * largest), e.cueFar = d + 0.5 * largest;
       }
-      e.maximumIntensity = (*fx)["mip"].value_or(false);
-      e.highlightWidth = (*fx)["highlight"].value_or(0.0) * largest;
+      e.maximumIntensity = flag(*fx, "mip", false, at);
+      e.highlightWidth = number(*fx, "highlight", 0.0, at) * largest;
       for (const auto& [key, value] : *fx)
         if (!std::set<std::string>{"shading", "light", "depth_cue", "mip", "highlight"}.count(std::string(key.str())))
           warn(fmt::format("{}: effects: unknown key '{}' ignored", where, key.str()));

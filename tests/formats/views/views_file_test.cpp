@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The views TOML: accuracy, effects and output patterns are read, unknown
-// keys are reported, wrong values name the key.
+// keys are reported, wrong values and values of the wrong type name the key.
 #include "kiln_test.h"
 
 #include <fstream>
@@ -12,6 +12,7 @@ namespace kiln::formats {
 namespace {
 
 using kiln::testing::TempFolder;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 TEST(ViewsFile, CarriesAccuracyEffectsAndOutputPatterns) {
@@ -52,6 +53,48 @@ TEST(ViewsFile, CarriesAccuracyEffectsAndOutputPatterns) {
   }
   KILN_EXPECT_THROW_WITH(loadViews(file, domain, 0.5, 64, 48, [](const std::string&) {}), InvalidArgument,
                          HasSubstr("reconstruction 'sinc'"));
+}
+
+// A value of the wrong type is an error naming the view, the key and the
+// value (it used to fall back to the default without a word); the right
+// types, integers where numbers are asked for included, are read.
+TEST(ViewsFile, AValueOfTheWrongTypeIsAnErrorNamingItsKey) {
+  TempFolder tmp;
+  const std::filesystem::path file = tmp.path() / "views.toml";
+  const Box3 domain{{0, 0, 0}, {10, 10, 5}};
+  const auto load = [&](const std::string& line) {
+    {
+      std::ofstream out(file);
+      out << "[[view]]\nname = \"v\"\n" << line << "\n";
+    }
+    return loadViews(file, domain, 0.5, 64, 48, [](const std::string&) {});
+  };
+  const std::pair<const char*, const char*> wrong[] = {
+      {"width = \"64\"", "view 0 'v': width = '64'; expected a whole number of pixels"},
+      {"height = 48.5", "height = 48.5; expected a whole number"},
+      {"fov = \"30\"", "fov = '30'; expected a number"},
+      {"fov = true", "fov = true; expected a number"},
+      {"up = [0, 0]", "up = [ 0, 0 ]; expected three numbers"},
+      {"background = [1, \"x\", 0]", "background = [ 1, 'x', 0 ]; expected three numbers"},
+      {"eye = [0, true, 1]", "eye: element 1 is not a number"},
+      {"shells = [\"a\", 0.5]", "shells = [ 'a', 0.5 ]; expected radii"},
+      {"opacity_correction = 1", "opacity_correction = 1; expected true or false"},
+      {"integration = 2", "integration = 2; expected a string"},
+      {"effects = 3", "effects = 3; expected a table"},
+      {"effects = {shading = \"yes\"}", "effects: shading = 'yes'; expected true or false"},
+      {"effects = {light = [1, 2]}", "effects: light = [ 1, 2 ]; expected three numbers"},
+      {"sphere = {centre = [0.5, 0.5, 0.5], inner = \"r\"}", "sphere: inner = 'r'; expected a number"},
+      {"half_spaces = [{normal = [0, 1], point = [0, 0, 0]}]", "half_spaces[0]: normal = [ 0, 1 ]; expected three"},
+  };
+  for (const auto& [line, message] : wrong)
+    KILN_EXPECT_THROW_WITH(load(line), InvalidArgument, AllOf(HasSubstr(file.string()), HasSubstr(message))) << line;
+  const View v = load("fov = 25\nwidth = 100\nup = [0, 1, 0]\nbackground = [1, 0, 0]\nshells = [0.1, 1]\nerror = 1")[0];
+  EXPECT_EQ(v.camera.verticalFovDegrees, 25);
+  EXPECT_EQ(v.width, 100);
+  EXPECT_EQ(v.camera.up, (Vec3{0, 1, 0}));
+  EXPECT_EQ(v.background.r, 1.0f);
+  EXPECT_EQ(v.shellRadii, (std::vector<double>{1.0, 10.0}));  // fractions of the largest side
+  EXPECT_EQ(v.maxError, 1.0);
 }
 
 }  // namespace
