@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 // The views TOML: accuracy, effects and output patterns are read, unknown
-// keys are reported, wrong values and values of the wrong type name the key.
+// keys are reported, wrong values and values of the wrong type name the key;
+// a colour map file's mistakes name its line.
 #include "kiln_test.h"
 
 #include <fstream>
 
 #include "kiln/core/error.h"
+#include "kiln/formats/colormap_file.h"
 #include "kiln/formats/views_file.h"
 
 namespace kiln::formats {
@@ -95,6 +97,30 @@ TEST(ViewsFile, AValueOfTheWrongTypeIsAnErrorNamingItsKey) {
   EXPECT_EQ(v.background.r, 1.0f);
   EXPECT_EQ(v.shellRadii, (std::vector<double>{1.0, 10.0}));  // fractions of the largest side
   EXPECT_EQ(v.maxError, 1.0);
+}
+
+// A colour map file's mistakes name the file and the line: a field that is
+// not a number (it used to end the line there in silence), a count of
+// numbers that fits neither form, a colour or opacity outside [0, 1],
+// positions out of order.
+TEST(ColormapFile, ItsMistakesNameTheFileAndLine) {
+  TempFolder tmp;
+  const std::filesystem::path table = tmp.path() / "map.txt";
+  const std::pair<const char*, const char*> wrong[] = {
+      {"0 1 0 0\n1 0 0 x\n", ":2: 'x' is not a number"},
+      {"# comment\n\n0 1 0 0 0 0\n", ":3: 6 numbers; expected"},
+      {"0 1 0\n1 0 0 1\n", ":1: 3 numbers; expected 'f r g b [a]'"},
+      {"0 1 0 0\n0.5 2 0 0\n1 0 0 1\n", ":2: colour 2 is outside [0, 1]"},
+      {"0 1 0 0 0\n1 1 0 0 1.5\n", ":2: opacity 1.5 is outside [0, 1]"},
+      {"1 1 0 0\n0 0 0 1\n", "map.txt: transfer function: color point 1 has f 0 < 1"},
+      {"# nothing\n", "map.txt: no colours"},
+  };
+  for (const auto& [text, message] : wrong) {
+    { std::ofstream(table) << text; }
+    KILN_EXPECT_THROW_WITH(readColormapFile(table, 0.5), InvalidArgument, HasSubstr(message)) << text;
+  }
+  { std::ofstream(table) << "0 1 0 0  # red, opacity from the default ramp\n1 0 0 1\n"; }
+  EXPECT_NO_THROW(readColormapFile(table, 0.5));
 }
 
 }  // namespace
