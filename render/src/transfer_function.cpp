@@ -40,6 +40,13 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> color, std::vector<Op
     : color_(std::move(color)), opacity_(std::move(opacity)) {
   checkPoints(color_, "color");
   checkPoints(opacity_, "opacity");
+  // Straight colours are fractions: one above 1 (or NaN) would make every
+  // premultiplied pixel it touches brighter than its alpha allows.
+  for (std::size_t i = 0; i < color_.size(); ++i)
+    for (const auto& [name, v] : {std::pair{"r", color_[i].r}, {"g", color_[i].g}, {"b", color_[i].b}})
+      if (!(v >= 0 && v <= 1))
+        throw InvalidArgument(
+            fmt::format("transfer function: color point {} has {} = {}; expected 0 <= r, g, b <= 1", i, name, v));
   for (std::size_t i = 0; i < opacity_.size(); ++i)
     if (!(opacity_[i].a >= 0 && opacity_[i].a <= 1))
       throw InvalidArgument(fmt::format("transfer function: opacity point {} has a = {}; expected 0 <= a <= 1", i,

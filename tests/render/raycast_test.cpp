@@ -52,6 +52,25 @@ PartialPlane renderConstant(float alpha, double step, int threads = 0) {
   return createRenderer("raycast")->render(slab.brick, view, 0, {threads});
 }
 
+// A transfer function is refused, by point and channel, where its
+// positions fall, or a colour or an opacity leaves [0, 1] or is NaN.
+TEST(TransferFunction, RefusesPointsOutOfOrderAndChannelsOutsideZeroToOne) {
+  using Color = TransferFunction::ColorPoint;
+  using Opacity = TransferFunction::OpacityPoint;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<Opacity> ramp{{0, 0}, {1, 1}};
+  KILN_EXPECT_THROW_WITH(TransferFunction({{1, 0, 0, 0}, {0, 1, 1, 1}}, ramp), InvalidArgument,
+                         HasSubstr("color point 1 has f 0 < 1; expected ascending f"));
+  KILN_EXPECT_THROW_WITH(TransferFunction({{0, 0, 0, 0}, {1, 1.5f, 1, 1}}, ramp), InvalidArgument,
+                         HasSubstr("color point 1 has r = 1.5; expected 0 <= r, g, b <= 1"));
+  KILN_EXPECT_THROW_WITH(TransferFunction({{0, 0, -0.25f, 0}}, ramp), InvalidArgument,
+                         HasSubstr("color point 0 has g = -0.25"));
+  KILN_EXPECT_THROW_WITH(TransferFunction({{0, 0, 0, nan}}, ramp), InvalidArgument, HasSubstr("color point 0 has b = nan"));
+  KILN_EXPECT_THROW_WITH(TransferFunction(std::vector<Color>{{0, 1, 1, 1}}, {{0, 0}, {1, 1.01f}}), InvalidArgument,
+                         HasSubstr("opacity point 1 has a = 1.01"));
+  EXPECT_NO_THROW(TransferFunction({{0, 0, 0, 0}, {0.5f, 1, 1, 1}, {1, 0, 0.5f, 1}}, ramp));
+}
+
 TEST(Raycast, ConstantSlabMatchesClosedForm) {
   const PartialPlane p = renderConstant(0.5f, 0.125);
   ASSERT_EQ(p.rect, (PixelRect{0, 0, 4, 4}));
