@@ -77,6 +77,13 @@ void validate(const Brick& brick) {
         if (cells.values == nullptr) fail("cell array is null");
         if constexpr (std::is_same_v<T, ScaledByteCells>) {
           if (cells.colorTable == nullptr) fail("1-byte cells need a color table");
+          // Straight colours and opacities are fractions (see TransferFunction).
+          for (std::size_t i = 0; i < cells.colorTable->size(); ++i) {
+            const StraightRgba& e = (*cells.colorTable)[i];
+            if (!(e.r >= 0 && e.r <= 1 && e.g >= 0 && e.g <= 1 && e.b >= 0 && e.b <= 1 && e.a >= 0 && e.a <= 1))
+              fail(fmt::format("color table entry {} is ({}, {}, {}, {}); expected r, g, b, a in [0, 1]", i, e.r, e.g,
+                               e.b, e.a));
+          }
         } else if constexpr (std::is_same_v<T, Rgb8Cells>) {
           if (!(cells.opacity >= 0 && cells.opacity <= 1))
             fail(fmt::format("RGB cells have opacity {}; expected 0 <= opacity <= 1", cells.opacity));

@@ -133,6 +133,12 @@ TEST(Raycast, ScaledByteCellsUseTheColorTable) {
   EXPECT_NEAR(p.pixels[0].a, 0.9375f, 1e-6);
   EXPECT_NEAR(p.pixels[0].g, 0.9375f, 1e-6);
   EXPECT_EQ(p.pixels[0].r, 0.0f);
+  // An entry outside [0, 1] (a solver's 0..255 table, say) is refused by index.
+  table[17] = {0.0f, 255.0f, 0.0f, 1.0f};
+  KILN_EXPECT_THROW_WITH(createRenderer("raycast")->render(brick, headOnView(0.125)), InvalidArgument,
+                         HasSubstr("color table entry 17 is (0, 255, 0, 1); expected r, g, b, a in [0, 1]"));
+  table[17] = {0.0f, 0.0f, std::numeric_limits<float>::quiet_NaN(), 1.0f};
+  KILN_EXPECT_THROW_WITH(validate(brick), InvalidArgument, HasSubstr("color table entry 17"));
 }
 
 // A 4x4x4 brick over [0,1)^3 with one ghost layer, for byte cells.
