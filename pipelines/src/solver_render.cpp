@@ -88,12 +88,34 @@ std::vector<double> facesOfBrick(const std::vector<double>& faces, std::int64_t 
 
 }  // namespace
 
+namespace {
+
+// What the options ask of the mapping from values to colours, checked before
+// any file is read: a value quietly clamped or nudged would give an image
+// that is not the one asked for.
+void checkScaling(const SolverRenderOptions& o) {
+  const Scaling& sc = o.scaling;
+  if (sc.mode != Scaling::Mode::Symmetric && sc.low && sc.high && !(*sc.low < *sc.high))
+    throw InvalidArgument(fmt::format("--{} {}:{}: expected LOW < HIGH", sc.mode == Scaling::Mode::Log ? "log" : "range",
+                                      *sc.low, *sc.high));
+  if (!(sc.lowPercentile >= 0 && sc.lowPercentile < sc.highPercentile && sc.highPercentile <= 100))
+    throw InvalidArgument(fmt::format("--percentiles {}:{}: expected 0 <= LOW < HIGH <= 100", sc.lowPercentile,
+                                      sc.highPercentile));
+  if (!(o.opacity >= 0 && o.opacity <= 1))
+    throw InvalidArgument(fmt::format("--opacity {}: expected an opacity per cell in [0, 1]", o.opacity));
+  if (!(o.verticalScale > 0 && std::isfinite(o.verticalScale)))
+    throw InvalidArgument(fmt::format("--vertical-scale {}: expected a finite factor > 0", o.verticalScale));
+}
+
+}  // namespace
+
 SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const auto say = [&](const std::string& line) {
     if (o.progress) o.progress(line);
   };
   if (o.dumpRoot.empty() && o.image.empty()) throw InvalidArgument("kiln render needs --out DUMPDIR, --image FILE, or both");
+  checkScaling(o);
   const auto file = formats::SolverFile::open(o.input, o.order);
   SolverRenderSummary s;
   s.grid = file->describe(o.variable);
@@ -196,7 +218,7 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
 
   // Colour: named or from a file; opacity rises with f (with |f - 1/2| for symmetric fields).
   render::TransferFunction transfer = render::TransferFunction::ramp(1);
-  const float top = static_cast<float>(std::clamp(o.opacity, 0.0, 1.0));
+  const auto top = static_cast<float>(o.opacity);  // in [0, 1] (checkScaling)
   if (!o.colormapFile.empty()) {
     transfer = formats::readColormapFile(o.colormapFile, top);
   } else {

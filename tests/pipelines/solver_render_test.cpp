@@ -153,6 +153,24 @@ TEST(SolverRender, BadInputIsNamed) {
   KILN_EXPECT_THROW_WITH(renderSolverOutput(o), FormatError, HasSubstr("not a netCDF file"));
   o.input = writeHdf5(tmp.path(), false).string() + ":/fields/nothing";
   KILN_EXPECT_THROW_WITH(renderSolverOutput(o), InvalidArgument, HasSubstr("no dataset '/fields/nothing'"));
+  // A mapping from values to colours that cannot be the one asked for is
+  // refused, not clamped or nudged (an inverted range used to become a
+  // range a millionth wide; an opacity of 2, 1).
+  o.input = wrf;
+  o.variable = "QCLOUD";
+  const auto refused = [&](auto change, const char* message) {
+    SolverRenderOptions bad = o;
+    change(bad);
+    KILN_EXPECT_THROW_WITH(renderSolverOutput(bad), InvalidArgument, HasSubstr(message));
+  };
+  refused([](SolverRenderOptions& b) { b.scaling.mode = Scaling::Mode::Range, b.scaling.low = 1, b.scaling.high = 0; },
+          "--range 1:0: expected LOW < HIGH");
+  refused([](SolverRenderOptions& b) { b.scaling.mode = Scaling::Mode::Log, b.scaling.low = 2, b.scaling.high = 2; },
+          "--log 2:2: expected LOW < HIGH");
+  refused([](SolverRenderOptions& b) { b.scaling.lowPercentile = 99, b.scaling.highPercentile = 1; },
+          "--percentiles 99:1: expected 0 <= LOW < HIGH <= 100");
+  refused([](SolverRenderOptions& b) { b.opacity = 2; }, "--opacity 2: expected an opacity per cell in [0, 1]");
+  refused([](SolverRenderOptions& b) { b.verticalScale = 0; }, "--vertical-scale 0: expected a finite factor > 0");
   EXPECT_FALSE(fs::exists(tmp.path() / "x.png"));
 }
 
