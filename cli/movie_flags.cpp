@@ -39,8 +39,11 @@ formats::MovieOptions movieOptions(const MovieFlags& f) {
   else if (f.chroma == "444") o.chroma = formats::ChromaFormat::Yuv444;
   else if (f.chroma == "rgb") o.chroma = formats::ChromaFormat::Rgb;
   else throw InvalidArgument(fmt::format("--chroma '{}': expected 420, 444 or rgb", f.chroma));
-  if (!f.fit.empty() && std::sscanf(f.fit.c_str(), "%dx%d", &o.fitWidth, &o.fitHeight) != 2)
-    throw InvalidArgument(fmt::format("--fit '{}': expected WxH, e.g. 1920x1080", f.fit));
+  char rest = 0;
+  if (!f.fit.empty() && (std::sscanf(f.fit.c_str(), "%dx%d%c", &o.fitWidth, &o.fitHeight, &rest) != 2 ||
+                         o.fitWidth < 2 || o.fitHeight < 2))
+    throw InvalidArgument(fmt::format("--fit '{}': expected WxH with W, H >= 2, e.g. 1920x1080", f.fit));
+  if (f.columns < 0) throw InvalidArgument(fmt::format("--columns {}: expected 1 or more (0: all in one row)", f.columns));
   if (!f.bitRate.empty()) {
     char unit = 0;
     double value = 0;
@@ -50,7 +53,8 @@ formats::MovieOptions movieOptions(const MovieFlags& f) {
     o.bitRate = static_cast<std::int64_t>(value * scale);
   }
   float r = 0, g = 0, b = 0;
-  if (std::sscanf(f.background.c_str(), "%f,%f,%f", &r, &g, &b) != 3)
+  if (std::sscanf(f.background.c_str(), "%f,%f,%f%c", &r, &g, &b, &rest) != 3 || !(r >= 0 && r <= 1) ||
+      !(g >= 0 && g <= 1) || !(b >= 0 && b <= 1))
     throw InvalidArgument(fmt::format("--background '{}': expected R,G,B in 0..1", f.background));
   o.background = {r, g, b, 1.0f};
   return o;

@@ -10,7 +10,7 @@ refuse() {  # expected-substring args...
   local expected=$1
   shift
   local err status
-  err=$("$kiln" "$@" 2>&1 >/dev/null)
+  err=$(timeout 60 "$kiln" "$@" 2>&1 >/dev/null)  # a refusal is immediate; a regression must not hang
   status=$?
   if [ "$status" -ne 2 ] || [[ "$err" != *"$expected"* ]] || [[ "$err" == *"internal error"* ]]; then
     echo "kiln $*: exit $status, said: $err (expected exit 2 and '$expected')"
@@ -30,6 +30,10 @@ if "$kiln" features 2>/dev/null | grep -Eq "^(HDF5|netCDF) +yes"; then  # the so
   refuse "--views: applies to solver files, not to --scene" render --scene builtin:reference --volume star \
     --views /nonexistent/views.toml --image /nonexistent/x.png
 fi
+if "$kiln" features 2>/dev/null | grep -Eq "^movies +yes"; then
+  refuse "--fit '0x0': expected WxH with W, H >= 2" movie /nonexistent/images -o /nonexistent/m.webm --fit 0x0
+  refuse "--background '2,0,0': expected R,G,B in 0..1" movie /nonexistent/images -o /nonexistent/m.webm --background 2,0,0
+fi
 # A folder with nothing to finish is said so, not counted as a failed item.
 empty=$(mktemp -d)
 err=$("$kiln" finish "$empty" --out "$empty/images" -q 2>&1 >/dev/null)
@@ -38,6 +42,7 @@ if [ "$status" -ne 1 ] || [[ "$err" != *"$empty: no dump steps to finish"* ]] ||
   echo "kiln finish of a folder without dumps: exit $status, said: $err"
   failed=1
 fi
+refuse "--poll -1: expected seconds between looks" finish "$empty" --out "$empty/images" --follow --poll -1
 rm -rf "$empty"
 [ "$failed" -eq 0 ] && echo "every refusal names its flag and value"
 exit "$failed"

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
+#include <set>
+#include <string>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -263,7 +265,23 @@ FfmpegEncoder::FfmpegEncoder(fs::path path, MovieOptions options) : state_(std::
   quietLibraries();
   if (options.framesPerSecond < 1 || options.framesPerSecond > 1000)
     throw InvalidArgument(fmt::format("{}: {} frames per second; expected 1..1000", path.string(), options.framesPerSecond));
-  if (options.crf > 63) throw InvalidArgument(fmt::format("{}: crf {}; expected 0..63", path.string(), options.crf));
+  if (options.crf < -1 || options.crf > 63)
+    throw InvalidArgument(fmt::format("{}: crf {}; expected 0..63 (-1: the codec's default)", path.string(), options.crf));
+  static const std::set<std::string> presets{"ultrafast", "superfast", "veryfast", "faster", "fast",
+                                             "medium",    "slow",      "slower",   "veryslow"};
+  if (!presets.count(options.preset))
+    throw InvalidArgument(fmt::format("{}: preset '{}'; expected ultrafast, superfast, veryfast, faster, fast, medium, "
+                                      "slow, slower or veryslow", path.string(), options.preset));
+  if (options.fitWidth < 0 || options.fitHeight < 0 || (options.fitWidth > 0) != (options.fitHeight > 0) ||
+      (options.fitWidth > 0 && (options.fitWidth < 2 || options.fitHeight < 2)))
+    throw InvalidArgument(fmt::format("{}: fit {}x{}; expected W, H >= 2 (or 0x0: the frame's size)", path.string(),
+                                      options.fitWidth, options.fitHeight));
+  for (const float c : {options.background.r, options.background.g, options.background.b})
+    if (!(c >= 0 && c <= 1))
+      throw InvalidArgument(fmt::format("{}: background ({}, {}, {}); expected R, G, B in 0..1", path.string(),
+                                        options.background.r, options.background.g, options.background.b));
+  if (options.threads < 0)
+    throw InvalidArgument(fmt::format("{}: {} encoder threads; expected 0 (automatic) or more", path.string(), options.threads));
   if (options.background.a < 1)
     throw InvalidArgument(fmt::format("{}: movie background must be opaque (alpha 1)", path.string()));
   muxerFor(path);  // fail early on an unknown container

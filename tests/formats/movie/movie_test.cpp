@@ -17,6 +17,7 @@ namespace kiln::formats {
 namespace {
 
 using kiln::testing::TempFolder;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
@@ -197,6 +198,26 @@ TEST(Movie, BadInputGivesClearErrorsAndNoPartialMovie) {
   for (const auto& e : fs::directory_iterator(tmp.path()))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
   KILN_EXPECT_THROW_WITH(concatMovies({}, tmp.path() / "j.mp4"), InvalidArgument, HasSubstr("no segments"));
+  // Options no encoder can honour are refused when the movie is opened (a
+  // preset, a crf or a background out of range used to be passed on or
+  // ignored in silence).
+  const auto refused = [&](auto change, const char* message) {
+    MovieOptions o;
+    change(o);
+    KILN_EXPECT_THROW_WITH(MovieEncoder(tmp.path() / "o.webm", o), InvalidArgument,
+                           AllOf(HasSubstr("o.webm"), HasSubstr(message)));
+  };
+  refused([](MovieOptions& o) { o.framesPerSecond = 0; }, "0 frames per second; expected 1..1000");
+  refused([](MovieOptions& o) { o.crf = -5; }, "crf -5; expected 0..63");
+  refused([](MovieOptions& o) { o.crf = 64; }, "crf 64; expected 0..63");
+  refused([](MovieOptions& o) { o.preset = "warp"; }, "preset 'warp'; expected ultrafast");
+  refused([](MovieOptions& o) { o.fitWidth = 640; }, "fit 640x0; expected W, H >= 2");
+  refused([](MovieOptions& o) { o.fitWidth = o.fitHeight = 1; }, "fit 1x1");
+  refused([](MovieOptions& o) { o.background = {2, 0, 0, 1}; }, "background (2, 0, 0); expected R, G, B in 0..1");
+  refused([](MovieOptions& o) { o.threads = -3; }, "-3 encoder threads");
+  MovieOptions edge;
+  edge.crf = 0, edge.preset = "veryslow", edge.fitWidth = edge.fitHeight = 2;
+  EXPECT_NO_THROW(MovieEncoder(tmp.path() / "o.webm", edge));
 }
 
 }  // namespace
