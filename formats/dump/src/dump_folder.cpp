@@ -15,6 +15,15 @@
 namespace kiln::formats {
 namespace fs = std::filesystem;
 
+namespace {
+
+// A published dump file: *.kiln, not a writer's temporary.
+bool isDumpFile(const fs::directory_entry& entry) {
+  return entry.is_regular_file() && entry.path().extension() == ".kiln" && !isAtomicTemporary(entry.path());
+}
+
+}  // namespace
+
 fs::path dumpStepFolder(const fs::path& root, std::uint64_t dumpNumber) {
   return root / fmt::format("dump.{:06}", dumpNumber);
 }
@@ -45,8 +54,7 @@ std::vector<fs::path> listDumpFiles(const fs::path& root, std::uint64_t dumpNumb
   const fs::path folder = dumpStepFolder(root, dumpNumber);
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(folder, ec))
-    if (entry.is_regular_file() && entry.path().extension() == ".kiln" && !isAtomicTemporary(entry.path()))
-      files.push_back(entry.path());
+    if (isDumpFile(entry)) files.push_back(entry.path());
   if (ec) throw IoError(fmt::format("{}: cannot list dump folder: {}", folder.string(), ec.message()));
   std::sort(files.begin(), files.end());
   return files;
@@ -56,8 +64,7 @@ std::vector<fs::path> dumpFilesUnder(const fs::path& folder) {
   std::vector<fs::path> files;
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(folder, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
-    if (it->is_regular_file() && it->path().extension() == ".kiln" && !isAtomicTemporary(it->path()))
-      files.push_back(it->path());
+    if (isDumpFile(*it)) files.push_back(it->path());
   if (ec) throw IoError(fmt::format("{}: cannot list folder: {}", folder.string(), ec.message()));
   std::sort(files.begin(), files.end());
   return files;
