@@ -104,10 +104,7 @@ int main(int argc, char** argv) {
     if (shape.views.empty()) shape.views.push_back({});
     shape.precision = cli::parsePrecision(precision);
     if (!finishRanks.empty()) shape.finishRanks = cli::parsePositiveList(finishRanks, "--finish-ranks");
-    if (shape.ranks < 1 || shape.teams < 1 || shape.teams > shape.ranks)
-      throw InvalidArgument(fmt::format("--ranks {} --teams {}: expected --ranks of at least 1 and --teams from 1 "
-                                        "to --ranks (each team writes the files of one or more ranks)",
-                                        shape.ranks, shape.teams));
+    jobs::checkRunShape(shape);  // before any rates are measured
     std::string note;
     const jobs::MeasuredRates rates = jobs::cachedRates(shape.precision, measure, &note);
     fmt::print("{}", jobs::formatPlan(shape, rates, jobs::planRun(shape, rates)));

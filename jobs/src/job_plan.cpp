@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "kiln/core/atomic_file.h"
+#include "kiln/core/error.h"
 #include "kiln/finish/composite.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
@@ -177,7 +178,17 @@ MeasuredRates cachedRates(PixelPrecision precision, bool remeasure, std::string*
   return r;
 }
 
+void checkRunShape(const RunShape& shape) {
+  if (shape.ranks < 1 || shape.teams < 1 || shape.teams > shape.ranks)
+    throw InvalidArgument(fmt::format("--ranks {} --teams {}: expected --ranks of at least 1 and --teams from 1 to "
+                                      "--ranks (each team writes the files of one or more ranks)",
+                                      shape.ranks, shape.teams));
+  for (int p : shape.finishRanks)
+    if (p < 1) throw InvalidArgument(fmt::format("--finish-ranks: {} finish ranks; expected at least 1", p));
+}
+
 PlanResult planRun(const RunShape& shape, const MeasuredRates& rates) {
+  checkRunShape(shape);
   PlanResult plan;
   plan.filesPerDump = shape.teams;
   const double perPixel = 4 * bytesPerChannel(shape.precision);

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <tuple>
 
+#include "kiln/core/error.h"
 #include "kiln/jobs/job_plan.h"
 
 namespace kiln::jobs {
@@ -95,6 +97,13 @@ TEST(PlanRates, APlanAddsDecodeCompositeAndEachImagesPixelsAndFile) {
   EXPECT_NEAR(plan.cpuSecondsPerDump, seconds, 1e-9 * seconds);
   ASSERT_EQ(plan.secondsPerDump.size(), 2u);
   EXPECT_NEAR(plan.secondsPerDump[1].second, seconds / 4, 1e-9 * seconds);
+  // A shape no run has is refused, not planned as infinities or negatives.
+  for (const auto& [ranks, teams, finish] : {std::tuple{0LL, 1LL, 1}, {-3LL, 8LL, 1}, {10LL, 100LL, 1}, {8LL, 0LL, 1},
+                                             {8LL, 8LL, 0}}) {
+    RunShape bad = shape;
+    bad.ranks = ranks, bad.teams = teams, bad.finishRanks = {1, finish};
+    KILN_EXPECT_THROW_WITH(planRun(bad, rates), InvalidArgument, HasSubstr("expected"));
+  }
 }
 
 }  // namespace

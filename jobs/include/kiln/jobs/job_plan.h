@@ -61,6 +61,10 @@ struct PlanResult {
   std::vector<std::pair<int, double>> secondsPerDump;  // (finish ranks, seconds)
 };
 
+// Throws InvalidArgument (naming kiln jobs plan's flags) for a shape no run
+// has: fewer than one rank, teams outside 1..ranks, a finish rank count
+// under 1. planRun checks it too; call it first to refuse before measuring.
+void checkRunShape(const RunShape& shape);
 PlanResult planRun(const RunShape& shape, const MeasuredRates& rates);
 
 // The paper's 110,592-rank, 216-team PPMstar configuration (section 7).
