@@ -20,13 +20,12 @@ bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::is
 }  // namespace
 
 void validate(const View& view) {
-  constexpr int kMaxSide = 1 << 16;
   if (view.name.empty()) fail(view, "name is empty; expected a name for the output images");
   if (view.name.find('/') != std::string::npos)
     fail(view, "name contains '/'; expected a plain file-name stem");
-  if (view.width < 1 || view.height < 1 || view.width > kMaxSide || view.height > kMaxSide)
+  if (view.width < 1 || view.height < 1 || view.width > kMaxImageSide || view.height > kMaxImageSide)
     fail(view, fmt::format("image size {}x{}; expected 1..{} pixels per side", view.width,
-                           view.height, kMaxSide));
+                           view.height, kMaxImageSide));
   if (!(view.step > 0) || !std::isfinite(view.step))
     fail(view, fmt::format("step {}; expected a positive finite world length", view.step));
   if (!(view.opacityUnitLength > 0) || !std::isfinite(view.opacityUnitLength))

@@ -142,7 +142,9 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     v.camera.orthoHeight = number(*t, "height_fraction", 1.2, where) * largest;
     const auto side = [&](std::string_view key, int fallback) {
       const std::int64_t n = valueOr<std::int64_t>(*t, key, fallback, where, "a whole number of pixels");
-      return static_cast<int>(std::clamp<std::int64_t>(n, -1, 1 << 30));  // out of range: validate() names it
+      if (n < 1 || n > kMaxImageSide)
+        throw InvalidArgument(fmt::format("{}: {} = {}; expected 1..{} pixels", where, key, n, kMaxImageSide));
+      return static_cast<int>(n);
     };
     v.width = side("width", defaultWidth);
     v.height = side("height", defaultHeight);

@@ -74,6 +74,7 @@ TEST(ViewsFile, AValueOfTheWrongTypeIsAnErrorNamingItsKey) {
   const std::pair<const char*, const char*> wrong[] = {
       {"width = \"64\"", "view 0 'v': width = '64'; expected a whole number of pixels"},
       {"height = 48.5", "height = 48.5; expected a whole number"},
+      {"width = 10000000000", "width = 10000000000; expected 1..65536 pixels"},  // not cut to 32 bits first
       {"fov = \"30\"", "fov = '30'; expected a number"},
       {"fov = true", "fov = true; expected a number"},
       {"up = [0, 0]", "up = [ 0, 0 ]; expected three numbers"},

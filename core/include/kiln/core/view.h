@@ -171,6 +171,9 @@ struct View {
   friend bool operator==(const View&, const View&) = default;
 };
 
+// The largest image side a view may have (validate).
+inline constexpr int kMaxImageSide = 1 << 16;
+
 // Throws InvalidArgument naming the view and the offending field.
 void validate(const View& view);
 
