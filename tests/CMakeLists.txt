@@ -33,7 +33,8 @@ kiln_add_test(insitu_test SOURCES insitu/session_test.cpp LIBS kiln::insitu kiln
 kiln_add_test(finish_test SOURCES finish/visibility_order_test.cpp finish/finish_span_test.cpp
   finish/composite_tree_test.cpp finish/sphere_assembly_test.cpp finish/damage_sweep_test.cpp
   LIBS kiln::finish kiln::dump kiln::image_io kiln::scenes kiln::render)
-kiln_add_test(scenes_test SOURCES scenes/decomposition_test.cpp LIBS kiln::scenes)
+kiln_add_test(scenes_test SOURCES scenes/decomposition_test.cpp scenes/reference_scene_test.cpp
+  LIBS kiln::scenes nlohmann_json::nlohmann_json)
 kiln_add_test(image_io_test SOURCES formats/image/image_io_test.cpp LIBS kiln::image_io fmt::fmt)
 # The row packing test reaches the private codecs header.
 target_include_directories(image_io_test PRIVATE ${PROJECT_SOURCE_DIR}/formats/image/src)
