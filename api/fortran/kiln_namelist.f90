@@ -12,9 +12,13 @@
 !
 ! Every group is one view, read in order (ids 0, 1, ...); what a group does
 ! not set keeps kiln's default. Positions and lengths are world units (the
-! solver's own). A bad group gives ierr /= 0 and kiln_last_error() names the
+! solver's own). Each group is checked as it is read, as a render would
+! check its view: a bad group gives ierr /= 0 and kiln_last_error() names the
 ! file, the group's number and the reason. Unknown names fail the read (the
-! compiler's runtime names the variable in the message).
+! compiler's runtime names the variable in the message). Half-spaces and
+! shell radii are taken in order from 1 (a gap is an error, a negative radius
+! is refused, not taken for the end of the list); a name longer than
+! kiln_view holds is refused, not cut.
 module kiln_namelist
   use, intrinsic :: iso_c_binding
   use kiln, only: view_type => kiln_view, kiln_view_init, kiln_view_set_name, kiln_view_set_output_pattern, &
@@ -35,7 +39,17 @@ module kiln_namelist
       import :: c_char
       character(kind=c_char), intent(in) :: message(*)
     end subroutine
+    integer(c_int) function c_check_view(view, context) bind(C, name="kiln_fortran_check_view")
+      import :: c_char, c_int, view_type
+      type(view_type), intent(in) :: view
+      character(kind=c_char), intent(in) :: context(*)
+    end function
   end interface
+
+  ! Marks the half-spaces and shell radii a group leaves unset: any value a
+  ! user may write, a negative radius or a zero normal included, is passed on
+  ! to be checked, not taken for the end of the list.
+  real(c_double), parameter :: UNSET = -huge(1d0)
 
 contains
 
@@ -47,8 +61,9 @@ contains
 
     ! The group's variables: kiln_view's fields under their own names, with
     ! the enumerations as words.
-    character(63) :: name, renderer
-    character(127) :: output_pattern
+    ! Longer than kiln_view's fields, so a name too long is refused, not cut.
+    character(256) :: name, renderer
+    character(512) :: output_pattern
     character(16) :: projection, precision, reconstruction, integration
     integer :: width, height
     real(c_double) :: eye(3), look_at(3), up(3), vertical_fov_degrees, ortho_height, step, opacity_unit_length
@@ -69,7 +84,7 @@ contains
     type(view_type) :: v
     integer :: unit, ios, i
     character(256) :: why
-    character(512) :: message
+    character(512) :: message, context
 
     count = 0
     if (present(ierr)) ierr = 0
@@ -93,12 +108,17 @@ contains
         call report(KILN_ERROR_INVALID_ARGUMENT, message)
         exit
       end if
+      write (context, '(a,a,i0)') trim(path), ': &kiln_view group ', count + 1
       if (.not. into_view(v, why)) then
-        write (message, '(a,a,i0,a,a)') trim(path), ': &kiln_view group ', count + 1, ': ', trim(why)
-        call report(KILN_ERROR_INVALID_ARGUMENT, message)
+        call report(KILN_ERROR_INVALID_ARGUMENT, trim(context) // ': ' // trim(why))
         exit
       end if
       v%id = count
+      ios = c_check_view(v, trim(context) // c_null_char)
+      if (ios /= 0) then
+        if (present(ierr)) ierr = ios
+        exit
+      end if
       count = count + 1
       views(count) = v
     end do
@@ -139,13 +159,12 @@ contains
       clip_hi = d%clip_hi
       early_termination = d%early_termination
       background = d%background
-      ! Unset half-spaces and radii are marked by a zero normal and a negative radius.
-      half_space_normal = 0
-      half_space_point = 0
+      half_space_normal = UNSET
+      half_space_point = UNSET
       sphere_centre = d%sphere_centre
       sphere_inner = d%sphere_inner
       sphere_outer = d%sphere_outer
-      shell_radii = -1
+      shell_radii = UNSET
       opacity_correction = d%opacity_correction == 1
       shading = d%shading == 1
       headlight = d%headlight == 1
@@ -194,6 +213,8 @@ contains
       end if
       d%integration = code
       d%max_error = max_error
+      if (too_long(name, 'name', size(d%name), error) .or. too_long(renderer, 'renderer', size(d%renderer), error) &
+          .or. too_long(output_pattern, 'output_pattern', size(d%output_pattern), error)) return
       call kiln_view_set_name(d, name)
       call kiln_view_set_output_pattern(d, output_pattern)
       call set_chars(renderer, d%renderer)
@@ -214,7 +235,17 @@ contains
       d%background = background
       d%half_space_count = 0
       do i = 1, KILN_MAX_HALF_SPACES
-        if (all(half_space_normal(:, i) == 0)) exit
+        if (all(half_space_normal(:, i) == UNSET) .and. all(half_space_point(:, i) == UNSET)) cycle
+        if (any(half_space_normal(:, i) == UNSET) .or. any(half_space_point(:, i) == UNSET)) then
+          write (error, '(a,i0,a,i0,a,i0,a)') 'half-space ', i, ': expected all three components of ' // &
+            'half_space_normal(:, ', i, ') and of half_space_point(:, ', i, ')'
+          return
+        end if
+        if (d%half_space_count /= i - 1) then
+          write (error, '(a,i0,a,i0,a)') 'half-space ', i, ' is set but half-space ', d%half_space_count + 1, &
+            ' is not; expected them in order from 1'
+          return
+        end if
         d%half_space_count = i
         d%half_space_normal(:, i) = half_space_normal(:, i)
         d%half_space_point(:, i) = half_space_point(:, i)
@@ -224,7 +255,12 @@ contains
       d%sphere_outer = sphere_outer
       d%shell_count = 0
       do i = 1, KILN_MAX_SHELL_RADII
-        if (shell_radii(i) < 0) exit
+        if (shell_radii(i) == UNSET) cycle
+        if (d%shell_count /= i - 1) then
+          write (error, '(a,i0,a,i0,a)') 'shell_radii(', i, ') is set but shell_radii(', d%shell_count + 1, &
+            ') is not; expected the radii in order from 1'
+          return
+        end if
         d%shell_count = i
         d%shell_radii(i) = shell_radii(i)
       end do
@@ -246,6 +282,17 @@ contains
     end function
 
   end subroutine
+
+  ! Whether `text` (a value of `field`) leaves no room for the C string's NUL
+  ! in `capacity` bytes; says so in `error`.
+  logical function too_long(text, field, capacity, error)
+    character(*), intent(in) :: text, field
+    integer, intent(in) :: capacity
+    character(*), intent(inout) :: error
+    too_long = len_trim(text) > capacity - 1
+    if (too_long) write (error, '(a,a,i0,a,i0)') field, ' has ', len_trim(text), ' characters; expected at most ', &
+      capacity - 1
+  end function
 
   ! The C value of `word` in an enumeration's words, or -1.
   integer function word_index(word, words)

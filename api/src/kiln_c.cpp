@@ -433,6 +433,16 @@ const char* kiln_last_error(void) { return lastError.c_str(); }
 // (array extents) through kiln_last_error() like every other failure.
 void kiln_fortran_report(const char* message) { lastError = message ? message : ""; }
 
+// Not in kiln.h: checks a view the Fortran namelist reader has just read,
+// as the first render would, so a bad value is named with the file and group
+// (`context`) instead of at the solver's first dump.
+kiln_status kiln_fortran_check_view(const kiln_view* view, const char* context) {
+  return guarded(context ? context : "kiln_fortran_check_view", [&] {
+    if (!view) throw InvalidArgument("view must not be NULL");
+    (void)toView(*view);
+  });
+}
+
 // Not in kiln.h: the struct sizes this library was built with (0: kiln_view,
 // 1: kiln_brick), so the Fortran test can check its mirrors field for field.
 size_t kiln_fortran_struct_size(int32_t which) { return which == 0 ? sizeof(kiln_view) : sizeof(kiln_brick); }

@@ -104,6 +104,22 @@ program fortran_api_test
   call kiln_read_view_namelists(trim(root) // '/views.nml', listed, count, ierr)
   call expect(ierr /= 0 .and. index(kiln_last_error(), 'views.nml: &kiln_view group 2') > 0 .and. &
               index(kiln_last_error(), 'fisheye') > 0, 'bad namelist group named')
+  ! Each group is checked as it is read, and the list-valued fields are
+  ! taken as written: none of these used to fail before the first render,
+  ! or at all.
+  call namelist_refused("&kiln_view name = 'a' /" // new_line('a') // "&kiln_view name = 'b', step = 0 /", &
+                        "views.nml: &kiln_view group 2: view 1 'b': step 0", 'a bad value named by group and view')
+  call namelist_refused("&kiln_view shell_radii(2) = 0.3 /", 'shell_radii(2) is set but shell_radii(1) is not', &
+                        'a radius after an unset one')
+  call namelist_refused("&kiln_view shell_radii = 0.2, -0.1 /", 'radius', 'a negative radius is checked, not an end')
+  call namelist_refused("&kiln_view half_space_point = 0, 0, 0.5 /", 'half_space_normal(:, 1)', &
+                        'a half-space point without its normal')
+  call namelist_refused("&kiln_view name = '" // repeat('n', 70) // "' /", 'name has 70 characters; expected at most 63', &
+                        'a name too long for kiln_view')
+  call write_namelist("&kiln_view half_space_normal = 0, 0, 1, half_space_point = 0, 0, 0.5, shell_radii = 0.2, 0.4 /")
+  call kiln_read_view_namelists(trim(root) // '/views.nml', listed, count, ierr)
+  call expect(ierr == 0 .and. count == 1 .and. listed(1)%half_space_count == 1 .and. listed(1)%shell_count == 2 .and. &
+              listed(1)%half_space_point(3, 1) == 0.5d0, 'a half-space and two radii')
 
   if (failures > 0) then
     print '(a,i0,a)', 'fortran_api_test: FAILED (', failures, ' failures)'
@@ -112,6 +128,23 @@ program fortran_api_test
   print '(a)', 'fortran_api_test: passed'
 
 contains
+
+  subroutine write_namelist(text)
+    character(*), intent(in) :: text
+    integer :: u
+    open (newunit=u, file=trim(root) // '/views.nml', status='replace', action='write')
+    write (u, '(a)') text
+    close (u)
+  end subroutine
+
+  ! Reading `text` as views.nml fails, with `expected` in the message.
+  subroutine namelist_refused(text, expected, what)
+    character(*), intent(in) :: text, expected, what
+    integer :: status
+    call write_namelist(text)
+    call kiln_read_view_namelists(trim(root) // '/views.nml', listed, count, status)
+    call expect(status == KILN_ERROR_INVALID_ARGUMENT .and. index(kiln_last_error(), expected) > 0, what)
+  end subroutine
 
   subroutine expect(ok, what)
     logical, intent(in) :: ok
