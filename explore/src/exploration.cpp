@@ -17,7 +17,9 @@ namespace kiln::explore {
 namespace fs = std::filesystem;
 
 BuildSummary buildExploration(const BuildOptions& o) {
-  if (o.view.empty()) throw InvalidArgument("explore build: expected --view NAME (a view with shells)");
+  if (o.view.empty())
+    throw InvalidArgument(fmt::format("{}: no view given; expected the name of a view with shells (--view NAME)",
+                                      o.output.string()));
   finish::FinishOptions f;
   f.dumpRoot = o.dumpRoot;
   f.dumps = o.dumps;
@@ -54,8 +56,9 @@ BuildSummary buildExploration(const BuildOptions& o) {
   summary.failures = finished.failures;
   // No dump finished: nothing is published (an existing file stays as it was).
   if (!writer || summary.dumps == 0) {
-    throw Error(fmt::format("explore build: no dump of {} could be finished for view '{}'{}", o.dumpRoot.string(),
-                            o.view, finished.failures.empty() ? "" : ": " + finished.failures.front()));
+    throw Error(fmt::format("{}: {}: no dump of {} could be finished for view '{}'{}", o.output.string(),
+                            fs::exists(o.output) ? "left as it was" : "not written", o.dumpRoot.string(), o.view,
+                            finished.failures.empty() ? "" : ": " + finished.failures.front()));
   }
   writer->commit();
   return summary;

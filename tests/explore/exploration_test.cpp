@@ -27,6 +27,7 @@ namespace {
 using kiln::testing::maxDifference;
 using kiln::testing::TempFolder;
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 namespace fs = std::filesystem;
 
 std::vector<RgbaImage> randomLayers(std::mt19937& rng, int n, int w, int h) {
@@ -243,8 +244,12 @@ TEST(ExplorationBuild, AStepFailingMidwayIsDroppedAndNothingIsPublishedWithoutAD
   b.dumpRoot = tmp.path() / "dumps";
   b.view = "star-shells";
   b.output = tmp.path() / "shells.h5";
-  KILN_EXPECT_THROW_WITH(buildExploration(b), Error, HasSubstr("no dump"), HasSubstr("layer 7"));
+  // The message starts with its subject, the file that was not written.
+  KILN_EXPECT_THROW_WITH(buildExploration(b), Error, StartsWith(b.output.string() + ": not written: no dump"),
+                         HasSubstr("layer 7"));
   EXPECT_FALSE(fs::exists(b.output));
+  b.view.clear();
+  KILN_EXPECT_THROW_WITH(buildExploration(b), InvalidArgument, StartsWith(b.output.string() + ": no view given"));
 }
 
 TEST(ExplorationExport, WritesEveryRangeAsImagesAndMovies) {
