@@ -48,7 +48,7 @@ module kiln
                                 KILN_ERROR_FORMAT = 3, KILN_ERROR_OUT_OF_MEMORY = 4, &
                                 KILN_ERROR_UNSUPPORTED = 5, KILN_ERROR_INTERNAL = 6
   ! kiln.h's KILN_API_VERSION when this module was built.
-  integer, parameter, public :: KILN_MODULE_API_VERSION = 2
+  integer, parameter, public :: KILN_MODULE_API_VERSION = 3
 
   ! Mirrors struct kiln_view (kiln.h).
   type, bind(C), public :: kiln_view
@@ -116,6 +116,19 @@ module kiln
 
   interface kiln_render
     module procedure render_char, render_int8, render_real, render_double
+  end interface
+
+  ! The setters with an ierr are added beside the first ones, not in place
+  ! of them: a solver built against an older module keeps calling the same
+  ! procedures (an optional argument added would move the hidden lengths).
+  interface kiln_view_set_name
+    module procedure kiln_view_set_name, set_name_with_status
+  end interface
+  interface kiln_view_set_output_pattern
+    module procedure kiln_view_set_output_pattern, set_output_pattern_with_status
+  end interface
+  interface kiln_brick_set_coordinates
+    module procedure kiln_brick_set_coordinates, set_coordinates_with_status
   end interface
 
   interface
@@ -233,6 +246,13 @@ module kiln
       import :: c_char
       character(kind=c_char), intent(in) :: message(*)
     end subroutine
+    integer(c_int) function c_refuse_render(session, view, brick, message) bind(C, name="kiln_fortran_refuse_render")
+      import :: c_ptr, c_char, c_int, kiln_view, kiln_brick
+      type(c_ptr), value :: session
+      type(kiln_view), intent(in) :: view
+      type(kiln_brick), intent(in) :: brick
+      character(kind=c_char), intent(in) :: message(*)
+    end function
     integer(c_size_t) function c_strlen(s) bind(C, name="strlen")
       import :: c_ptr, c_size_t
       type(c_ptr), value :: s
@@ -249,27 +269,53 @@ contains
     if (present(name)) call kiln_view_set_name(view, name)
   end subroutine
 
-  ! Output images are NAME.NNNNNN.png (at most 63 characters).
+  ! Output images are NAME.NNNNNN.png (at most 63 characters). A longer name
+  ! is refused, not cut: the view keeps its name, kiln_last_error() says
+  ! why, and ierr /= 0 where given.
   subroutine kiln_view_set_name(view, name)
     type(kiln_view), intent(inout) :: view
     character(*), intent(in) :: name
-    call copy_to_c(name, view%name)
+    call copy_to_c(name, 'kiln_view_set_name', view%name)
   end subroutine
 
-  ! Image names without extension: {view}, {dump}, {layer} and subfolders (at most 127 characters).
+  subroutine set_name_with_status(view, name, ierr)
+    type(kiln_view), intent(inout) :: view
+    character(*), intent(in) :: name
+    integer, intent(out) :: ierr
+    call copy_to_c(name, 'kiln_view_set_name', view%name, ierr)
+  end subroutine
+
+  ! Image names without extension: {view}, {dump}, {layer} and subfolders
+  ! (at most 127 characters; a longer pattern is refused as a name is).
   subroutine kiln_view_set_output_pattern(view, pattern)
     type(kiln_view), intent(inout) :: view
     character(*), intent(in) :: pattern
-    call copy_to_c(pattern, view%output_pattern)
+    call copy_to_c(pattern, 'kiln_view_set_output_pattern', view%output_pattern)
   end subroutine
 
-  ! A Fortran string into a NUL-terminated C char array, cut to fit.
-  subroutine copy_to_c(text, buffer)
-    character(*), intent(in) :: text
-    character(kind=c_char), intent(out) :: buffer(:)
+  subroutine set_output_pattern_with_status(view, pattern, ierr)
+    type(kiln_view), intent(inout) :: view
+    character(*), intent(in) :: pattern
+    integer, intent(out) :: ierr
+    call copy_to_c(pattern, 'kiln_view_set_output_pattern', view%output_pattern, ierr)
+  end subroutine
+
+  ! A Fortran string into a NUL-terminated C char array; one that does not
+  ! fit is refused (a cut pattern could lose its {dump}), the array unchanged.
+  subroutine copy_to_c(text, what, buffer, ierr)
+    character(*), intent(in) :: text, what
+    character(kind=c_char), intent(inout) :: buffer(:)
+    integer, intent(out), optional :: ierr
+    character(160) :: message
     integer :: i
+    if (present(ierr)) ierr = KILN_OK
+    if (len_trim(text) > size(buffer) - 1) then
+      write (message, '(a,a,i0,a,i0)') what, ': ', len_trim(text), ' characters; expected at most ', size(buffer) - 1
+      call fail(ierr, trim(message))
+      return
+    end if
     buffer = c_null_char
-    do i = 1, min(len_trim(text), size(buffer) - 1)
+    do i = 1, len_trim(text)
       buffer(i) = text(i:i)
     end do
   end subroutine
@@ -283,10 +329,27 @@ contains
   ! ghost_width + 1 values; node-centred: the nodes, size + 2 * ghost_width;
   ! with ghost_exchange the owned ones only: size + 1, or size). kiln keeps a
   ! pointer: `values` must be a target that lives as long as the render calls.
+  ! An axis outside 1..3 is refused as a name too long is.
   subroutine kiln_brick_set_coordinates(brick, axis, values)
     type(kiln_brick), intent(inout) :: brick
     integer, intent(in) :: axis
     real(c_double), intent(in), target, contiguous :: values(:)
+    integer :: status
+    call set_coordinates_with_status(brick, axis, values, status)
+  end subroutine
+
+  subroutine set_coordinates_with_status(brick, axis, values, ierr)
+    type(kiln_brick), intent(inout) :: brick
+    integer, intent(in) :: axis
+    real(c_double), intent(in), target, contiguous :: values(:)
+    integer, intent(out) :: ierr
+    character(80) :: message
+    ierr = KILN_OK
+    if (axis < 1 .or. axis > 3) then
+      write (message, '(a,i0,a)') 'kiln_brick_set_coordinates: axis ', axis, '; expected 1, 2 or 3'
+      call fail(ierr, trim(message))
+      return
+    end if
     brick%coordinates(axis) = c_loc(values)
   end subroutine
 
@@ -313,8 +376,22 @@ contains
     if (present(ierr)) ierr = KILN_ERROR_INVALID_ARGUMENT
   end subroutine
 
-  ! True (and the error set) when the array does not have the brick's extents.
-  logical function wrong_shape(brick, extents, ierr)
+  ! A render call refused here (an array of the wrong shape) goes to the C
+  ! library as a refusal, so the dump records the view's loss and a ghost
+  ! exchange is not left waiting for this member.
+  subroutine refuse_render(session, view, brick, message, ierr)
+    type(c_ptr), intent(in) :: session
+    type(kiln_view), intent(in) :: view
+    type(kiln_brick), intent(in) :: brick
+    character(*), intent(in) :: message
+    integer, intent(out), optional :: ierr
+    call set(ierr, c_refuse_render(session, view, brick, c_string(message)))
+  end subroutine
+
+  ! True (and the call refused) when the array does not have the brick's extents.
+  logical function wrong_shape(session, view, brick, extents, ierr)
+    type(c_ptr), intent(in) :: session
+    type(kiln_view), intent(in) :: view
     type(kiln_brick), intent(in) :: brick
     integer, intent(in) :: extents(3)
     integer, intent(out), optional :: ierr
@@ -328,13 +405,13 @@ contains
     wrong_shape = any(extents /= expected)
     if (.not. wrong_shape) return
     if (brick%ghost_exchange == 1) then
-      write (message, '(a,i0,a,3(i0,1x),a,3(i0,1x),a)') 'kiln_render: brick ', brick%id, ': cell array is ', &
+      write (message, '(a,3(i0,1x),a,3(i0,1x),a)') 'cell array is ', &
         extents, 'cells; expected size (ghost_exchange: owned cells only) = ', expected, 'per axis'
     else
-      write (message, '(a,i0,a,3(i0,1x),a,3(i0,1x),a)') 'kiln_render: brick ', brick%id, ': cell array is ', &
+      write (message, '(a,3(i0,1x),a,3(i0,1x),a)') 'cell array is ', &
         extents, 'cells; expected size + 2 * ghost_width = ', expected, 'per axis'
     end if
-    call fail(ierr, trim(message))
+    call refuse_render(session, view, brick, trim(message), ierr)
   end function
 
   subroutine kiln_open(session, dump_root, writer_index, writer_count, threads, ierr)
@@ -342,6 +419,14 @@ contains
     character(*), intent(in) :: dump_root
     integer, intent(in) :: writer_index, writer_count, threads
     integer, intent(out), optional :: ierr
+    character(120) :: message
+    if (writer_index < 0 .or. writer_count < 1) then  ! C takes them unsigned: -1 would read as 4294967295
+      session = c_null_ptr
+      write (message, '(a,i0,a,i0,a)') 'kiln_open: writer ', writer_index, ' of ', writer_count, &
+        '; expected 0 <= writer_index < writer_count'
+      call fail(ierr, trim(message))
+      return
+    end if
     call set(ierr, c_open(session, c_string(dump_root), int(writer_index, c_int32_t), &
                           int(writer_count, c_int32_t), int(threads, c_int32_t)))
   end subroutine
@@ -360,6 +445,12 @@ contains
     type(c_ptr), intent(in) :: session
     integer, intent(in) :: dump_number
     integer, intent(out), optional :: ierr
+    character(80) :: message
+    if (dump_number < 0) then  ! C takes it unsigned
+      write (message, '(a,i0,a)') 'kiln_begin_dump: dump number ', dump_number, '; expected >= 0'
+      call fail(ierr, trim(message))
+      return
+    end if
     call set(ierr, c_begin_dump(session, int(dump_number, c_int64_t)))
   end subroutine
 
@@ -370,7 +461,7 @@ contains
     character(kind=c_char), intent(in), target, contiguous :: cells(:, :, :)
     real(c_float), intent(in) :: color_table(4, 0:255)
     integer, intent(out), optional :: ierr
-    if (wrong_shape(brick, shape(cells), ierr)) return
+    if (wrong_shape(session, view, brick, shape(cells), ierr)) return
     call set(ierr, c_render_u8(session, view, brick, c_loc(cells), color_table))
   end subroutine
 
@@ -381,7 +472,7 @@ contains
     integer(int8), intent(in), target, contiguous :: cells(:, :, :)
     real(c_float), intent(in) :: color_table(4, 0:255)
     integer, intent(out), optional :: ierr
-    if (wrong_shape(brick, shape(cells), ierr)) return
+    if (wrong_shape(session, view, brick, shape(cells), ierr)) return
     call set(ierr, c_render_u8(session, view, brick, c_loc(cells), color_table))
   end subroutine
 
@@ -393,9 +484,10 @@ contains
     real(c_float), intent(in) :: value_min, value_max
     real(c_float), intent(in) :: points(:, :)  ! (5, n): f, r, g, b, a
     integer, intent(out), optional :: ierr
-    if (wrong_shape(brick, shape(cells), ierr)) return
+    if (wrong_shape(session, view, brick, shape(cells), ierr)) return
     if (size(points, 1) /= 5) then
-      call fail(ierr, 'kiln_render: transfer-function points must be real(4) points(5, n): f, r, g, b, a')
+      call refuse_render(session, view, brick, 'transfer-function points must be real(4) points(5, n): f, r, g, b, a', &
+                         ierr)
       return
     end if
     call set(ierr, c_render_f32(session, view, brick, c_loc(cells), value_min, value_max, &
@@ -410,9 +502,10 @@ contains
     real(c_double), intent(in) :: value_min, value_max
     real(c_float), intent(in) :: points(:, :)  ! (5, n): f, r, g, b, a
     integer, intent(out), optional :: ierr
-    if (wrong_shape(brick, shape(cells), ierr)) return
+    if (wrong_shape(session, view, brick, shape(cells), ierr)) return
     if (size(points, 1) /= 5) then
-      call fail(ierr, 'kiln_render: transfer-function points must be real(4) points(5, n): f, r, g, b, a')
+      call refuse_render(session, view, brick, 'transfer-function points must be real(4) points(5, n): f, r, g, b, a', &
+                         ierr)
       return
     end if
     call set(ierr, c_render_f64(session, view, brick, c_loc(cells), value_min, value_max, &
@@ -430,7 +523,7 @@ contains
     real(c_float) :: a
     integer :: extents(4)
     extents = shape(cells)
-    if (wrong_shape(brick, extents(2:4), ierr)) return
+    if (wrong_shape(session, view, brick, extents(2:4), ierr)) return
     a = 1.0
     if (present(opacity)) a = opacity
     select case (size(cells, 1))
@@ -439,7 +532,7 @@ contains
     case (4)
       call set(ierr, c_render_rgba8(session, view, brick, c_loc(cells)))
     case default
-      call fail(ierr, 'kiln_render_color: cells(3, ...) for RGB or cells(4, ...) for RGBA expected')
+      call refuse_render(session, view, brick, 'cells(3, ...) for RGB or cells(4, ...) for RGBA expected', ierr)
     end select
   end subroutine
 
@@ -468,6 +561,12 @@ contains
     character(*), intent(in) :: dump_root
     integer, intent(in) :: last_dump
     integer, intent(out), optional :: ierr
+    character(80) :: message
+    if (last_dump < 0) then  ! C takes it unsigned
+      write (message, '(a,i0,a)') 'kiln_end_run: last dump ', last_dump, '; expected >= 0'
+      call fail(ierr, trim(message))
+      return
+    end if
     call set(ierr, c_end_run(c_string(dump_root), int(last_dump, c_int64_t)))
   end subroutine
 

@@ -3,6 +3,7 @@
 // team sessions): the session handle and the exception firewall.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <new>
 #include <string>
@@ -67,7 +68,8 @@ struct kiln_session {
   kiln::insitu::Session session;
   bool exchangeReachesEveryBrick;
 
-  // One render call: reads the C structs, records a refusal as the view's
-  // loss (and takes part in the ghost exchange all the same). Throws.
-  void render(const kiln_view* v, const kiln_brick* b, kiln::render::BrickCells cells);
+  // One render call: reads the C structs and the cells (`cells` builds them
+  // from the call's arguments and may throw), records a refusal as the
+  // view's loss (and takes part in the ghost exchange all the same). Throws.
+  void render(const kiln_view* v, const kiln_brick* b, const std::function<kiln::render::BrickCells()>& cells);
 };

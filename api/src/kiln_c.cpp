@@ -8,6 +8,8 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
+#include <functional>
+#include <optional>
 #include <map>
 #include <memory>
 #include <new>
@@ -197,6 +199,9 @@ render::Brick toBrick(const kiln_brick& given) {
   render::Brick brick;
   brick.id = b.id;
   brick.size = {b.size[0], b.size[1], b.size[2]};
+  if (b.ghost_exchange == 1 && (b.ghost_width < 1 || b.ghost_width > render::kMaxGhostWidth))
+    throw InvalidArgument(fmt::format("brick {}: ghost_exchange with ghost_width {}; expected 1..{} layers to exchange",
+                                      b.id, b.ghost_width, render::kMaxGhostWidth));
   brick.ghostWidth = b.ghost_exchange == 1 ? 0 : b.ghost_width;  // the array holds owned cells only
   brick.amrFactor = b.amr_factor;
   brick.cellOrigin = {b.cell_origin[0], b.cell_origin[1], b.cell_origin[2]};
@@ -215,30 +220,64 @@ render::Brick toBrick(const kiln_brick& given) {
 }
 
 // The ghost width a render call exchanges, 0 when it does not; readable
-// from any struct that holds the field, so a refused call still takes part.
+// from any struct that holds the field, so a refused call still takes part
+// (with a width it can take part with, when its own is refused).
 int exchangedGhostWidth(const kiln_brick* b) {
   if (!b || b->struct_size < offsetof(kiln_brick, ghost_exchange) + sizeof b->ghost_exchange ||
       b->struct_size > sizeof *b || b->ghost_exchange != 1)
     return 0;
-  return b->ghost_width;
+  return std::clamp(b->ghost_width, 1, render::kMaxGhostWidth);
 }
 
 [[noreturn]] void failWrite(const formats::WriteStatus& s) { throw IoError(s.error); }
+
+// The cells' own arguments are read inside kiln_session::render, so a
+// refusal of them is recorded as the view's loss and takes part in the ghost
+// exchange like any other.
+template <class T>
+const T* notNull(const T* p, const char* what) {
+  if (!p) throw InvalidArgument(fmt::format("{} is NULL", what));
+  return p;
+}
+
+kiln_session& sessionOf(kiln_session* s) {
+  if (!s) throw InvalidArgument("session is NULL");
+  return *s;
+}
+
+// n_points points of f, r, g, b, a: the piecewise-linear transfer function.
+render::TransferFunction transferFunction(std::int32_t n_points, const float* points) {
+  if (n_points < 1) throw InvalidArgument(fmt::format("{} transfer-function points; expected at least 1", n_points));
+  notNull(points, "points");
+  std::vector<render::TransferFunction::ColorPoint> color;
+  std::vector<render::TransferFunction::OpacityPoint> opacity;
+  for (int i = 0; i < n_points; ++i) {
+    const float* p = points + 5 * i;
+    color.push_back({p[0], p[1], p[2], p[3]});
+    opacity.push_back({p[0], p[4]});
+  }
+  return render::TransferFunction(std::move(color), std::move(opacity));
+}
 
 }  // namespace
 
 thread_local std::string kiln::capi::lastError;
 
-void kiln_session::render(const kiln_view* v, const kiln_brick* b, kiln::render::BrickCells cells) {
+void kiln_session::render(const kiln_view* v, const kiln_brick* b, const std::function<kiln::render::BrickCells()>& cells) {
   using namespace kiln;
   const int exchange = exchangedGhostWidth(b);
   bool handed = false;
   try {
     if (!session.inDump()) throw InvalidArgument("no dump step is open; call kiln_begin_dump first");
-    if (!v || !b) throw InvalidArgument("view and brick must not be NULL");
+    if (!v) throw InvalidArgument("view is NULL");
+    if (!b) throw InvalidArgument("brick is NULL");
     const View view = toView(*v);
     render::Brick brick = toBrick(*b);
-    brick.cells = cells;
+    try {
+      brick.cells = cells();
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(fmt::format("view {} '{}', brick {}: {}", view.id, view.name, brick.id, e.what()));
+    }
     if (exchange > 0 && !exchangeReachesEveryBrick)
       throw InvalidArgument(fmt::format("brick {}: ghost exchange in a session of several writers opened with "
                                         "kiln_open; expected kiln_open_team (the neighbours' cells come over MPI)",
@@ -315,58 +354,48 @@ kiln_status kiln_begin_dump(kiln_session* s, uint64_t dump_number) {
 kiln_status kiln_render_u8(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const uint8_t* cells,
                            const float* color_table) {
   return guarded("kiln_render_u8", [&] {
-    if (!s || !cells || !color_table) throw InvalidArgument("session, cells and color_table must not be NULL");
     render::ColorTable table;
-    for (int i = 0; i < 256; ++i)
-      table[static_cast<std::size_t>(i)] = {color_table[4 * i], color_table[4 * i + 1], color_table[4 * i + 2],
-                                            color_table[4 * i + 3]};
-    s->render(view, brick, render::ScaledByteCells{cells, &table});
+    sessionOf(s).render(view, brick, [&]() -> render::BrickCells {
+      const float* entries = notNull(color_table, "color_table");
+      for (std::size_t i = 0; i < 256; ++i)
+        table[i] = {entries[4 * i], entries[4 * i + 1], entries[4 * i + 2], entries[4 * i + 3]};
+      return render::ScaledByteCells{notNull(cells, "cells"), &table};
+    });
   });
-}
-
-// n_points points of f, r, g, b, a: the piecewise-linear transfer function.
-render::TransferFunction transferFunction(std::int32_t n_points, const float* points) {
-  if (n_points < 1) throw InvalidArgument(fmt::format("{} transfer-function points; expected at least 1", n_points));
-  std::vector<render::TransferFunction::ColorPoint> color;
-  std::vector<render::TransferFunction::OpacityPoint> opacity;
-  for (int i = 0; i < n_points; ++i) {
-    const float* p = points + 5 * i;
-    color.push_back({p[0], p[1], p[2], p[3]});
-    opacity.push_back({p[0], p[4]});
-  }
-  return render::TransferFunction(std::move(color), std::move(opacity));
 }
 
 kiln_status kiln_render_f32(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const float* cells,
                             float value_min, float value_max, int32_t n_points, const float* points) {
   return guarded("kiln_render_f32", [&] {
-    if (!s || !cells || !points) throw InvalidArgument("session, cells and points must not be NULL");
-    const render::TransferFunction transfer = transferFunction(n_points, points);
-    s->render(view, brick, render::Float32Cells{cells, value_min, value_max, &transfer});
+    std::optional<render::TransferFunction> transfer;
+    sessionOf(s).render(view, brick, [&]() -> render::BrickCells {
+      transfer = transferFunction(n_points, points);
+      return render::Float32Cells{notNull(cells, "cells"), value_min, value_max, &*transfer};
+    });
   });
 }
 
 kiln_status kiln_render_f64(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const double* cells,
                             double value_min, double value_max, int32_t n_points, const float* points) {
   return guarded("kiln_render_f64", [&] {
-    if (!s || !cells || !points) throw InvalidArgument("session, cells and points must not be NULL");
-    const render::TransferFunction transfer = transferFunction(n_points, points);
-    s->render(view, brick, render::Float64Cells{cells, value_min, value_max, &transfer});
+    std::optional<render::TransferFunction> transfer;
+    sessionOf(s).render(view, brick, [&]() -> render::BrickCells {
+      transfer = transferFunction(n_points, points);
+      return render::Float64Cells{notNull(cells, "cells"), value_min, value_max, &*transfer};
+    });
   });
 }
 
 kiln_status kiln_render_rgb8(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const uint8_t* cells,
                              float opacity) {
   return guarded("kiln_render_rgb8", [&] {
-    if (!s || !cells) throw InvalidArgument("session and cells must not be NULL");
-    s->render(view, brick, render::Rgb8Cells{cells, opacity});
+    sessionOf(s).render(view, brick, [&]() -> render::BrickCells { return render::Rgb8Cells{notNull(cells, "cells"), opacity}; });
   });
 }
 
 kiln_status kiln_render_rgba8(kiln_session* s, const kiln_view* view, const kiln_brick* brick, const uint8_t* cells) {
   return guarded("kiln_render_rgba8", [&] {
-    if (!s || !cells) throw InvalidArgument("session and cells must not be NULL");
-    s->render(view, brick, render::Rgba8Cells{cells});
+    sessionOf(s).render(view, brick, [&]() -> render::BrickCells { return render::Rgba8Cells{notNull(cells, "cells")}; });
   });
 }
 
@@ -432,6 +461,18 @@ const char* kiln_last_error(void) { return lastError.c_str(); }
 // Not in kiln.h: lets the Fortran module report the checks it makes itself
 // (array extents) through kiln_last_error() like every other failure.
 void kiln_fortran_report(const char* message) { lastError = message ? message : ""; }
+
+// Not in kiln.h: a render call the Fortran module refused itself (an array
+// of the wrong shape), recorded as a refusal of the C library's own would be:
+// the view's loss in the dump, and a part in the ghost exchange.
+kiln_status kiln_fortran_refuse_render(kiln_session* s, const kiln_view* view, const kiln_brick* brick,
+                                       const char* message) {
+  return guarded("kiln_render", [&] {
+    sessionOf(s).render(view, brick, [&]() -> render::BrickCells {
+      throw InvalidArgument(message ? message : "refused by the Fortran module");
+    });
+  });
+}
 
 // Not in kiln.h: checks a view the Fortran namelist reader has just read,
 // as the first render would, so a bad value is named with the file and group

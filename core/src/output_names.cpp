@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/core/output_names.h"
 
+#include <charconv>
+
 #include <fmt/format.h>
 
 namespace kiln {
@@ -73,10 +75,17 @@ std::optional<OutputNamePattern::Parsed> OutputNamePattern::parse(std::string_vi
   if (!std::regex_match(stem.begin(), stem.end(), m, matcher_) || !dumpGroup_) return std::nullopt;
   Parsed p;
   if (viewGroup_) p.view = m[viewGroup_].str();
-  const std::string dump = m[dumpGroup_].str();
-  if (dump.size() > 19) return std::nullopt;
-  p.dump = std::stoull(dump);
-  if (layered_ && layerGroup_) p.layer = static_cast<std::uint32_t>(std::stoul(m[layerGroup_].str()));
+  // Digits that do not fit (past 2^64 - 1, or 2^32 - 1 for a layer) name no output of kiln's.
+  const auto number = [](const auto& group, auto& out) {
+    const auto [end, error] = std::from_chars(&*group.first, &*group.first + group.length(), out);
+    return error == std::errc() && end == &*group.first + group.length();
+  };
+  if (m[dumpGroup_].length() == 0 || !number(m[dumpGroup_], p.dump)) return std::nullopt;
+  if (layered_ && layerGroup_) {
+    std::uint32_t layer = 0;
+    if (m[layerGroup_].length() == 0 || !number(m[layerGroup_], layer)) return std::nullopt;
+    p.layer = layer;
+  }
   return p;
 }
 

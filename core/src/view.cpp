@@ -2,6 +2,7 @@
 #include "kiln/core/view.h"
 
 #include <cmath>
+#include <cstdint>
 
 #include <fmt/format.h>
 
@@ -10,6 +11,9 @@
 
 namespace kiln {
 namespace {
+
+// Pixels of one view's image: 16384 x 16384, 4 GiB a float layer.
+constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
 
 bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -34,6 +38,17 @@ void validate(const View& view) {
   if (!(view.nearDistance >= 0) || !(view.farDistance > view.nearDistance))
     fail(view, fmt::format("near {} / far {}; expected 0 <= near < far", view.nearDistance,
                            view.farDistance));
+  // The image's pixels at once: a partial of a whole-sphere view holds all of
+  // them (16 bytes each), so a size no machine holds is refused here rather
+  // than left to the allocator (which, overcommitted, kills the process).
+  if (static_cast<std::int64_t>(view.width) * view.height > kMaxImagePixels)
+    fail(view, fmt::format("image size {}x{} is {} pixels; expected at most {} ({} GiB a float layer)", view.width,
+                           view.height, static_cast<std::int64_t>(view.width) * view.height, kMaxImagePixels,
+                           kMaxImagePixels * 16 >> 30));
+  for (int a = 0; a < 3; ++a)
+    if (std::isnan(view.clipBox.lo[a]) || std::isnan(view.clipBox.hi[a]) || !(view.clipBox.lo[a] < view.clipBox.hi[a]))
+      fail(view, fmt::format("clip box along axis {} is [{}, {}); expected low < high (either may be infinite)", a,
+                             view.clipBox.lo[a], view.clipBox.hi[a]));
   if (!(view.earlyTermination > 0 && view.earlyTermination <= 1))
     fail(view, fmt::format("earlyTermination {}; expected a value in (0, 1]", view.earlyTermination));
 
@@ -57,12 +72,13 @@ void validate(const View& view) {
     if (!finite(view.halfSpaces[i].normal) || !finite(view.halfSpaces[i].point) || length(view.halfSpaces[i].normal) == 0)
       fail(view, fmt::format("half-space {}: expected a finite point and a nonzero finite normal", i));
   const SphereClip& sc = view.sphereClip;
-  if (!finite(sc.centre) || !(sc.innerRadius >= 0) || !(sc.outerRadius > sc.innerRadius))
+  if (!finite(sc.centre) || !(sc.innerRadius >= 0) || !std::isfinite(sc.innerRadius) || !(sc.outerRadius > sc.innerRadius))
     fail(view, fmt::format("sphere clip radii {} / {}; expected 0 <= inner < outer", sc.innerRadius, sc.outerRadius));
   if (view.shellRadii.size() == 1) fail(view, "one shell radius; expected none, or at least two (layer i is [r_i, r_i+1))");
   for (std::size_t i = 0; i < view.shellRadii.size(); ++i)
-    if (!(view.shellRadii[i] >= 0) || (i > 0 && !(view.shellRadii[i] > view.shellRadii[i - 1])))
-      fail(view, fmt::format("shell radius {} is {}; expected ascending radii >= 0", i, view.shellRadii[i]));
+    if (!(view.shellRadii[i] >= 0) || !std::isfinite(view.shellRadii[i]) ||
+        (i > 0 && !(view.shellRadii[i] > view.shellRadii[i - 1])))
+      fail(view, fmt::format("shell radius {} is {}; expected ascending finite radii >= 0", i, view.shellRadii[i]));
   if (static_cast<unsigned>(view.precision) > 3)
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   if (const std::string problem = outputPatternProblem(view.outputPattern, layerCount(view)); !problem.empty())
@@ -81,12 +97,17 @@ void validate(const View& view) {
   const Effects& e = view.effects;
   if (e.shading && (!finite(e.lightDirection) || length(e.lightDirection) == 0) && !e.headlight)
     fail(view, "effects: a fixed light needs a nonzero finite direction");
-  if (!(e.ambient >= 0 && e.diffuse >= 0 && e.specular >= 0 && e.shininess >= 1))
-    fail(view, "effects: ambient, diffuse, specular >= 0 and shininess >= 1 expected");
-  if (!(e.depthCue >= 0 && e.depthCue <= 1) || !(e.cueFar > e.cueNear))
-    fail(view, "effects: depth cue in [0, 1] with cueNear < cueFar expected");
-  if (!(e.highlightWidth >= 0) || !isFinite(e.highlight))
-    fail(view, "effects: a highlight width >= 0 and a finite highlight colour expected");
+  const auto finiteAtLeast = [](double v, double low) { return v >= low && std::isfinite(v); };
+  if (!(finiteAtLeast(e.ambient, 0) && finiteAtLeast(e.diffuse, 0) && finiteAtLeast(e.specular, 0) &&
+        finiteAtLeast(e.shininess, 1)))
+    fail(view, fmt::format("effects: ambient {}, diffuse {}, specular {}, shininess {}; expected finite ambient, "
+                           "diffuse, specular >= 0 and shininess >= 1", e.ambient, e.diffuse, e.specular, e.shininess));
+  if (!(e.depthCue >= 0 && e.depthCue <= 1) || !std::isfinite(e.cueNear) || !(e.cueFar > e.cueNear))
+    fail(view, fmt::format("effects: depth cue {} from {} to {}; expected a cue in [0, 1] with finite cueNear < cueFar",
+                           e.depthCue, e.cueNear, e.cueFar));
+  if (!finiteAtLeast(e.highlightWidth, 0) || !isFinite(e.highlight))
+    fail(view, fmt::format("effects: highlight width {}; expected a finite width >= 0 and a finite highlight colour",
+                           e.highlightWidth));
   const PremultipliedRgba& bg = view.background;
   if (!isFinite(bg) || bg.a < 0 || bg.a > 1 || bg.r > bg.a || bg.g > bg.a || bg.b > bg.a ||
       bg.r < 0 || bg.g < 0 || bg.b < 0)

@@ -134,7 +134,9 @@ void fillHoles(std::vector<std::byte>& data, const render::BrickCells& cells) {
 Announcement announce(const render::Brick* owned, int width) {
   Announcement me;
   if (!owned) return me;
-  if (width < 1) throw InvalidArgument(fmt::format("brick {}: ghost exchange of width {}; expected >= 1", owned->id, width));
+  if (width < 1 || width > render::kMaxGhostWidth)
+    throw InvalidArgument(fmt::format("brick {}: ghost exchange of width {}; expected 1..{}", owned->id, width,
+                                      render::kMaxGhostWidth));
   if (owned->ghostWidth != 0)
     throw InvalidArgument(fmt::format("brick {}: ghost exchange with ghost width {} in the array; expected the owned "
                                       "cells only",

@@ -43,9 +43,25 @@ void validate(const Brick& brick) {
     throw InvalidArgument(fmt::format("brick {}: {}", brick.id, what));
   };
   for (int a = 0; a < 3; ++a)
-    if (brick.size[a] < 1)
-      fail(fmt::format("size {}x{}x{}; expected at least one cell per axis", brick.size[0], brick.size[1], brick.size[2]));
-  if (brick.ghostWidth < 0) fail(fmt::format("ghost width {}; expected >= 0", brick.ghostWidth));
+    if (brick.size[a] < 1 || brick.size[a] > kMaxBrickSide)
+      fail(fmt::format("size {}x{}x{}; expected at least one cell and at most 2^30 per axis", brick.size[0],
+                       brick.size[1], brick.size[2]));
+  if (brick.ghostWidth < 0 || brick.ghostWidth > kMaxGhostWidth)
+    fail(fmt::format("ghost width {}; expected 0..{}", brick.ghostWidth, kMaxGhostWidth));
+  const std::array<std::int64_t, 3> allocated = brick.allocatedSize();
+  if (static_cast<double>(allocated[0]) * static_cast<double>(allocated[1]) * static_cast<double>(allocated[2]) > kMaxBrickCells)
+    fail(fmt::format("array of {}x{}x{} cells (ghosts included); expected at most 2^48 cells", allocated[0],
+                     allocated[1], allocated[2]));
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t origin = brick.cellOrigin[a], domain = brick.domainCells[a];
+    if (origin < -(std::int64_t{1} << 50) || origin > (std::int64_t{1} << 50))
+      fail(fmt::format("cell origin {} along axis {}; expected |origin| <= 2^50", origin, a));
+    // The domain is counted in level-0 cells, the origin in the brick's own.
+    if (domain > 0 && brick.amrFactor == 1 && (origin < 0 || origin + brick.size[a] > domain))
+      fail(fmt::format("cells {}..{} along axis {} lie outside the domain's 0..{}; expected 0 <= cell origin and "
+                       "cell origin + size <= domain size",
+                       origin, origin + brick.size[a] - 1, a, domain - 1));
+  }
   if (brick.amrFactor == 0) fail("AMR factor 0; expected a positive (refined) or negative (coarsened) integer");
   for (int a = 0; a < 3; ++a)
     if (!(brick.grid.cellSize[a] > 0) || !std::isfinite(brick.grid.cellSize[a]) || !std::isfinite(brick.grid.origin[a]))

@@ -68,9 +68,29 @@ std::vector<std::string> rendererNames() {
   return names;
 }
 
+namespace {
+
+// A step this much smaller than the brick's cells (a million samples a
+// cell) is a mistake, not a render: refused, not marched for hours.
+constexpr double kMaxSamplesPerCell = 1 << 20;
+
+void checkStepAgainstCells(const Brick& brick, const View& view) {
+  const Box3 box = brick.worldBox();
+  double cell = Box3::kInf;  // the smallest mean cell edge
+  for (int a = 0; a < 3; ++a) cell = std::min(cell, (box.hi[a] - box.lo[a]) / brick.size[a]);
+  if (view.step * kMaxSamplesPerCell < cell)
+    throw InvalidArgument(fmt::format("view {} '{}', brick {}: step {} is 1/{:.3g} of the brick's cell edge {}; "
+                                      "expected at least 1/{} of it",
+                                      view.id, view.name, brick.id, view.step, cell / view.step, cell,
+                                      kMaxSamplesPerCell));
+}
+
+}  // namespace
+
 std::unique_ptr<PreparedBrick> Renderer::prepare(const Brick& brick, const View& view, int threads) const {
   validate(view);
   validate(brick);
+  checkStepAgainstCells(brick, view);
   if (threads < 0) throw InvalidArgument(fmt::format("render of brick {}: threads {}; expected >= 0", brick.id, threads));
   return prepareBrick(brick, view, threads);
 }

@@ -10,10 +10,14 @@
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <map>
 
 #include "kiln.h"
+#include "kiln/formats/dump_folder.h"
 #include "kiln/formats/dump_reader.h"
 #include "kiln/formats/partial_record.h"
 
@@ -309,6 +313,112 @@ TEST(CApi, ViewsComeFromAViewsFileWithEveryField) {
   EXPECT_EQ(kiln_views_from_file(file.c_str(), lo, hi, 0.01, views, 4, &count), KILN_ERROR_INVALID_ARGUMENT);
   EXPECT_THAT(kiln_last_error(), HasSubstr("views.toml"));
   EXPECT_THAT(kiln_last_error(), HasSubstr("fisheye"));
+}
+
+
+
+// Every refusal of a render call's own arguments (NULL arrays, a bad
+// transfer function, a bad ghost width) is the view's loss in the dump, with
+// the reason, as the session's own refusals are: a finish names it instead of
+// finishing an image without the brick. (They were refused before the session
+// saw them: the file said nothing, and a ghost exchange waited for them.)
+TEST(CApi, ARefusedRenderCallIsRecordedAsTheViewsLoss) {
+  const std::vector<float> owned = cells<float>(1);
+  const float badPoints[10] = {0.5f, 0, 0, 0, 0.1f, 0.2f, 0, 0, 0, 0.1f};  // f not ascending
+  struct Case {
+    const char* what;
+    std::function<kiln_status(kiln_session*, kiln_view&, kiln_brick&)> call;
+    const char* reason;
+  };
+  const std::vector<Case> cases = {
+      {"NULL cells", [&](kiln_session* s, kiln_view& v, kiln_brick& b) { return kiln_render_f32(s, &v, &b, nullptr, 0, 1, 3, kPoints); },
+       "cells is NULL"},
+      {"NULL points", [&](kiln_session* s, kiln_view& v, kiln_brick& b) { return kiln_render_f32(s, &v, &b, owned.data(), 0, 1, 3, nullptr); },
+       "points is NULL"},
+      {"points out of order", [&](kiln_session* s, kiln_view& v, kiln_brick& b) { return kiln_render_f32(s, &v, &b, owned.data(), 0, 1, 2, badPoints); },
+       "transfer function"},
+      {"NULL colour table", [&](kiln_session* s, kiln_view& v, kiln_brick& b) {
+         const std::vector<std::uint8_t> bytes(owned.size());
+         return kiln_render_u8(s, &v, &b, bytes.data(), nullptr);
+       }, "color_table is NULL"},
+      {"negative exchange width", [&](kiln_session* s, kiln_view& v, kiln_brick& b) {
+         b.ghost_exchange = 1, b.ghost_width = -1;
+         return kiln_render_f32(s, &v, &b, cells<float>(0).data(), 0, 1, 3, kPoints);
+       }, "ghost_exchange with ghost_width -1; expected 1..16"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    TempFolder tmp;
+    kiln_session* s = nullptr;
+    ASSERT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_OK);
+    ASSERT_EQ(kiln_begin_dump(s, 1), KILN_OK);
+    kiln_view v = baseView();
+    v.id = 3;
+    kiln_brick b = baseBrick();
+    EXPECT_EQ(c.call(s, v, b), KILN_ERROR_INVALID_ARGUMENT);
+    EXPECT_THAT(kiln_last_error(), HasSubstr(c.reason));
+    EXPECT_EQ(kiln_end_dump(s), KILN_OK) << kiln_last_error();
+    EXPECT_EQ(kiln_close(s), KILN_OK);
+    const kiln::formats::DumpReader reader(tmp.path() / "dump.000001" / "rank.000000.kiln");
+    ASSERT_TRUE(reader.team().has_value());
+    ASSERT_EQ(reader.team()->missing.size(), 1u);
+    EXPECT_EQ(reader.team()->missing[0].view, std::optional<std::uint32_t>(3));
+    EXPECT_THAT(reader.team()->missing[0].reason, HasSubstr(c.reason));
+  }
+}
+
+// Values no solver means are refused by name before they size an
+// allocation, overflow an index or start a march of hours.
+TEST(CApi, BricksAndViewsBeyondAnyMachineAreRefusedByName) {
+  const std::vector<float> ghosted = cells<float>(1);
+  struct Case {
+    const char* what;
+    std::function<void(kiln_view&, kiln_brick&)> change;
+    const char* expected;
+  };
+  const std::vector<Case> cases = {
+      {"ghost width 1000 to exchange", [](kiln_view&, kiln_brick& b) { b.ghost_exchange = 1, b.ghost_width = 1000; },
+       "ghost_width 1000; expected 1..16"},
+      {"ghost width 1000 in the array", [](kiln_view&, kiln_brick& b) { b.ghost_width = 1000; }, "ghost width 1000; expected 0..16"},
+      {"cells outside the domain", [](kiln_view&, kiln_brick& b) {
+         for (int a = 0; a < 3; ++a) b.domain_size[a] = 16;
+         b.cell_origin[0] = 12;
+       }, "cells 12..19 along axis 0 lie outside the domain's 0..15"},
+      {"a NaN clip bound", [](kiln_view& v, kiln_brick&) { v.clip_lo[0] = NAN; }, "clip box along axis 0"},
+      {"an inverted clip box", [](kiln_view& v, kiln_brick&) { v.clip_lo[1] = 1, v.clip_hi[1] = 0; }, "clip box along axis 1 is [1, 0)"},
+      {"infinite shininess", [](kiln_view& v, kiln_brick&) { v.shininess = INFINITY; }, "shininess inf"},
+      {"an infinite shell radius", [](kiln_view& v, kiln_brick&) {
+         v.shell_count = 2, v.shell_radii[0] = 0.1, v.shell_radii[1] = INFINITY;
+       }, "shell radius 1 is inf"},
+      {"a step of 1e-12", [](kiln_view& v, kiln_brick&) { v.step = 1e-12; }, "expected at least 1/1048576 of it"},
+      {"a 65536 x 65536 image", [](kiln_view& v, kiln_brick&) { v.width = v.height = 65536; }, "is 4294967296 pixels"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    TempFolder tmp;
+    kiln_session* s = nullptr;
+    ASSERT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_OK);
+    ASSERT_EQ(kiln_begin_dump(s, 1), KILN_OK);
+    kiln_view v = baseView();
+    kiln_brick b = baseBrick();
+    c.change(v, b);
+    EXPECT_EQ(kiln_render_f32(s, &v, &b, ghosted.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);
+    EXPECT_THAT(kiln_last_error(), HasSubstr(c.expected));
+    kiln_close(s);
+  }
+}
+
+// The largest dump numbers (20 digits) are listed like any other.
+TEST(CApi, TheLargestDumpNumbersAreListed) {
+  TempFolder tmp;
+  kiln_session* s = nullptr;
+  ASSERT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_OK);
+  const std::uint64_t last = std::numeric_limits<std::uint64_t>::max();
+  ASSERT_EQ(kiln_begin_dump(s, last), KILN_OK);
+  EXPECT_EQ(kiln_end_dump(s), KILN_OK) << kiln_last_error();
+  EXPECT_EQ(kiln_close(s), KILN_OK);
+  std::filesystem::create_directory(tmp.path() / "dump.99999999999999999999");  // past 2^64: not a dump number
+  EXPECT_EQ(kiln::formats::listDumpSteps(tmp.path()), std::vector<std::uint64_t>{last});
 }
 
 }  // namespace

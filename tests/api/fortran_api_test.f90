@@ -20,7 +20,7 @@ program fortran_api_test
   type(kiln_view) :: view, listed(4)
   type(kiln_brick) :: brick, owned
   real(c_float) :: density(10, 10, 10), table(4, 0:255), tf(5, 2), wrong(9, 10, 10), inner(8, 8, 8)
-  real(c_double) :: pressure(10, 10, 10)
+  real(c_double) :: pressure(10, 10, 10), coordinates(11)
   integer :: unit, count
   character(kind=c_char) :: bytes(10, 10, 10)
   integer(int8) :: scaled(10, 10, 10), rgb(3, 10, 10, 10), rgba(4, 10, 10, 10)
@@ -32,7 +32,7 @@ program fortran_api_test
   call kiln_view_init(view, 'fortran')
   call expect(c_sizeof(view) == c_struct_size(0_c_int32_t), 'type(kiln_view) has the size of struct kiln_view')
   call expect(view%struct_size == c_sizeof(view), 'kiln_view_init sets struct_size')
-  call expect(kiln_api_version() >= KILN_MODULE_API_VERSION, 'API version')
+  call expect(kiln_api_version() == KILN_MODULE_API_VERSION, 'the module was built with the library''s kiln.h')
   call expect(len(kiln_version()) > 0, 'version')
   view%width = 16; view%height = 16
   view%eye = [0.5d0, -3d0, 0.5d0]; view%look_at = 0.5d0
@@ -49,6 +49,8 @@ program fortran_api_test
   end do
   tf = reshape([0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.5, 0.0, 0.5], [5, 2])
 
+  call kiln_open(s, trim(root), -1, 4, 1, ierr)
+  call expect(ierr /= 0 .and. index(kiln_last_error(), 'writer -1 of 4') > 0, 'a negative writer index')
   call kiln_open(s, trim(root), 0, 1, 1, ierr); call expect(ierr == 0, 'open')
   call kiln_begin_dump(s, 3, ierr); call expect(ierr == 0, 'begin')
   call kiln_render(s, view, brick, density, 0.0, 1.0, tf, ierr); call expect(ierr == 0, 'real(4) cells')
@@ -69,11 +71,23 @@ program fortran_api_test
 
   ! Bad input: an error and a message, the program goes on.
   call kiln_render(s, view, brick, wrong, 0.0, 1.0, tf, ierr)
-  call expect(ierr /= 0 .and. index(kiln_last_error(), 'cell array is 9 10 10') > 0, 'wrong shape')
+  ! Refused through the C library (which names the view and brick), so the
+  ! dump records the loss and a ghost exchange does not wait for this call.
+  call expect(ierr /= 0 .and. index(kiln_last_error(), "view 6 'owned', brick 0: cell array is 9 10 10") > 0, &
+              'wrong shape')
+  call kiln_view_set_name(view, repeat('x', 70), ierr)
+  call expect(ierr == KILN_ERROR_INVALID_ARGUMENT .and. &
+              index(kiln_last_error(), 'kiln_view_set_name: 70 characters; expected at most 63') > 0, 'a name too long')
+  call kiln_view_set_name(view, repeat('y', 70))
+  call expect(index(kiln_last_error(), '70 characters') > 0 .and. view%name(1) == 'o', 'kept its name')
+  call kiln_brick_set_coordinates(owned, 4, coordinates, ierr)
+  call expect(ierr /= 0 .and. index(kiln_last_error(), 'axis 4; expected 1, 2 or 3') > 0, 'a fourth axis')
   view%step = 0d0
   call kiln_render(s, view, brick, density, 0.0, 1.0, tf, ierr)
   call expect(ierr == KILN_ERROR_INVALID_ARGUMENT .and. index(kiln_last_error(), 'step 0') > 0, 'step 0')
   call kiln_end_dump(s, ierr); call expect(ierr == 0, 'end')
+  call kiln_begin_dump(s, -1, ierr)
+  call expect(ierr /= 0 .and. index(kiln_last_error(), 'dump number -1; expected >= 0') > 0, 'a negative dump number')
   call kiln_close(s, ierr); call expect(ierr == 0, 'close')
   call kiln_end_run(trim(root), 3, ierr); call expect(ierr == 0, 'end run')
 

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 
+#include "kiln/core/error.h"
 #include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
 
@@ -142,16 +143,18 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
 // scalar loop whole: 2e9 samples along x through 12 cells, the first 1.25e9
 // in empty space, then a face opaque at its first sample.
 TEST_F(PacketTargets, ARunLongerThanALaneCountsIsMarchedWhole) {
-  constexpr int n = 12, a = n + 2;
-  std::vector<float> cells(static_cast<std::size_t>(a) * a * a);
-  for (int k = 0; k < a; ++k)
-    for (int j = 0; j < a; ++j)
-      for (int i = 0; i < a; ++i) cells[static_cast<std::size_t>(i + a * (j + a * k))] = i - 1 >= 8 ? 1.0f : 0.0f;
+  // A row of 1100 cells along x, at the finest step kiln takes (a millionth
+  // of a cell): the face at cell 1080 lies past 2^30 samples.
+  constexpr int n = 1100, a = n + 2;
+  std::vector<float> cells(static_cast<std::size_t>(a) * 3 * 3);
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < a; ++i) cells[static_cast<std::size_t>(i + a * (j + 3 * k))] = i - 1 >= 1080 ? 1.0f : 0.0f;
   const TransferFunction transfer{{{0, 1, 1, 1}, {1, 1, 1, 1}}, {{0, 0.0f}, {0.02f, 0.9f}, {1, 0.9f}}};
   Brick brick;
-  brick.size = {n, n, n};
+  brick.size = {n, 1, 1};
   brick.ghostWidth = 1;
-  brick.grid = {{0, 0, 0}, {1.0 / n, 1.0 / n, 1.0 / n}};
+  brick.grid = {{0, 0, 0}, {1.0 / n, 1, 1}};
   brick.cells = Float32Cells{cells.data(), 0.0f, 1.0f, &transfer};
   View view;
   view.camera.projection = Projection::Orthographic;
@@ -160,13 +163,17 @@ TEST_F(PacketTargets, ARunLongerThanALaneCountsIsMarchedWhole) {
   view.camera.up = {0, 0, 1};
   view.camera.orthoHeight = 0.1;
   view.width = view.height = 1;
-  view.step = 0.5e-9;  // 2e9 samples through the brick
+  view.step = 9e-10;  // 1.11e9 samples through the brick, 1.09e9 before the face
   view.opacityUnitLength = view.step;
   RenderStats stats;
   const PartialPlane image = createRaycastRenderer()->render(brick, view, 0, {1, &stats});
   ASSERT_EQ(image.pixels.size(), 1u);
   EXPECT_THAT(stats.kernel, HasSubstr("packets"));
   EXPECT_GT(image.pixels.front().a, 0.8f) << "the run was cut at 2^30 samples, before the face";
+  // A finer step is refused by name, not marched.
+  view.step = view.opacityUnitLength = 5e-10;
+  KILN_EXPECT_THROW_WITH(createRaycastRenderer()->render(brick, view, 0, {1, nullptr}), kiln::InvalidArgument,
+                         HasSubstr("expected at least 1/1048576 of it"));
 }
 
 TEST_F(PacketTargets, AnUnknownTargetIsRefusedAndScalarPinsTheScalarLoop) {

@@ -2,10 +2,12 @@
 #include "kiln/formats/dump_folder.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <span>
 #include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -39,10 +41,14 @@ std::vector<std::uint64_t> listDumpSteps(const fs::path& root) {
   std::vector<std::uint64_t> steps;
   for (const auto& entry : fs::directory_iterator(root, ec)) {
     const std::string name = entry.path().filename().string();
-    if (!entry.is_directory() || name.rfind("dump.", 0) != 0 || name.size() <= 5 || name.size() > 24) continue;
-    const std::string digits = name.substr(5);
+    // dump.NNNNNN: at least six digits, up to the 20 of the largest 64-bit number.
+    if (!entry.is_directory() || name.rfind("dump.", 0) != 0 || name.size() <= 5 || name.size() > 25) continue;
+    const std::string_view digits = std::string_view(name).substr(5);
     if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
-    steps.push_back(std::stoull(digits));
+    std::uint64_t number = 0;
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), number);
+    if (error != std::errc() || end != digits.data() + digits.size()) continue;  // past 2^64 - 1: not a step of ours
+    steps.push_back(number);
   }
   if (ec) throw IoError(fmt::format("{}: cannot list dump folder: {}", root.string(), ec.message()));
   std::sort(steps.begin(), steps.end());

@@ -61,6 +61,14 @@ struct GridFrame {
   Vec3 cellSize{1, 1, 1};
 };
 
+// Limits on what a brick's description may say, so a wrong value is refused
+// before it sizes an allocation or overflows an index: ghost layers per side
+// (kiln's reconstructions read at most 2; solvers keep 1 to 6), cells per
+// axis, and cells of the whole array (ghosts included).
+inline constexpr int kMaxGhostWidth = 16;
+inline constexpr int kMaxBrickSide = 1 << 30;
+inline constexpr double kMaxBrickCells = 0x1p48;
+
 struct Brick {
   std::uint32_t id = 0;  // unique within a dump step (usually the rank)
   BrickCells cells;
