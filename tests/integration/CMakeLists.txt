@@ -69,6 +69,17 @@ if(KILN_WITH_MPI)
     set_tests_properties(GhostExchange.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} TIMEOUT 60
       ENVIRONMENT "${_root_env}")
   endforeach()
+  # Team sessions through the C API: refusals agreed on, and a refused render in the exchange.
+  add_executable(capi_team_test capi_team_test.cpp)
+  target_link_libraries(capi_team_test PRIVATE kiln::capi_mpi kiln::dump kiln_warnings GTest::gtest GTest::gmock)
+  target_compile_definitions(capi_team_test PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  foreach(ranks 2 3)
+    add_test(NAME CApiTeam.Ranks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:capi_team_test> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(CApiTeam.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} TIMEOUT 60
+      ENVIRONMENT "${_root_env}")
+  endforeach()
   # One member's encode fails (fault injection): named in the file, no hang.
   add_test(NAME TeamDumpWriter.InjectedMemberFailure
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 --oversubscribe -x KILN_FAULT ${MPIEXEC_PREFLAGS}
