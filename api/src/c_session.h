@@ -24,34 +24,40 @@ class Unsupported : public kiln::Error {
   using kiln::Error::Error;
 };
 
+// Records "function: prefix what" as the last error. Never throws: out of
+// memory, kiln_last_error() says that instead.
+void recordError(const char* function, const char* prefix, const char* what) noexcept;
+// The last error is cleared (a call succeeded).
+void clearError() noexcept;
+
 // Runs `body`, mapping what it throws to a kiln_status and lastError
-// (prefixed by `function`); nothing escapes.
+// (prefixed by `function`); nothing escapes, the handlers included.
 template <class F>
-kiln_status guarded(const char* function, F&& body) {
+kiln_status guarded(const char* function, F&& body) noexcept {
   try {
     body();
-    lastError.clear();
+    clearError();
     return KILN_OK;
   } catch (const InvalidArgument& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
+    recordError(function, "", e.what());
     return KILN_ERROR_INVALID_ARGUMENT;
   } catch (const IoError& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
+    recordError(function, "", e.what());
     return KILN_ERROR_IO;
   } catch (const FormatError& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
+    recordError(function, "", e.what());
     return KILN_ERROR_FORMAT;
   } catch (const Unsupported& e) {
-    lastError = fmt::format("{}: {}", function, e.what());
+    recordError(function, "", e.what());
     return KILN_ERROR_UNSUPPORTED;
   } catch (const std::bad_alloc&) {
-    lastError = fmt::format("{}: out of memory", function);
+    recordError(function, "", "out of memory");
     return KILN_ERROR_OUT_OF_MEMORY;
   } catch (const std::exception& e) {
-    lastError = fmt::format("{}: internal error: {}", function, e.what());
+    recordError(function, "internal error: ", e.what());
     return KILN_ERROR_INTERNAL;
   } catch (...) {
-    lastError = fmt::format("{}: internal error (unknown exception)", function);
+    recordError(function, "", "internal error (unknown exception)");
     return KILN_ERROR_INTERNAL;
   }
 }

@@ -28,6 +28,7 @@ namespace {
 using namespace kiln;
 using kiln::capi::guarded;
 using kiln::capi::lastError;
+using kiln::capi::recordError;
 using kiln::capi::Unsupported;
 
 
@@ -263,6 +264,26 @@ render::TransferFunction transferFunction(std::int32_t n_points, const float* po
 
 thread_local std::string kiln::capi::lastError;
 
+namespace {
+// Set when the last error could not be kept (out of memory formatting it).
+thread_local bool lastErrorLost = false;
+}  // namespace
+
+void kiln::capi::recordError(const char* function, const char* prefix, const char* what) noexcept {
+  try {
+    lastError = fmt::format("{}: {}{}", function, prefix, what);
+    lastErrorLost = false;
+  } catch (...) {
+    lastError.clear();
+    lastErrorLost = true;
+  }
+}
+
+void kiln::capi::clearError() noexcept {
+  lastError.clear();
+  lastErrorLost = false;
+}
+
 void kiln_session::render(const kiln_view* v, const kiln_brick* b, const std::function<kiln::render::BrickCells()>& cells) {
   using namespace kiln;
   const int exchange = exchangedGhostWidth(b);
@@ -298,7 +319,13 @@ void kiln_session::render(const kiln_view* v, const kiln_brick* b, const std::fu
 extern "C" {
 
 void kiln_view_defaults_sized(kiln_view* view, size_t size) {
-  if (view) deliver(fromView(View{}), view, size);
+  // Void: a failure (out of memory) leaves the struct as it was and says so
+  // in kiln_last_error(); a success leaves the last error alone.
+  try {
+    if (view) deliver(fromView(View{}), view, size);
+  } catch (...) {
+    recordError("kiln_view_defaults", "", "out of memory");
+  }
 }
 
 void kiln_brick_defaults_sized(kiln_brick* brick, size_t size) {
@@ -456,11 +483,21 @@ kiln_status kiln_views_from_file_sized(const char* path, const double domain_lo[
   });
 }
 
-const char* kiln_last_error(void) { return lastError.c_str(); }
+const char* kiln_last_error(void) {
+  return lastErrorLost ? "kiln: out of memory while recording the last error" : lastError.c_str();
+}
 
 // Not in kiln.h: lets the Fortran module report the checks it makes itself
 // (array extents) through kiln_last_error() like every other failure.
-void kiln_fortran_report(const char* message) { lastError = message ? message : ""; }
+void kiln_fortran_report(const char* message) {
+  try {
+    lastError = message ? message : "";
+    lastErrorLost = false;
+  } catch (...) {
+    lastError.clear();
+    lastErrorLost = true;
+  }
+}
 
 // Not in kiln.h: a render call the Fortran module refused itself (an array
 // of the wrong shape), recorded as a refusal of the C library's own would be:

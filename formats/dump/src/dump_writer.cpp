@@ -5,7 +5,9 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <exception>
 #include <mutex>
+#include <new>
 #include <thread>
 
 #include <sys/resource.h>
@@ -61,12 +63,16 @@ struct DumpWriter::Impl {
     return takeErrorLocked();
   }
 
-  void run(Job& job) {
-    const std::filesystem::path path = dumpFilePath(options.root, job.dumpNumber, options.writerIndex);
+  // Never throws: it runs on the writer thread, where an exception would end
+  // the solver (std::terminate). A failure that cannot even be described
+  // (out of memory while formatting it) is still counted and reported.
+  void run(Job& job) noexcept {
+    bool failed = false;
     std::string failure;
     std::uint64_t bytes = 0;
     double encodeSeconds = 0, writeSeconds = 0;
     try {
+      const std::filesystem::path path = dumpFilePath(options.root, job.dumpNumber, options.writerIndex);
       auto start = std::chrono::steady_clock::now();
       const std::vector<std::byte> file = job.encode();
       encodeSeconds = secondsSince(start);
@@ -74,20 +80,48 @@ struct DumpWriter::Impl {
       writeFileAtomically(path, file);
       writeSeconds = secondsSince(start);
       bytes = file.size();
-    } catch (const std::bad_alloc&) {
-      failure = fmt::format("dump {} writer {}: not written: out of memory", job.dumpNumber, options.writerIndex);
-    } catch (const std::exception& e) {
-      failure = fmt::format("dump {} writer {}: not written: {}", job.dumpNumber, options.writerIndex, e.what());
+    } catch (...) {
+      failed = true;
+      failure = describeFailure(job.dumpNumber, std::current_exception());
     }
-    if (!failure.empty()) options.log(failure);
+    if (!failure.empty()) {
+      try {
+        options.log(failure);
+      } catch (...) {
+        // The status below still carries it.
+      }
+    }
     std::lock_guard lock(mutex);
-    if (failure.empty()) {
+    if (!failed) {
       stats.stepsWritten++;
       stats.bytesWritten += bytes;
       stats.encodeSeconds += encodeSeconds;
       stats.writeSeconds += writeSeconds;
-    } else {
+      return;
+    }
+    try {
+      if (failure.empty()) throw std::bad_alloc();
       errors.push_back(std::move(failure));
+    } catch (...) {
+      undescribedFailures++;
+    }
+  }
+
+  // "dump N writer W: not written: why", or "" when even that cannot be made.
+  std::string describeFailure(std::uint64_t dump, std::exception_ptr thrown) const noexcept {
+    try {
+      try {
+        std::rethrow_exception(thrown);
+      } catch (const std::bad_alloc&) {
+        return fmt::format("dump {} writer {}: not written: out of memory", dump, options.writerIndex);
+      } catch (const std::exception& e) {
+        return fmt::format("dump {} writer {}: not written: {}", dump, options.writerIndex, e.what());
+      } catch (...) {
+        return fmt::format("dump {} writer {}: not written: internal error (unknown exception)", dump,
+                           options.writerIndex);
+      }
+    } catch (...) {
+      return {};
     }
   }
 
@@ -133,10 +167,15 @@ struct DumpWriter::Impl {
   }
 
   WriteStatus takeErrorLocked() {
-    if (errors.empty()) return {};
-    WriteStatus s{errors.front()};
+    if (errors.empty() && undescribedFailures == 0) return {};
+    WriteStatus s{errors.empty() ? fmt::format("writer {}: {} steps not written (out of memory while reporting why)",
+                                               options.writerIndex, undescribedFailures)
+                                 : errors.front()};
     if (errors.size() > 1) s.error += fmt::format(" (and {} more failed steps)", errors.size() - 1);
+    if (!errors.empty() && undescribedFailures > 0)
+      s.error += fmt::format(" (and {} more not described: out of memory)", undescribedFailures);
     errors.clear();
+    undescribedFailures = 0;
     return s;
   }
 
@@ -147,6 +186,7 @@ struct DumpWriter::Impl {
   bool busy = false;
   bool closed = false;
   std::vector<std::string> errors;  // not yet returned to the caller
+  std::size_t undescribedFailures = 0;  // failed steps whose reason could not be kept
   DumpWriterStats stats;
   std::thread thread;
 };
