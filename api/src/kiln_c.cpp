@@ -5,6 +5,8 @@
 // escapes to the caller. Team sessions are in kiln_team_c.cpp (kiln::mpi).
 #include "kiln.h"
 
+#include <array>
+#include <algorithm>
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
@@ -15,6 +17,7 @@
 #include <new>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "kiln/core/error.h"
 #include "kiln/formats/dump_folder.h"
@@ -34,22 +37,34 @@ using kiln::capi::Unsupported;
 
 std::string fixedString(const char* text, std::size_t capacity) { return std::string(text, strnlen(text, capacity)); }
 
-// The smallest structs a caller may hand over: API 2's first fields (a
-// caller built against a kiln.h of that age); anything after them takes
-// the defaults. Larger than this library's: built against a newer kiln.h.
-constexpr std::size_t kSmallestView = offsetof(kiln_view, reconstruction);
-constexpr std::size_t kSmallestBrick = offsetof(kiln_brick, centering);
+// The struct sizes a kiln.h has had (API 2, the first with struct_size,
+// then each version that appended fields): a caller's struct_size must be
+// one of them, so a wrong count is refused instead of copying part of a
+// field. API 2's kiln_view ended before API 3's `integration`; kiln_brick
+// has not grown since API 2.
+constexpr std::size_t roundedUp(std::size_t bytes, std::size_t alignment) {
+  return (bytes + alignment - 1) / alignment * alignment;
+}
+constexpr std::array<std::size_t, 2> kViewSizes = {roundedUp(offsetof(kiln_view, integration), alignof(kiln_view)),
+                                                   sizeof(kiln_view)};
+constexpr std::array<std::size_t, 1> kBrickSizes = {sizeof(kiln_brick)};
 
-template <class T>
-T completed(const T& given, std::size_t smallest, const char* what, void (*defaults)(T*, std::size_t)) {
+template <std::size_t N>
+bool published(std::size_t size, const std::array<std::size_t, N>& sizes) {
+  return std::find(sizes.begin(), sizes.end(), size) != sizes.end();
+}
+
+template <class T, std::size_t N>
+T completed(const T& given, const std::array<std::size_t, N>& sizes, const char* what, void (*defaults)(T*, std::size_t)) {
   const std::size_t size = given.struct_size;
   if (size > sizeof(T))
     throw Unsupported(fmt::format("{} of {} bytes, from a kiln.h newer than this library's (API {}, {} bytes); "
                                   "link the kiln the program was compiled against",
                                   what, size, KILN_API_VERSION, sizeof(T)));
-  if (size < smallest)
-    throw InvalidArgument(fmt::format("{} struct_size is {}; expected {}..{} (set by {}_defaults())", what, size,
-                                      smallest, sizeof(T), what));
+  if (!published(size, sizes))
+    throw InvalidArgument(fmt::format("{} struct_size is {}; expected the size of a kiln.h's struct, {} (set by "
+                                      "{}_defaults())",
+                                      what, size, fmt::join(sizes, " or "), what));
   T full;
   defaults(&full, sizeof full);
   std::memcpy(&full, &given, size);
@@ -66,7 +81,7 @@ Vec3 vec(const double (&v)[3]) { return {v[0], v[1], v[2]}; }
 void put(double (&out)[3], Vec3 v) { out[0] = v.x, out[1] = v.y, out[2] = v.z; }
 
 View toView(const kiln_view& given) {
-  const kiln_view v = completed(given, kSmallestView, "kiln_view", kiln_view_defaults_sized);
+  const kiln_view v = completed(given, kViewSizes, "kiln_view", kiln_view_defaults_sized);
   View view;
   view.id = v.id;
   view.name = fixedString(v.name, sizeof v.name);
@@ -196,7 +211,7 @@ void deliver(const T& full, T* out, std::size_t size) {
 }
 
 render::Brick toBrick(const kiln_brick& given) {
-  const kiln_brick b = completed(given, kSmallestBrick, "kiln_brick", kiln_brick_defaults_sized);
+  const kiln_brick b = completed(given, kBrickSizes, "kiln_brick", kiln_brick_defaults_sized);
   render::Brick brick;
   brick.id = b.id;
   brick.size = {b.size[0], b.size[1], b.size[2]};
@@ -467,9 +482,10 @@ kiln_status kiln_views_from_file_sized(const char* path, const double domain_lo[
     if (!path || !domain_lo || !domain_hi || !count || (capacity > 0 && !views))
       throw InvalidArgument("path, domain_lo, domain_hi, views and count must not be NULL");
     *count = 0;
-    if (view_size < kSmallestView || view_size > sizeof(kiln_view))
-      throw InvalidArgument(fmt::format("view size {}; expected {}..{} (sizeof(kiln_view))", view_size, kSmallestView,
-                                        sizeof(kiln_view)));
+    if (capacity < 0) throw InvalidArgument(fmt::format("capacity {}; expected >= 0 views", capacity));
+    if (!published(view_size, kViewSizes))
+      throw InvalidArgument(fmt::format("view size {}; expected sizeof(kiln_view) of a kiln.h, {}", view_size,
+                                        fmt::join(kViewSizes, " or ")));
     const Box3 domain{{domain_lo[0], domain_lo[1], domain_lo[2]}, {domain_hi[0], domain_hi[1], domain_hi[2]}};
     const std::vector<View> loaded = formats::loadViews(path, domain, cell, 512, 512, [&](const std::string& warning) {
       std::fprintf(stderr, "kiln: %s: %s\n", path, warning.c_str());

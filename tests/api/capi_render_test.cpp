@@ -118,11 +118,12 @@ TEST(CApi, AnOlderStructSizeRendersWithTheDefaultsOfTheFieldsItLacks) {
   const std::vector<float> c = cells<float>(1);
   kiln_view full = baseView();
   const kiln_brick brick = baseBrick();
-  // A caller built before the accuracy and effects fields: its struct ends there.
+  // A caller built against API 2's kiln.h: its struct ends before API 3's fields.
   kiln_view old = full;
   old.id = 1;
-  old.struct_size = offsetof(kiln_view, reconstruction);
-  old.shading = 1;  // beyond its size: must be ignored
+  old.struct_size = offsetof(kiln_view, integration);
+  old.integration = KILN_PRE_INTEGRATED;  // beyond its size: must be ignored
+  old.max_error = 0.5;
   ASSERT_EQ(kiln_render_f32(step.session(), &full, &brick, c.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
   ASSERT_EQ(kiln_render_f32(step.session(), &old, &brick, c.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
   const auto pixels = step.finish();
@@ -142,6 +143,12 @@ TEST(CApi, StructSizesOutsideWhatTheLibraryKnowsAreRefusedByName) {
   v.struct_size = sizeof(kiln_view) + 16;  // a newer kiln.h
   EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, c.data(), 0, 1, 3, kPoints), KILN_ERROR_UNSUPPORTED);
   EXPECT_THAT(kiln_last_error(), HasSubstr("newer"));
+  v = baseView();
+  v.struct_size = offsetof(kiln_view, integration) + 2;  // would copy half of `integration`
+  EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, c.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);
+  EXPECT_THAT(kiln_last_error(), HasSubstr("expected the size of a kiln.h's struct, " +
+                                           std::to_string(offsetof(kiln_view, integration)) + " or " +
+                                           std::to_string(sizeof(kiln_view))));
   v = baseView();
   b.struct_size = 8;
   EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, c.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);

@@ -2,7 +2,10 @@
 #include "kiln/formats/views_file.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -104,6 +107,18 @@ View obliqueView(const Box3& d, double cell, int width, int height) {
 
 std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cell, int defaultWidth, int defaultHeight,
                             const std::function<void(const std::string&)>& warn) {
+  // The frame the file's fractions and cell steps are read in.
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(domain.lo[a]) || !std::isfinite(domain.hi[a]) || !(domain.lo[a] < domain.hi[a]))
+      throw InvalidArgument(fmt::format("{}: domain along axis {} is [{}, {}]; expected finite low < high",
+                                        path.string(), a, domain.lo[a], domain.hi[a]));
+  if (!(cell > 0) || !std::isfinite(cell))
+    throw InvalidArgument(fmt::format("{}: cell size {}; expected a positive finite length", path.string(), cell));
+  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+    std::fclose(f);
+  } else {
+    throw IoError(fmt::format("{}: cannot open views file: {}", path.string(), std::strerror(errno)));
+  }
   toml::table doc;
   try {
     doc = toml::parse_file(path.string());

@@ -100,6 +100,26 @@ TEST(ViewsFile, AValueOfTheWrongTypeIsAnErrorNamingItsKey) {
   EXPECT_EQ(v.maxError, 1.0);
 }
 
+// The frame a views file is read in, and the file itself: a missing file
+// is an I/O error (it was reported as toml++'s parse error, an invalid
+// argument), a NaN cell or an empty domain is named before the file is read.
+TEST(ViewsFile, AMissingFileOrABadFrameIsNamed) {
+  TempFolder tmp;
+  const std::filesystem::path file = tmp.path() / "views.toml";
+  const auto quiet = [](const std::string&) {};
+  const Box3 domain{{0, 0, 0}, {10, 10, 5}};
+  KILN_EXPECT_THROW_WITH(loadViews(file, domain, 0.5, 64, 48, quiet), IoError,
+                         HasSubstr(file.string() + ": cannot open views file: No such file"));
+  std::ofstream(file) << "[[view]]\nname = \"v\"\n";
+  KILN_EXPECT_THROW_WITH(loadViews(file, domain, std::nan(""), 64, 48, quiet), InvalidArgument,
+                         HasSubstr("cell size nan; expected a positive finite length"));
+  KILN_EXPECT_THROW_WITH(loadViews(file, domain, 0, 64, 48, quiet), InvalidArgument, HasSubstr("cell size 0"));
+  const Box3 flat{{0, 0, 0}, {10, 0, 5}};
+  KILN_EXPECT_THROW_WITH(loadViews(file, flat, 0.5, 64, 48, quiet), InvalidArgument,
+                         HasSubstr("domain along axis 1 is [0, 0]; expected finite low < high"));
+  EXPECT_EQ(loadViews(file, domain, 0.5, 64, 48, quiet).size(), 1u);
+}
+
 // A colour map file's mistakes name the file and the line: a field that is
 // not a number (it used to end the line there in silence), a count of
 // numbers that fits neither form, a colour or opacity outside [0, 1],
