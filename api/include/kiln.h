@@ -19,7 +19,8 @@
  * was compiled with (they are macros over the *_sized functions). New fields
  * are only ever appended; a library reading a struct smaller than its own
  * (a solver built against an older kiln.h) uses the defaults for the fields
- * the caller does not have. Fields are never removed or reordered and enum
+ * the caller does not have; any other struct_size (one no kiln.h has had)
+ * is refused. Fields are never removed or reordered and enum
  * values never change meaning within a major version (KILN_API_VERSION
  * counts the additions). Link-time compatibility follows libkiln.so's
  * SONAME, which changes only when this policy cannot hold. */
