@@ -329,11 +329,13 @@ contains
   ! ghost_width + 1 values; node-centred: the nodes, size + 2 * ghost_width;
   ! with ghost_exchange the owned ones only: size + 1, or size). kiln keeps a
   ! pointer: `values` must be a target that lives as long as the render calls.
-  ! An axis outside 1..3 is refused as a name too long is.
+  ! An axis outside 1..3 is refused as a name too long is, and so is a
+  ! non-contiguous section (c(1, :)): kiln would keep the address of a
+  ! temporary copy, gone when the call returns.
   subroutine kiln_brick_set_coordinates(brick, axis, values)
     type(kiln_brick), intent(inout) :: brick
     integer, intent(in) :: axis
-    real(c_double), intent(in), target, contiguous :: values(:)
+    real(c_double), intent(in), target :: values(:)
     integer :: status
     call set_coordinates_with_status(brick, axis, values, status)
   end subroutine
@@ -341,12 +343,18 @@ contains
   subroutine set_coordinates_with_status(brick, axis, values, ierr)
     type(kiln_brick), intent(inout) :: brick
     integer, intent(in) :: axis
-    real(c_double), intent(in), target, contiguous :: values(:)
+    real(c_double), intent(in), target :: values(:)
     integer, intent(out) :: ierr
-    character(80) :: message
+    character(120) :: message
     ierr = KILN_OK
     if (axis < 1 .or. axis > 3) then
       write (message, '(a,i0,a)') 'kiln_brick_set_coordinates: axis ', axis, '; expected 1, 2 or 3'
+      call fail(ierr, trim(message))
+      return
+    end if
+    if (.not. is_contiguous(values)) then
+      write (message, '(a,i0,a)') 'kiln_brick_set_coordinates: axis ', axis, &
+        ': the values are not contiguous; expected an array kiln can keep pointing at'
       call fail(ierr, trim(message))
       return
     end if

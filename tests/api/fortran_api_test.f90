@@ -7,7 +7,7 @@
 program fortran_api_test
   use kiln
   use kiln_namelist
-  use, intrinsic :: iso_c_binding, only: c_ptr, c_float, c_double, c_char, c_size_t, c_int32_t, c_sizeof
+  use, intrinsic :: iso_c_binding, only: c_ptr, c_null_ptr, c_float, c_double, c_char, c_size_t, c_int32_t, c_sizeof
   use, intrinsic :: iso_fortran_env, only: int8
   implicit none
   interface
@@ -82,6 +82,11 @@ program fortran_api_test
   call expect(index(kiln_last_error(), '70 characters') > 0 .and. view%name(1) == 'o', 'kept its name')
   call kiln_brick_set_coordinates(owned, 4, coordinates, ierr)
   call expect(ierr /= 0 .and. index(kiln_last_error(), 'axis 4; expected 1, 2 or 3') > 0, 'a fourth axis')
+  call kiln_brick_set_coordinates(owned, 1, coordinates(1:11:2), ierr)
+  call expect(ierr /= 0 .and. index(kiln_last_error(), 'not contiguous') > 0, 'a strided section')
+  call kiln_brick_set_coordinates(owned, 1, coordinates, ierr)
+  call expect(ierr == 0, 'a whole array')
+  owned%coordinates(1) = c_null_ptr
   view%step = 0d0
   call kiln_render(s, view, brick, density, 0.0, 1.0, tf, ierr)
   call expect(ierr == KILN_ERROR_INVALID_ARGUMENT .and. index(kiln_last_error(), 'step 0') > 0, 'step 0')
