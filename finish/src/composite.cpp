@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 #include "kiln/finish/visibility_order.h"
 
 namespace kiln::finish {
@@ -20,14 +22,16 @@ PixelRect unionOf(const PixelRect& a, const PixelRect& b) {
   return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
+// Threads only pay for large rectangles; a finish rank with many small
+// partials uses its cores through MPI or job arrays instead.
+constexpr std::int64_t kThreadedArea = 1 << 18;
+
 // `into` (a sub-image: rect + pixels) gets `src` composited behind it.
 void accumulateInto(PartialPlane& into, const PartialPlane& src) {
   const PixelRect r = intersection(into.rect, src.rect);
   if (r.empty()) return;
   const std::size_t width = static_cast<std::size_t>(r.width());
-  // Threads only pay for large rectangles; a finish rank with many small
-  // partials uses its cores through MPI or job arrays instead.
-#pragma omp parallel for schedule(static) if (r.area() >= (1 << 18))
+#pragma omp parallel for schedule(static) if (r.area() >= kThreadedArea)
   for (int y = r.y0; y < r.y1; ++y) accumulateBehind(&into.at(r.x0, y), &src.at(r.x0, y), width);
 }
 
@@ -76,8 +80,7 @@ class TreeCompositor {
  private:
   void leaf(std::size_t i, PartialPlane& into) {
     if (intersection(feed_.rect(i), region_).empty()) return;
-    const PartialPlane& partial = feed_.fetch(i, scratch_);
-    accumulateInto(into, partial);
+    feed_.compositeBehind(i, into, scratch_);
     stats_.countRead(feed_, i);
     feed_.release(i);
   }
@@ -162,6 +165,26 @@ void accumulateBehind(PremultipliedRgba* dst, const PremultipliedRgba* src, std:
 const PartialPlane& DumpFeed::fetch(std::size_t i, PartialPlane& scratch) const {
   sources_[i].reader->readPartialInto(sources_[i].entry, scratch);
   return scratch;
+}
+
+void PartialFeed::compositeBehind(std::size_t i, PartialPlane& into, PartialPlane& scratch) const {
+  accumulateInto(into, fetch(i, scratch));
+}
+
+void DumpFeed::compositeBehind(std::size_t i, PartialPlane& into, PartialPlane& scratch) const {
+  // A partial large enough for threads is decoded whole and composited in
+  // parallel rows, where this thread may start a team of its own.
+  if (rect(i).area() >= kThreadedArea && omp_get_max_threads() > 1 && !omp_in_parallel())
+    return PartialFeed::compositeBehind(i, into, scratch);
+  sources_[i].reader->visitPartialTiles(sources_[i].entry, [&](const PixelRect& tile, const PremultipliedRgba* pixels) {
+    const PixelRect r = intersection(tile, into.rect);
+    if (r.empty()) return;
+    const auto width = static_cast<std::size_t>(tile.width());
+    for (int y = r.y0; y < r.y1; ++y)
+      accumulateBehind(&into.at(r.x0, y),
+                       pixels + static_cast<std::size_t>(y - tile.y0) * width + static_cast<std::size_t>(r.x0 - tile.x0),
+                       static_cast<std::size_t>(r.width()));
+  });
 }
 
 void DumpFeed::release(std::size_t i) const { sources_[i].reader->releasePages(sources_[i].entry); }

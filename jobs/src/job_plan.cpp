@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <omp.h>
 #include <toml++/toml.h>
 #include <unistd.h>
 
@@ -76,6 +77,19 @@ MeasuredRates measureRates(PixelPrecision precision) {
         for (int i = 0; i < 8; ++i)
           for (int y = 0; y < 512; ++y) finish::accumulateBehind(&target.at(0, y), &partial.at(0, y), 512);
       }, 3);
+  // One pass per partial, as the finish composites from a dump: one thread,
+  // so the feed takes its tile-at-a-time path whatever the partial's size.
+  {
+    const finish::DumpFeed feed({{&reader, entry, reader.footprintOf(entry)}}, precision);
+    PartialPlane into;
+    into.rect = {0, 0, 512, 512};
+    into.pixels.assign(512 * 512, PremultipliedRgba{});
+    PartialPlane scratch;
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    r.decodeCompositeBytesPerSecond = rawBytes / bestSeconds([&] { feed.compositeBehind(0, into, scratch); }, 25);
+    omp_set_num_threads(threads);
+  }
   // PNG files at two sizes: what each file costs (create, fsync, rename)
   // apart from what each pixel costs, so a plan of 4096x2048 images is not
   // charged a 512x512 file's overhead per quarter-megapixel.
@@ -129,10 +143,12 @@ std::optional<MeasuredRates> readRates(const std::filesystem::path& file, const 
     r.encodeBytesPerSecond = t["encode_bytes_per_second"].value_or(0.0);
     r.decodeBytesPerSecond = t["decode_bytes_per_second"].value_or(0.0);
     r.compositeBytesPerSecond = t["composite_bytes_per_second"].value_or(0.0);
+    r.decodeCompositeBytesPerSecond = t["decode_composite_bytes_per_second"].value_or(0.0);
     r.pngPixelsPerSecond = t["png_pixels_per_second"].value_or(0.0);
     r.pngSecondsPerImage = t["png_seconds_per_image"].value_or(-1.0);
     r.storedOverRaw = t["stored_over_raw"].value_or(0.0);
     const bool valid = r.encodeBytesPerSecond > 0 && r.decodeBytesPerSecond > 0 && r.compositeBytesPerSecond > 0 &&
+                       r.decodeCompositeBytesPerSecond > 0 &&
                        r.pngPixelsPerSecond > 0 && r.pngSecondsPerImage >= 0 && r.storedOverRaw > 0;
     return valid ? std::optional(r) : std::nullopt;
   } catch (const toml::parse_error&) {
@@ -159,6 +175,7 @@ MeasuredRates cachedRates(PixelPrecision precision, bool remeasure, std::string*
                   {"encode_bytes_per_second", r.encodeBytesPerSecond},
                   {"decode_bytes_per_second", r.decodeBytesPerSecond},
                   {"composite_bytes_per_second", r.compositeBytesPerSecond},
+                  {"decode_composite_bytes_per_second", r.decodeCompositeBytesPerSecond},
                   {"png_pixels_per_second", r.pngPixelsPerSecond},
                   {"png_seconds_per_image", r.pngSecondsPerImage},
                   {"stored_over_raw", r.storedOverRaw}};
@@ -211,8 +228,7 @@ PlanResult planRun(const RunShape& shape, const MeasuredRates& rates) {
     plan.srendTargetBytes = std::max(plan.srendTargetBytes, static_cast<double>(v.layers) * pixels * 16);
     plan.cpuSecondsPerDump += layerViews * (pixels / rates.pngPixelsPerSecond + rates.pngSecondsPerImage);
   }
-  plan.cpuSecondsPerDump += plan.partialPixels * perPixel / rates.decodeBytesPerSecond +
-                            plan.partialPixels * 16 / rates.compositeBytesPerSecond;
+  plan.cpuSecondsPerDump += plan.partialPixels * perPixel / rates.decodeCompositeBytesPerSecond;
   // One target and one partial at a time, plus the mapped index of every file.
   plan.finishMemoryBytes = largestTarget + largestPartial + static_cast<double>(shape.ranks) * 48;
   for (int p : shape.finishRanks) plan.secondsPerDump.push_back({p, plan.cpuSecondsPerDump / p});
@@ -236,11 +252,12 @@ std::string formatPlan(const RunShape& shape, const MeasuredRates& rates, const 
   std::string s;
   s += fmt::format("run: {} ranks in {} teams, {} views, {} partials\n", shape.ranks, shape.teams, shape.views.size(),
                    toString(shape.precision));
-  s += fmt::format("rates on this machine (one core): encode {:.0f} MB/s, decode {:.0f} MB/s, composite {:.0f} MB/s, "
-                   "PNG {:.1f} Mpixel/s + {:.1f} ms per file; dump bytes / raw pixel bytes {:.3f} (LZ4)\n",
-                   rates.encodeBytesPerSecond / 1e6, rates.decodeBytesPerSecond / 1e6,
-                   rates.compositeBytesPerSecond / 1e6, rates.pngPixelsPerSecond / 1e6, 1e3 * rates.pngSecondsPerImage,
-                   rates.storedOverRaw);
+  s += fmt::format("rates on this machine (one core): encode {:.0f} MB/s, decode and composite {:.0f} MB/s in one "
+                   "pass (decode alone {:.0f}, composite alone {:.0f}), PNG {:.1f} Mpixel/s + {:.1f} ms per file; "
+                   "dump bytes / raw pixel bytes {:.3f} (LZ4)\n",
+                   rates.encodeBytesPerSecond / 1e6, rates.decodeCompositeBytesPerSecond / 1e6,
+                   rates.decodeBytesPerSecond / 1e6, rates.compositeBytesPerSecond / 1e6,
+                   rates.pngPixelsPerSecond / 1e6, 1e3 * rates.pngSecondsPerImage, rates.storedOverRaw);
   s += fmt::format("per dump: {:.2f} Gpixel of partials, {:.1f} GiB in {} files, {} images\n", plan.partialPixels / 1e9,
                    gib(plan.dumpBytes), plan.filesPerDump, plan.images);
   s += fmt::format("finish memory per rank: {:.2f} GiB (one target and one partial at a time); a Srend-style finisher "

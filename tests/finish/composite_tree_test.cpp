@@ -129,6 +129,36 @@ TEST(CompositeTree, StreamingFromADumpEqualsCompositingInMemory) {
   EXPECT_EQ(stats.pixelBytes, expectedBytes);
 }
 
+// The feed composites each partial a decoded tile at a time straight into
+// the target (or a composer of the tree, or a band of rows): the same
+// pixels as the whole partials decoded first, for f16 as for f32.
+TEST(CompositeTree, TileByTileFromADumpEqualsWholePartialsInEveryShape) {
+  std::mt19937 rng(9);
+  for (PixelPrecision precision : {PixelPrecision::F32, PixelPrecision::F16}) {
+    View view = gridView();
+    view.precision = precision;
+    formats::DumpContents contents;
+    contents.views = {view};
+    contents.partials = randomPartials(rng, view, false);
+    TempFolder tmp;
+    const std::filesystem::path file = tmp.path() / "step.kiln";
+    formats::writeDumpFile(file, contents);
+    const formats::DumpReader reader(file);
+    std::vector<PartialSource> sources;
+    std::vector<PartialPlane> decoded;
+    for (const formats::IndexEntry& e : reader.index())
+      if (e.type == formats::RecordType::Partial)
+        sources.push_back({&reader, e, reader.footprintOf(e)}), decoded.push_back(reader.readPartial(e));
+    CompositeOptions band;
+    band.region = {3, view.height / 3, view.width - 5, view.height / 2};
+    CompositeOptions tree;
+    tree.fanIn = 3;
+    for (const CompositeOptions& o : {CompositeOptions{}, band, tree})
+      EXPECT_EQ(maxDifference(compositeView(view, DumpFeed(sources, precision), o), compositeView(view, MemoryFeed(decoded), o)),
+                0.0f) << toString(precision) << " region " << toString(o.region) << " fan-in " << o.fanIn;
+  }
+}
+
 TEST(Tiles, GridTilesCoverTheImageExactlyOnce) {
   const std::vector<ImagePiece> tiles = gridTiles(101, 37, 4, 3);
   ASSERT_EQ(tiles.size(), 12u);

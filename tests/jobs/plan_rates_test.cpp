@@ -38,6 +38,7 @@ TEST(PlanRates, MeasuredOnceThenReadBackUntilTheKeyChanges) {
   EXPECT_EQ(again.encodeBytesPerSecond, first.encodeBytesPerSecond);
   EXPECT_EQ(again.decodeBytesPerSecond, first.decodeBytesPerSecond);
   EXPECT_EQ(again.compositeBytesPerSecond, first.compositeBytesPerSecond);
+  EXPECT_EQ(again.decodeCompositeBytesPerSecond, first.decodeCompositeBytesPerSecond);
   EXPECT_EQ(again.pngPixelsPerSecond, first.pngPixelsPerSecond);
   EXPECT_EQ(again.pngSecondsPerImage, first.pngSecondsPerImage);
   EXPECT_GE(first.pngSecondsPerImage, 0);
@@ -84,6 +85,7 @@ TEST(PlanRates, APlanAddsDecodeCompositeAndEachImagesPixelsAndFile) {
   rates.encodeBytesPerSecond = 1e8;
   rates.decodeBytesPerSecond = 1e9;
   rates.compositeBytesPerSecond = 4e9;
+  rates.decodeCompositeBytesPerSecond = 0.8e9;
   rates.pngPixelsPerSecond = 2e7;
   rates.pngSecondsPerImage = 0.01;
   rates.storedOverRaw = 0.5;
@@ -93,7 +95,8 @@ TEST(PlanRates, APlanAddsDecodeCompositeAndEachImagesPixelsAndFile) {
   const double side = std::sqrt(1000.0 * 500 * 2 / 8);
   const double partialPixels = 12 * 1000.0 * 500 * 2 * std::pow((side + 16) / side, 2);
   EXPECT_NEAR(plan.partialPixels, partialPixels, 1e-6 * partialPixels);
-  const double seconds = partialPixels * 8 / 1e9 + partialPixels * 16 / 4e9 + 12 * (1000.0 * 500 / 2e7 + 0.01);
+  // Each partial decoded and composited in one pass (the finish's leaf).
+  const double seconds = partialPixels * 8 / 0.8e9 + 12 * (1000.0 * 500 / 2e7 + 0.01);
   EXPECT_NEAR(plan.cpuSecondsPerDump, seconds, 1e-9 * seconds);
   ASSERT_EQ(plan.secondsPerDump.size(), 2u);
   EXPECT_NEAR(plan.secondsPerDump[1].second, seconds / 4, 1e-9 * seconds);

@@ -219,7 +219,14 @@ PartialPlane DumpReader::readPartial(const IndexEntry& e) const {
   return p;
 }
 
-void DumpReader::readPartialInto(const IndexEntry& e, PartialPlane& p) const {
+void DumpReader::readPartialInto(const IndexEntry& e, PartialPlane& p) const { decodePartial(e, p, nullptr); }
+
+void DumpReader::visitPartialTiles(const IndexEntry& e, const PartialTileVisitor& visit) const {
+  PartialPlane header;  // identity and rectangle only; the pixels go to `visit`
+  decodePartial(e, header, &visit);
+}
+
+void DumpReader::decodePartial(const IndexEntry& e, PartialPlane& p, const PartialTileVisitor* visit) const {
   footprintOf(e);  // framing, checksum, identity and rectangle
   ByteReader r = uncheckedPayload(recordBytes(e), e.offset, source_);
   const PartialPrefix pre = decodePartialPrefix(r);
@@ -237,7 +244,7 @@ void DumpReader::readPartialInto(const IndexEntry& e, PartialPlane& p) const {
   p.rect = pre.rect;
   const std::string problem = decodePixels(
       p, pre.precision, pre.tileSize, {reinterpret_cast<const std::uint8_t*>(mask.data()), mask.size()},
-      pre.tilesStored, pre.rawBytes, pre.compression, data);
+      pre.tilesStored, pre.rawBytes, pre.compression, data, visit);
   if (!problem.empty())
     throw FormatError(fmt::format("{}: offset {}: {}: {}", source_, e.offset, partialName(e), problem));
 }

@@ -527,7 +527,7 @@ EncodedPixels encodeAs(const PartialPlane& partial, const EncodeOptions& options
 template <class Word, PixelPrecision precision>
 std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::uint8_t> mask,
                      std::uint32_t tilesStored, std::uint64_t rawBytes, PixelCompression compression,
-                     std::span<const std::byte> data) {
+                     std::span<const std::byte> data, const PartialTileVisitor* visit) {
   const PixelRect& rect = partial.rect;
   const std::uint32_t total = tileCount(rect, tileSize);
   if (mask.size() != (total + 7) / 8) return fmt::format("tile mask has {} bytes; expected {}", mask.size(), (total + 7) / 8);
@@ -576,16 +576,25 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
   }
 
   static_assert(sizeof(PremultipliedRgba) == 4 * sizeof(float), "pixels are 4 packed floats");
-  // Every pixel is written once: the dropped tiles' rows zeroed, the stored
-  // ones decoded. (Zeroing the whole buffer first was half of this
-  // function's time in a finish, `perf` on 512 bricks.)
-  partial.pixels.resize(static_cast<std::size_t>(rect.area()));
-  forEachTileRow(rect, tileSize, stored, false, [&](int x0, int x1, int y) {
-    std::fill(&partial.at(x0, y), &partial.at(x0, y) + (x1 - x0), PremultipliedRgba{});
-  });
+  // Visited, each stored tile is decoded into this (in cache) and handed
+  // over; dropped tiles cost nothing. Filled, every pixel of the partial is
+  // written once: the dropped tiles' rows zeroed, the stored ones decoded.
+  // (Zeroing the whole buffer first was half of this function's time in a
+  // finish, `perf` on 512 bricks.)
+  std::vector<PremultipliedRgba>& tile = scratchBuffer<PremultipliedRgba>();
+  if (visit) {
+    // A tile never reaches past the partial (the file's tile size may be 65535).
+    tile.resize(static_cast<std::size_t>(std::min(tileSize, rect.width())) *
+                static_cast<std::size_t>(std::min(tileSize, rect.height())));
+  } else {
+    partial.pixels.resize(static_cast<std::size_t>(rect.area()));
+    forEachTileRow(rect, tileSize, stored, false, [&](int x0, int x1, int y) {
+      std::fill(&partial.at(x0, y), &partial.at(x0, y) + (x1 - x0), PremultipliedRgba{});
+    });
+  }
 #if defined(__x86_64__) || defined(__i386__)
   if constexpr (precision == PixelPrecision::F16) {
-    // f16 (the default) in one pass, rows straight into the partial.
+    // f16 (the default) in one pass, rows straight into the partial or the tile.
     static const bool f16c = cpuHasF16c(), hasAvx2 = cpuHasAvx2();
     const bool avx2 = hasAvx2 && !gDecodeWithoutAvx2.load(std::memory_order_relaxed);
     if (f16c) {
@@ -594,12 +603,14 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
       bool bad = false;
       std::size_t done = 0;
       forEachStoredTile(rect, tileSize, stored, [&](int x0, int x1, int y0, int y1) {
+        if (bad) return;  // the partial is refused: nothing more is handed over
         const auto n = static_cast<std::size_t>(x1 - x0), rows = static_cast<std::size_t>(y1 - y0);
-        float* out = &partial.at(x0, y0).r;
-        const auto stride = static_cast<std::size_t>(rect.width()) * 4;
+        float* out = visit ? &tile.front().r : &partial.at(x0, y0).r;
+        const std::size_t stride = visit ? n * 4 : static_cast<std::size_t>(rect.width()) * 4;
         if (avx2) unshuffleTileHalvesAvx2(bytes, count, done, n, rows, out, stride, value, bad);
         else unshuffleTileHalves(bytes, count, done, n, rows, out, stride, value, bad);
         done += n * rows;
+        if (visit && !bad) (*visit)(PixelRect{x0, y0, x1, y1}, tile.data());
       });
       return bad ? "pixel data holds a non-finite value" : "";
     }
@@ -609,6 +620,15 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
   rgba.resize(count * 4);
   if (!unshuffle<Word, precision>(raw.data(), count, rgba.data())) return "pixel data holds a non-finite value";
   const Word* next = rgba.data();
+  if (visit) {
+    forEachStoredTile(rect, tileSize, stored, [&](int x0, int x1, int y0, int y1) {
+      const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;
+      float* out = &tile.front().r;
+      for (int y = y0; y < y1; ++y, next += n, out += n) toFloats<Word, precision>(next, out, n);
+      (*visit)(PixelRect{x0, y0, x1, y1}, tile.data());
+    });
+    return {};
+  }
   forEachTileRow(rect, tileSize, stored, true, [&](int x0, int x1, int y) {
     const std::size_t n = static_cast<std::size_t>(x1 - x0) * 4;
     toFloats<Word, precision>(next, &partial.at(x0, y).r, n);
@@ -651,15 +671,19 @@ EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision
 
 std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int tileSize,
                          std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
-                         PixelCompression compression, std::span<const std::byte> data) {
+                         PixelCompression compression, std::span<const std::byte> data,
+                         const PartialTileVisitor* visit) {
   using P = PixelPrecision;
   switch (precision) {
-    case P::U8: return decodeAs<std::uint8_t, P::U8>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
-    case P::U16: return decodeAs<std::uint16_t, P::U16>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
-    case P::F16: return decodeAs<std::uint16_t, P::F16>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
+    case P::U8:
+      return decodeAs<std::uint8_t, P::U8>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data, visit);
+    case P::U16:
+      return decodeAs<std::uint16_t, P::U16>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data, visit);
+    case P::F16:
+      return decodeAs<std::uint16_t, P::F16>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data, visit);
     case P::F32: break;
   }
-  return decodeAs<std::uint32_t, P::F32>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data);
+  return decodeAs<std::uint32_t, P::F32>(partial, tileSize, tileMask, tilesStored, rawBytes, compression, data, visit);
 }
 
 }  // namespace kiln::formats::detail

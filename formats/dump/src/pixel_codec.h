@@ -15,6 +15,7 @@
 #include "kiln/core/partial_plane.h"
 #include "kiln/core/view.h"
 #include "kiln/formats/dump_file.h"
+#include "kiln/formats/partial_record.h"
 
 namespace kiln::formats::detail {
 
@@ -36,9 +37,13 @@ EncodedPixels encodePixels(const PartialPlane& partial, PixelPrecision precision
 // Fills partial.pixels (sized to partial.rect). Throws FormatError via
 // `fail(message)` semantics: returns an empty string on success, otherwise
 // what is wrong (the caller adds file and offset).
+// With `visit`, partial.pixels is left alone: each stored tile is decoded
+// into a small buffer and handed to `visit` in storage order (a NaN in a
+// tile stops the visits there and is the returned error).
 std::string decodePixels(PartialPlane& partial, PixelPrecision precision, int tileSize,
                          std::span<const std::uint8_t> tileMask, std::uint32_t tilesStored, std::uint64_t rawBytes,
-                         PixelCompression compression, std::span<const std::byte> data);
+                         PixelCompression compression, std::span<const std::byte> data,
+                         const PartialTileVisitor* visit = nullptr);
 
 // Test hook: true makes the f16 decode take its SSE2 path on an AVX2 CPU,
 // so one machine's tests cover both.

@@ -9,6 +9,8 @@
 
 #include <random>
 
+#include <fmt/format.h>
+
 #include "kiln/core/half.h"
 #include "pixel_codec.h"
 
@@ -217,6 +219,67 @@ TEST(PixelCodec, DecodingIntoAUsedBufferLeavesNoStalePixels) {
     ASSERT_EQ(decodePixels(buffer, PixelPrecision::F32, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compression, e.data), "");
   }
   EXPECT_EQ(buffer.pixels, banded.pixels);
+}
+
+// The tile-at-a-time decode a finish composites from hands over exactly the
+// pixels the whole-partial decode writes, tile by tile in storage order,
+// and only the stored tiles: every precision, edge tiles, with and without
+// the AVX2 path; and it stops at a tile holding a non-finite value.
+TEST(PixelCodec, VisitingTilesGivesThePixelsOfTheWholeDecode) {
+  for (bool withoutAvx2 : {false, true}) {
+    decodeWithoutAvx2(withoutAvx2);
+    std::mt19937 rng(5);
+    for (PixelRect rect : {PixelRect{3, 5, 70, 41}, PixelRect{7, 2, 8, 3}, PixelRect{1, 1, 50, 2}})
+      for (PixelPrecision precision : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32}) {
+        SCOPED_TRACE(fmt::format("{} {} without AVX2: {}", toString(rect), toString(precision), withoutAvx2));
+        const PartialPlane p = randomPartial(rng, rect);
+        const EncodedPixels e = encodePixels(p, precision, {PixelCompression::Lz4, 1, 16});
+        PartialPlane whole;
+        whole.rect = rect;
+        ASSERT_EQ(decodePixels(whole, precision, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compression, e.data), "");
+        PartialPlane visited;
+        visited.rect = rect;
+        visited.pixels.assign(static_cast<std::size_t>(rect.area()), {-1, -1, -1, -1});  // unvisited pixels stay so
+        std::uint32_t tiles = 0;
+        int lastY = rect.y0, lastX = rect.x0 - 1;
+        const PartialTileVisitor visit = [&](const PixelRect& tile, const PremultipliedRgba* pixels) {
+          ++tiles;
+          EXPECT_TRUE(tile.y0 > lastY || (tile.y0 == lastY && tile.x0 > lastX)) << "storage order";
+          lastY = tile.y0, lastX = tile.x0;
+          for (int y = tile.y0; y < tile.y1; ++y)
+            for (int x = tile.x0; x < tile.x1; ++x)
+              visited.at(x, y) = pixels[static_cast<std::size_t>((y - tile.y0) * tile.width() + (x - tile.x0))];
+        };
+        PartialPlane header;
+        header.rect = rect;
+        ASSERT_EQ(decodePixels(header, precision, 16, e.tileMask, e.tilesStored, e.rawBytes, e.compression, e.data,
+                               &visit), "");
+        EXPECT_TRUE(header.pixels.empty()) << "a visited decode writes no partial";
+        EXPECT_EQ(tiles, e.tilesStored);
+        for (std::size_t i = 0; i < whole.pixels.size(); ++i) {
+          const PremultipliedRgba expected = whole.pixels[i].a == 0 && visited.pixels[i].a == -1 ? PremultipliedRgba{-1, -1, -1, -1}
+                                                                                                  : whole.pixels[i];
+          ASSERT_EQ(visited.pixels[i], expected) << "pixel " << i;
+        }
+      }
+  }
+  decodeWithoutAvx2(false);
+  // A NaN in the second stored tile: the first is handed over, then the error.
+  PartialPlane p;
+  p.rect = {0, 0, 32, 16};
+  p.pixels.assign(32 * 16, {0.25f, 0.25f, 0.25f, 0.5f});
+  const EncodedPixels e = encodePixels(p, PixelPrecision::F16, {PixelCompression::None, 1, 16});
+  std::vector<std::byte> data(e.data.begin(), e.data.end());
+  const std::size_t words = 32 * 16 * 4, at = 256;  // pixel 256 opens tile 1; its red becomes +inf
+  const auto delta = static_cast<std::uint16_t>(0x7c00 - halfFromFloat(0.25f));
+  data[at] = static_cast<std::byte>(delta & 0xff), data[words + at] = static_cast<std::byte>(delta >> 8);
+  int visits = 0;
+  const PartialTileVisitor count = [&](const PixelRect&, const PremultipliedRgba*) { ++visits; };
+  PartialPlane header;
+  header.rect = p.rect;
+  EXPECT_THAT(decodePixels(header, PixelPrecision::F16, 16, e.tileMask, e.tilesStored, e.rawBytes,
+                           PixelCompression::None, data, &count), HasSubstr("non-finite"));
+  EXPECT_EQ(visits, 1);
 }
 
 }  // namespace

@@ -27,6 +27,10 @@ class PartialFeed {
   virtual Box3 box(std::size_t i) const = 0;
   virtual PixelRect rect(std::size_t i) const = 0;
   virtual const PartialPlane& fetch(std::size_t i, PartialPlane& scratch) const = 0;
+  // Composites partial i behind `into` where they overlap. By default it is
+  // fetched whole into `scratch` first; a dump feed decodes it a tile at a
+  // time straight into `into`.
+  virtual void compositeBehind(std::size_t i, PartialPlane& into, PartialPlane& scratch) const;
   virtual void release(std::size_t) const {}
   // Bytes of pixel input at the stored precision (for throughput figures).
   virtual std::uint64_t pixelBytes(std::size_t i) const { return static_cast<std::uint64_t>(rect(i).area()) * 16; }
@@ -61,6 +65,7 @@ class DumpFeed final : public PartialFeed {
   Box3 box(std::size_t i) const override { return sources_[i].footprint.brickBox; }
   PixelRect rect(std::size_t i) const override { return sources_[i].footprint.rect; }
   const PartialPlane& fetch(std::size_t i, PartialPlane& scratch) const override;
+  void compositeBehind(std::size_t i, PartialPlane& into, PartialPlane& scratch) const override;
   void release(std::size_t i) const override;
   std::uint64_t pixelBytes(std::size_t i) const override;
 

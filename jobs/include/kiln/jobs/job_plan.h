@@ -30,8 +30,11 @@ struct RunShape {
 // Per-core rates, measured by measureRates() in well under a second.
 struct MeasuredRates {
   double encodeBytesPerSecond = 0;     // raw partial pixel bytes (stored precision) encoded per second
-  double decodeBytesPerSecond = 0;     // same bytes decoded (LZ4, unshuffle, convert to float)
+  double decodeBytesPerSecond = 0;     // same bytes decoded whole (LZ4, unshuffle, convert to float)
   double compositeBytesPerSecond = 0;  // float partial bytes composited ("over") per second
+  // Same raw bytes decoded a tile at a time and composited into a target,
+  // in one pass, as a finish does each partial: what the plan charges.
+  double decodeCompositeBytesPerSecond = 0;
   double pngPixelsPerSecond = 0;       // finished pixels written as PNG per second, beyond the cost per file
   double pngSecondsPerImage = 0;       // each PNG file's own cost (create, fsync, rename, headers)
   double storedOverRaw = 0;            // dump bytes / raw pixel bytes for a typical partial

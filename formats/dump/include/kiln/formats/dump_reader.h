@@ -45,6 +45,11 @@ class DumpReader {
   // The same into `out`, reusing its pixel storage (no allocation per
   // partial when a finish streams thousands of them).
   void readPartialInto(const IndexEntry& entry, PartialPlane& out) const;
+  // The same checks and decode, a stored tile at a time into a buffer that
+  // stays in cache, each handed to `visit` (a finish composites it straight
+  // into its target): no partial-sized buffer is written and read back, and
+  // the tiles the writer dropped cost nothing.
+  void visitPartialTiles(const IndexEntry& entry, const PartialTileVisitor& visit) const;
   // Checks the record (checksum included) and reads its fixed start: the
   // brick box and pixel rectangle, so a finish job can plan the visibility
   // order before decoding any pixel. A damaged record fails here, before
@@ -67,6 +72,8 @@ class DumpReader {
 
  private:
   void open();
+  // readPartialInto and visitPartialTiles: into p's pixels, or to `visit` (then p gets the header only).
+  void decodePartial(const IndexEntry& entry, PartialPlane& p, const PartialTileVisitor* visit) const;
   std::span<const std::byte> recordBytes(const IndexEntry& entry) const;
   // Checks a record's framing and checksum once; later calls for the same
   // record (the plan, then the decode) skip the hash.

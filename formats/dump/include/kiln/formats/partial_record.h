@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "kiln/core/partial_plane.h"
@@ -25,6 +26,11 @@ struct PartialStorage {
   PixelCompression compression = PixelCompression::None;
   std::uint64_t storedBytes = 0;  // pixel bytes in the file
 };
+
+// One stored tile of a partial as it is decoded: where it lies in the image
+// and its pixels, row-major, rect.width() to a row (valid during the call).
+// Tiles the writer dropped (every pixel transparent) are not visited.
+using PartialTileVisitor = std::function<void(const PixelRect& rect, const PremultipliedRgba* pixels)>;
 
 // Where a partial lands, known before its pixels are decoded.
 struct PartialFootprint {
