@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/core/output_names.h"
 
+#include <algorithm>
 #include <charconv>
 
 #include <fmt/format.h>
@@ -117,6 +118,15 @@ std::string outputPatternProblem(std::string_view p, std::uint32_t layers) {
   if (p.find(kDump) == std::string_view::npos) return problem("expected {dump}, so steps do not overwrite each other");
   if (layers > 1 && p.find(kLayer) == std::string_view::npos)
     return problem(fmt::format("the view has {} shell layers; expected {{layer}}", layers));
+  return {};
+}
+
+std::string fileStemProblem(std::string_view name) {
+  if (name.empty()) return "is empty; expected a name for the output files";
+  if (name.find('/') != std::string_view::npos) return fmt::format("'{}' contains '/'; expected a plain file-name stem", name);
+  if (name.front() == '.') return fmt::format("'{}' starts with '.'; expected a plain file-name stem", name);
+  if (std::any_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }))
+    return "holds a control character; expected a plain file-name stem";
   return {};
 }
 

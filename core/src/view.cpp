@@ -24,9 +24,7 @@ bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::is
 }  // namespace
 
 void validate(const View& view) {
-  if (view.name.empty()) fail(view, "name is empty; expected a name for the output images");
-  if (view.name.find('/') != std::string::npos)
-    fail(view, "name contains '/'; expected a plain file-name stem");
+  if (const std::string problem = fileStemProblem(view.name); !problem.empty()) fail(view, "name " + problem);
   if (view.width < 1 || view.height < 1 || view.width > kMaxImageSide || view.height > kMaxImageSide)
     fail(view, fmt::format("image size {}x{}; expected 1..{} pixels per side", view.width,
                            view.height, kMaxImageSide));

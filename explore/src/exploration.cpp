@@ -74,10 +74,12 @@ std::pair<int, int> frontToBackRange(const formats::ExplorationInfo& info, int f
 
 namespace {
 
+// Each layer is shrunk as soon as it is read: a server's --max-width bounds
+// its memory, not the file's full-size layers.
 std::vector<RgbaImage> frontToBackLayers(const formats::ExplorationReader& reader, std::size_t dumpIndex, int factor) {
-  std::vector<RgbaImage> layers = reader.readLayers(dumpIndex);
+  std::vector<RgbaImage> layers;
+  for (int l = 0; l < reader.info().layers(); ++l) layers.push_back(downscale(reader.readLayer(dumpIndex, l), factor));
   if (reader.info().order == formats::LayerOrder::OutsideIn) std::reverse(layers.begin(), layers.end());
-  for (RgbaImage& l : layers) l = downscale(l, factor);
   return layers;
 }
 
@@ -98,6 +100,12 @@ RgbaImage compositeShellsDirectly(const formats::ExplorationReader& reader, std:
 }
 
 std::vector<std::pair<int, int>> allRanges(int shells) {
+  // Every range of 65535 shells would be 2e9 sequences: such a file names its ranges.
+  constexpr long long kMostRanges = 1 << 20;
+  const long long count = static_cast<long long>(shells) * (shells + 1) / 2;
+  if (count > kMostRanges)
+    throw InvalidArgument(fmt::format("{} shells make {} ranges; expected at most {} (name the ranges to export)", shells,
+                                      count, kMostRanges));
   std::vector<std::pair<int, int>> ranges;
   for (int i = 0; i < shells; ++i)
     for (int j = i; j < shells; ++j) ranges.push_back({i, j});

@@ -1,7 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/explore/server.h"
 
+#include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <chrono>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -30,10 +35,30 @@ struct Source {
   std::unique_ptr<RangeCompositor> table;
 };
 
-int intParameter(const httplib::Request& request, const char* name) {
+// A whole-number query parameter, all of it (no "-1" wrapping, no "12abc").
+template <class T>
+T numberParameter(const httplib::Request& request, const char* name) {
   if (!request.has_param(name)) throw InvalidArgument(fmt::format("missing parameter '{}'", name));
-  return std::stoi(request.get_param_value(name));
+  const std::string text = request.get_param_value(name);
+  T value{};
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size())
+    throw InvalidArgument(fmt::format("parameter {}='{}'; expected a whole number in range", name, text));
+  return value;
 }
+
+int intParameter(const httplib::Request& request, const char* name) { return numberParameter<int>(request, name); }
+
+// The characters the gallery route serves: what it lists, so every listed image loads.
+bool servableImageName(const std::string& name) {
+  return !name.empty() && name.front() != '.' && name.ends_with(".png") &&
+         std::all_of(name.begin(), name.end(), [](char c) {
+           return std::isalnum(static_cast<unsigned char>(c)) || std::strchr("_+=,.-", c) != nullptr;
+         });
+}
+
+// JSON text even where a name is not UTF-8 (it is shown with U+FFFD).
+std::string jsonText(const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
 nlohmann::json infoJson(const std::vector<std::unique_ptr<Source>>& sources, bool gallery) {
   nlohmann::json files = nlohmann::json::array();
@@ -60,9 +85,9 @@ nlohmann::json galleryJson(const fs::path& folder) {
   std::map<std::string, Newest> byView;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(folder, ec)) {
-    if (!e.is_regular_file() || e.path().extension() != ".png") continue;
+    if (!e.is_regular_file()) continue;
     const std::string name = e.path().filename().string();
-    if (name.front() == '.') continue;  // a temporary file being written
+    if (!servableImageName(name)) continue;  // a temporary file being written (.NAME), or a name the route refuses
     const std::string view = name.substr(0, name.find('.'));
     const fs::file_time_type t = e.last_write_time(ec);
     auto it = byView.find(view);
@@ -85,11 +110,13 @@ nlohmann::json galleryJson(const fs::path& folder) {
 void serve(const ServeOptions& o) {
   if (o.files.empty() && o.gallery.empty())
     throw InvalidArgument("explore serve: expected exploration files, --gallery DIR, or both");
+  if (o.maxWidth < 1) throw InvalidArgument(fmt::format("explore serve: max width {}; expected >= 1 pixel", o.maxWidth));
   std::vector<std::unique_ptr<Source>> sources;
   for (const fs::path& f : o.files) {
     auto s = std::make_unique<Source>();
     s->reader = std::make_unique<formats::ExplorationReader>(f);
-    s->factor = std::max(1, (s->reader->info().width() + o.maxWidth - 1) / std::max(1, o.maxWidth));
+    const std::int64_t width = s->reader->info().width();
+    s->factor = static_cast<int>(std::max<std::int64_t>(1, (width + o.maxWidth - 1) / o.maxWidth));
     sources.push_back(std::move(s));
   }
   if (!o.gallery.empty() && !fs::is_directory(o.gallery))
@@ -102,7 +129,7 @@ void serve(const ServeOptions& o) {
   };
   server.Get("/", [](const httplib::Request&, httplib::Response& r) { r.set_content(explorerPage(), "text/html"); });
   server.Get("/api/info", [&](const httplib::Request&, httplib::Response& r) {
-    r.set_content(infoJson(sources, !o.gallery.empty()).dump(), "application/json");
+    r.set_content(jsonText(infoJson(sources, !o.gallery.empty())), "application/json");
   });
   server.Get("/api/range", [&](const httplib::Request& request, httplib::Response& r) {
     try {
@@ -110,7 +137,7 @@ void serve(const ServeOptions& o) {
       if (file < 0 || file >= static_cast<int>(sources.size()))
         return fail(r, 404, fmt::format("no file {}", file));
       Source& s = *sources[static_cast<std::size_t>(file)];
-      const std::size_t dump = s.reader->dumpIndex(static_cast<std::uint64_t>(intParameter(request, "dump")));
+      const std::size_t dump = s.reader->dumpIndex(numberParameter<std::uint64_t>(request, "dump"));
       const auto [first, last] = frontToBackRange(s.reader->info(), intParameter(request, "inner"),
                                                   intParameter(request, "outer"));
       std::lock_guard<std::mutex> lock(s.mutex);
@@ -127,7 +154,7 @@ void serve(const ServeOptions& o) {
   server.Get("/api/gallery", [&](const httplib::Request&, httplib::Response& r) {
     if (o.gallery.empty()) return fail(r, 404, "no gallery folder");
     r.set_header("Cache-Control", "no-store");
-    r.set_content(galleryJson(o.gallery).dump(), "application/json");
+    r.set_content(jsonText(galleryJson(o.gallery)), "application/json");
   });
   server.Get(R"(/gallery/([A-Za-z0-9_+=,.-]+\.png))", [&](const httplib::Request& request, httplib::Response& r) {
     const std::string name = request.matches[1];

@@ -2,6 +2,8 @@
 // View validation: each bad field gets a message naming the view and field.
 #include "kiln_test.h"
 
+#include <cmath>
+
 #include "kiln/core/error.h"
 #include "kiln/core/view.h"
 
@@ -30,6 +32,16 @@ TEST(View, RejectsBadFieldsNamingThem) {
   v = View{};
   v.name = "a/b";
   KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("contains '/'"));
+  // ".." in a pattern such as {view}/{dump} would climb out of the output folder.
+  for (const char* name : {"..", ".hidden"}) {
+    v.name = name;
+    KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("starts with '.'"));
+  }
+  v.name = "tab\there";
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("control character"));
+  v = View{};
+  v.clipBox.lo.y = std::nan("");
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("clip box along axis 1"));
   v = View{};
   v.background = {1, 0, 0, 0.5f};
   KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("premultiplied"));

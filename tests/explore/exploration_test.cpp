@@ -176,6 +176,12 @@ TEST(ExplorationFile, ATruncatedOrForeignFileIsAClearError) {
   { std::ofstream(tmp.path() / "x.h5") << "not hdf5"; }
   KILN_EXPECT_THROW_WITH(formats::ExplorationReader{tmp.path() / "x.h5"}, FormatError, HasSubstr("not an HDF5 file"));
   KILN_EXPECT_THROW_WITH(formats::ExplorationReader{tmp.path() / "none.h5"}, IoError, HasSubstr("no such"));
+  // Export names its files after the variable: one that leaves the folder is refused.
+  formats::ExplorationInfo climbing = shellInfo(PixelPrecision::F16);
+  climbing.variable = "../../x";
+  KILN_EXPECT_THROW_WITH(formats::writeExploration(tmp.path() / "up.h5", climbing, {{1, randomLayers(rng, 3, 24, 6)}}, false),
+                         InvalidArgument, HasSubstr("variable '../../x' contains '/'"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "up.h5"));
 }
 
 TEST(ExplorationBuild, ShellsOfDemoDumpsRoundTripAndRangesMatchTheFinishedLayers) {

@@ -132,6 +132,7 @@ TEST(FinishSpan, LayeredViewsAreFinishedPerLayer) {
   // Give every partial of dump 4 a second layer (a shell), dimmed to half.
   for (const fs::path& path : formats::listDumpFiles(f.dumps, 4)) {
     formats::DumpContents c = formats::readDumpFile(path);
+    for (View& v : c.views) v.shellRadii = {0.5, 1, 2};  // two layers
     const std::size_t n = c.partials.size();
     for (std::size_t i = 0; i < n; ++i) {
       PartialPlane shell = c.partials[i];

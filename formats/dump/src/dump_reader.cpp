@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 
 #include <fcntl.h>
@@ -210,6 +211,15 @@ PartialFootprint DumpReader::footprintOf(const IndexEntry& e) const {
   if (!rc.empty() && (rc.x0 < 0 || rc.y0 < 0 || rc.x1 > view->width || rc.y1 > view->height))
     r.fail(fmt::format("partial of brick {}: rect {} lies outside the {}x{} image of view {}", pre.brickId, toString(rc),
                        view->width, view->height, view->id));
+  if (pre.layer >= layerCount(*view))
+    r.fail(fmt::format("partial of brick {}: layer {}; view {} has {} layers", pre.brickId, pre.layer, view->id,
+                       layerCount(*view)));
+  // Visibility order sorts by the boxes: a NaN would make the order (and the image) arbitrary.
+  const Box3& box = pre.brickBox;
+  for (int a = 0; a < 3; ++a)
+    if (std::isnan(box.lo[a]) || std::isnan(box.hi[a]) || !(box.lo[a] <= box.hi[a]))
+      r.fail(fmt::format("partial of brick {}: brick box {}; expected low <= high and no NaN", pre.brickId,
+                         toString(box)));
   return {pre.brickBox, pre.rect};
 }
 

@@ -52,6 +52,8 @@ std::vector<std::byte> encodePartialRecord(const PartialPlane& p, const View& vi
   if (p.pixels.size() != static_cast<std::size_t>(r.area()))
     throw InvalidArgument(
         fmt::format("{}: {} pixels for rect {}; expected {}", where, p.pixels.size(), toString(r), r.area()));
+  if (p.layer >= layerCount(view))
+    throw InvalidArgument(fmt::format("{}: layer {}; the view has {} layers", where, p.layer, layerCount(view)));
   const EncodedPixels pixels = encodePixels(p, view.precision, options);
   return makeRecord(RecordType::Partial, [&](ByteWriter& w) {
     w.put(p.viewId);

@@ -565,6 +565,11 @@ std::string decodeAs(PartialPlane& partial, int tileSize, std::span<const std::u
   } else if (compression == PixelCompression::Zstd) {
     const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
     if (size != rawBytes) return fmt::format("zstd frame holds {} bytes; expected {}", size, rawBytes);
+    // As for LZ4: a frame cannot expand past its blocks' limit (an RLE
+    // block, 4 bytes, stands for at most 128 KiB), so a frame claiming more
+    // is refused before the buffer is sized.
+    if (rawBytes > 32768 * static_cast<std::uint64_t>(data.size()) + 128 * 1024)
+      return fmt::format("zstd frame of {} bytes cannot hold {} raw bytes", data.size(), rawBytes);
     std::vector<std::byte>& inflated = scratchBuffer<std::byte>();
     inflated.resize(rawBytes);
     const std::size_t n = ZSTD_decompressDCtx(decompressContext(), inflated.data(), inflated.size(), data.data(), data.size());

@@ -16,6 +16,7 @@
 #include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 #include "kiln/core/half.h"
+#include "kiln/core/output_names.h"
 #include "kiln/formats/view_record.h"
 
 namespace kiln::formats {
@@ -23,6 +24,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kFormat = "kiln exploration 1";
+// Dumps one file may list (a run of 16 million steps).
+constexpr hssize_t kMaxDumps = hssize_t{1} << 24;
 
 // An HDF5 handle closed on scope exit.
 class Handle {
@@ -86,6 +89,18 @@ std::string readStringAttribute(hid_t object, const char* name) {
   if (H5Aexists(object, name) <= 0) return {};
   Handle attr(H5Aopen(object, name, H5P_DEFAULT), H5Aclose);
   Handle type(H5Aget_type(attr), H5Tclose);
+  if (H5Tget_class(type) != H5T_STRING) return {};
+  if (H5Tis_variable_str(type) > 0) {  // as h5py writes strings: read as one, then given back to HDF5
+    Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(memory, H5T_VARIABLE);
+    char* text = nullptr;
+    if (H5Aread(attr, memory, &text) < 0 || !text) return {};
+    std::string value(text);
+    Handle space(H5Aget_space(attr), H5Sclose);
+    H5Dvlen_reclaim(memory, space, H5P_DEFAULT, &text);
+    return value;
+  }
+  if (H5Tget_size(type) > (1u << 20)) return {};  // no attribute of ours is a megabyte
   std::string value(H5Tget_size(type), '\0');
   Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(memory, value.size());
@@ -244,6 +259,8 @@ LayerOrder layerOrderOf(const View& view) {
 ExplorationWriter::ExplorationWriter(const fs::path& path, const ExplorationInfo& info, bool append)
     : path_(path), output_(std::make_unique<AtomicFile>(path)), temporary_(output_->temporaryPath()), info_(info) {
   validate(info.view);
+  if (const std::string problem = fileStemProblem(info.variable); !problem.empty())
+    throw InvalidArgument(fmt::format("{}: variable {}", path.string(), problem));
   if (info.view.shellRadii.size() < 2)
     throw InvalidArgument(fmt::format("{}: view '{}' has no shells; expected a view with shell radii", path.string(),
                                       info.view.name));
@@ -370,6 +387,9 @@ ExplorationReader::ExplorationReader(const fs::path& path) : path_(path) {
     if (format != kFormat)
       throw FormatError(fmt::format("{}: format '{}'; expected '{}'", p, format.empty() ? "none" : format, kFormat));
     info_.variable = readStringAttribute(file_, "variable");
+    // Export names its files after it: a '/' or a leading '.' would climb out of the output folder.
+    if (const std::string problem = fileStemProblem(info_.variable); !problem.empty())
+      throw FormatError(fmt::format("{}: variable {}", p, problem));
     const std::string precision = readStringAttribute(file_, "precision");
     bool known = false;
     for (PixelPrecision q : {PixelPrecision::U8, PixelPrecision::U16, PixelPrecision::F16, PixelPrecision::F32})
@@ -377,18 +397,23 @@ ExplorationReader::ExplorationReader(const fs::path& path) : path_(path) {
     if (!known) throw FormatError(fmt::format("{}: precision '{}'; expected u8, u16, f16 or f32", p, precision));
     info_.order = readStringAttribute(file_, "layer_order") == "outside-in" ? LayerOrder::OutsideIn : LayerOrder::InsideOut;
 
-    const auto readWhole = [&](const char* name, hid_t memoryType, std::size_t elementSize) {
+    // A 1-D dataset read whole, once its size is known to be one kiln writes
+    // (a file may claim 2^31 entries it never wrote).
+    const auto readWhole = [&](const char* name, hid_t memoryType, std::size_t elementSize, hssize_t most) {
       Handle set(H5Dopen2(file_, name, H5P_DEFAULT), H5Dclose);
       if (!set.ok()) throw FormatError(fmt::format("{}: no /{} dataset", p, name));
       Handle space(H5Dget_space(set), H5Sclose);
       const hssize_t n = H5Sget_simple_extent_npoints(space);
+      if (H5Sget_simple_extent_ndims(space) != 1 || n < 0 || n > most)
+        throw FormatError(fmt::format("{}: /{} has {} entries in {} dimensions; expected 1 dimension of at most {}", p,
+                                      name, n, H5Sget_simple_extent_ndims(space), most));
       std::vector<std::byte> bytes(static_cast<std::size_t>(std::max<hssize_t>(n, 0)) * elementSize);
       if (n > 0 && H5Dread(set, memoryType, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()) < 0)
         throw FormatError(fmt::format("{}: cannot read /{} (truncated or damaged)", p, name));
       return bytes;
     };
-    info_.view = viewFromRecord(readWhole("view_record", H5T_NATIVE_UCHAR, 1), p);
-    const std::vector<std::byte> dumps = readWhole("dumps", H5T_NATIVE_UINT64, 8);
+    info_.view = viewFromRecord(readWhole("view_record", H5T_NATIVE_UCHAR, 1, 1 << 20), p);
+    const std::vector<std::byte> dumps = readWhole("dumps", H5T_NATIVE_UINT64, 8, kMaxDumps);
     info_.dumps.resize(dumps.size() / 8);
     std::memcpy(info_.dumps.data(), dumps.data(), dumps.size());
     Handle layers(H5Dopen2(file_, "layers", H5P_DEFAULT), H5Dclose);

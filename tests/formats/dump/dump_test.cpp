@@ -55,6 +55,7 @@ DumpContents sampleContents(PixelPrecision precision = PixelPrecision::F32) {
   b.width = 32;
   b.height = 16;
   b.background = {0.1f, 0.2f, 0.3f, 0.5f};
+  b.shellRadii = {0.5, 1, 2, 3};  // three layers: the ramp partial is layer 2
   c.views = {a, b};
   PartialPlane empty;  // an explicit "covers nothing"
   empty.viewId = 0;
@@ -252,10 +253,29 @@ TEST(Dump, TrailingBytesAreAnError) {
   KILN_EXPECT_THROW_WITH(decodeDump(bytes, "long.kiln"), FormatError, HasSubstr("long.kiln"), HasSubstr("trailer"));
 }
 
+// A box with a NaN would make the visibility order (and so the image)
+// arbitrary: the reader refuses the partial, naming it.
+TEST(Dump, APartialWithANanBrickBoxIsRefused) {
+  DumpContents c = sampleContents();
+  c.partials[0].brickBox.lo.x = std::nan("");
+  const std::vector<std::byte> bytes = encodeDump(c);
+  const DumpReader reader(bytes, "memory");
+  int checked = 0;
+  for (const IndexEntry& e : reader.index())
+    if (e.type == RecordType::Partial && e.brickId == 3 && e.viewId == 5) {
+      KILN_EXPECT_THROW_WITH(reader.footprintOf(e), FormatError, HasSubstr("brick box"), HasSubstr("no NaN"));
+      ++checked;
+    }
+  EXPECT_EQ(checked, 1);
+}
+
 TEST(Dump, WriterRefusesInconsistentContents) {
   DumpContents c = sampleContents();
   c.partials[0].viewId = 9;
   KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("names view 9"));
+  c = sampleContents();
+  c.partials[0].layer = 3;  // the view has three
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("layer 3; the view has 3 layers"));
   c = sampleContents();
   c.partials[0].rect = {20, 0, 40, 4};  // view 5 is 32 wide
   c.partials[0].pixels.resize(80);

@@ -52,4 +52,10 @@ std::string outputStem(const View& view, std::uint64_t dump, std::optional<std::
 // What is wrong with a pattern for a view of `layers` layers; empty when fine.
 std::string outputPatternProblem(std::string_view pattern, std::uint32_t layers);
 
+// What is wrong with `name` as the start of output file names (a view's
+// name, an exploration's variable), or "": empty, a '/', a leading '.' (".."
+// would climb out of the output folder in a pattern such as {view}/{dump},
+// and a dot file is taken for a temporary) or a control character.
+std::string fileStemProblem(std::string_view name);
+
 }  // namespace kiln
