@@ -94,18 +94,21 @@ class TreeCompositor {
   std::uint64_t held_ = 0;
 };
 
-// No global order: every pixel sorts the partials its ray meets.
+// No global order: every pixel sorts the partials its ray meets. Only the
+// partials touching the target's region are held (a band of rows holds its
+// own, not the layer's).
 void compositePerPixel(const View& view, const PartialFeed& feed, PartialPlane& target, CompositeStats& stats) {
-  const std::size_t n = feed.size();
-  std::vector<PartialPlane> held(n);
-  std::vector<Box3> boxes(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<PartialPlane> held;
+  std::vector<Box3> boxes;
+  for (std::size_t i = 0; i < feed.size(); ++i) {
+    if (intersection(feed.rect(i), target.rect).empty()) continue;
     PartialPlane scratch;
-    held[i] = feed.fetch(i, scratch);
-    boxes[i] = feed.box(i);
+    held.push_back(feed.fetch(i, scratch));
+    boxes.push_back(feed.box(i));
     stats.countRead(feed, i);
     feed.release(i);
   }
+  const std::size_t n = held.size();
   const CameraRays rays(view);
   const PixelRect& r = target.rect;
 #pragma omp parallel for schedule(dynamic, 4)

@@ -294,6 +294,23 @@ TEST(VisibilityOrder, CyclicBricksAreCompositedPerPixel) {
       ASSERT_NEAR(got.a, expected.a, 1e-6) << x << "," << y;
     }
   EXPECT_GT(cyclicPixels, 100);  // the bricks really overlap on screen
+
+  // A band of rows holds only the partials that touch it, cycle or not: a
+  // fourth brick below the band is not read.
+  PartialPlane below;
+  below.brickBox = {{5, 5, 5}, {6, 6, 6}};
+  below.brickId = 3;
+  below.rect = {0, 40, 48, 48};
+  below.pixels.assign(48 * 8, {0.1f, 0.1f, 0.1f, 0.1f});
+  partials.push_back(below);
+  CompositeOptions band;
+  band.region = {0, 0, 48, 20};
+  CompositeStats bandStats;
+  const RgbaImage top = compositeView(view, MemoryFeed(partials), band, &bandStats);
+  EXPECT_TRUE(bandStats.perPixelOrder);
+  EXPECT_EQ(bandStats.partials, 3u);
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 48; ++x) ASSERT_EQ(top.at(x, y), image.at(x, y)) << x << "," << y;
 }
 
 }  // namespace
