@@ -147,8 +147,18 @@ std::size_t bytesPerChannel(PixelPrecision p) {
 void snapTerminated(const View& view, std::vector<PremultipliedRgba>& pixels) {
   const auto threshold = static_cast<float>(view.earlyTermination);
   if (threshold >= 1.0f) return;
-  for (PremultipliedRgba& p : pixels)
-    if (p.a >= threshold) p.a = 1.0f;
+  // A select, not a branch: the loop vectorizes.
+  for (PremultipliedRgba& p : pixels) p.a = p.a >= threshold ? 1.0f : p.a;
+}
+
+// The composited sub-image as an image, its pixels moved (not a second
+// image-sized buffer zeroed and thrown away).
+RgbaImage imageOf(PartialPlane&& target) {
+  RgbaImage image;
+  image.width = target.rect.width();
+  image.height = target.rect.height();
+  image.pixels = std::move(target.pixels);
+  return image;
 }
 
 }  // namespace
@@ -220,9 +230,7 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
       s.countRead(feed, i);
       feed.release(i);
     }
-    RgbaImage image(region.width(), region.height());
-    image.pixels = std::move(target.pixels);
-    return image;
+    return imageOf(std::move(target));
   }
   std::vector<std::size_t> live;  // partials that touch the region
   for (std::size_t i = 0; i < feed.size(); ++i)
@@ -238,9 +246,7 @@ RgbaImage compositeView(const View& view, const PartialFeed& feed, const Composi
     compositePerPixel(view, feed, target, s);
   }
   snapTerminated(view, target.pixels);
-  RgbaImage image(region.width(), region.height());
-  image.pixels = std::move(target.pixels);
-  return image;
+  return imageOf(std::move(target));
 }
 
 long long finishOverBackground(const View& view, RgbaImage& image) {
