@@ -78,12 +78,16 @@ class OneStep {
   }
   ~OneStep() { kiln_close(session_); }
   kiln_session* session() { return session_; }
-  // Ends the step and returns the pixels of each view id.
-  std::map<std::uint32_t, std::vector<kiln::PremultipliedRgba>> finish() {
+  // Ends the step, closes the session and returns the step's file.
+  std::filesystem::path end() {
     EXPECT_EQ(kiln_end_dump(session_), KILN_OK) << kiln_last_error();
     EXPECT_EQ(kiln_close(session_), KILN_OK) << kiln_last_error();
     session_ = nullptr;
-    const kiln::formats::DumpReader reader(tmp_.path() / "dump.000001" / "rank.000000.kiln");
+    return tmp_.path() / "dump.000001" / "rank.000000.kiln";
+  }
+  // Ends the step and returns the pixels of each view id.
+  std::map<std::uint32_t, std::vector<kiln::PremultipliedRgba>> finish() {
+    const kiln::formats::DumpReader reader(end());
     std::map<std::uint32_t, std::vector<kiln::PremultipliedRgba>> out;
     for (const kiln::View& v : reader.views()) {
       const std::vector<kiln::PartialPlane> partials = reader.readPartials(v.id);
@@ -355,18 +359,13 @@ TEST(CApi, ARefusedRenderCallIsRecordedAsTheViewsLoss) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.what);
-    TempFolder tmp;
-    kiln_session* s = nullptr;
-    ASSERT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_OK);
-    ASSERT_EQ(kiln_begin_dump(s, 1), KILN_OK);
+    OneStep step;
     kiln_view v = baseView();
     v.id = 3;
     kiln_brick b = baseBrick();
-    EXPECT_EQ(c.call(s, v, b), KILN_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(c.call(step.session(), v, b), KILN_ERROR_INVALID_ARGUMENT);
     EXPECT_THAT(kiln_last_error(), HasSubstr(c.reason));
-    EXPECT_EQ(kiln_end_dump(s), KILN_OK) << kiln_last_error();
-    EXPECT_EQ(kiln_close(s), KILN_OK);
-    const kiln::formats::DumpReader reader(tmp.path() / "dump.000001" / "rank.000000.kiln");
+    const kiln::formats::DumpReader reader(step.end());
     ASSERT_TRUE(reader.team().has_value());
     ASSERT_EQ(reader.team()->missing.size(), 1u);
     EXPECT_EQ(reader.team()->missing[0].view, std::optional<std::uint32_t>(3));
@@ -402,16 +401,12 @@ TEST(CApi, BricksAndViewsBeyondAnyMachineAreRefusedByName) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.what);
-    TempFolder tmp;
-    kiln_session* s = nullptr;
-    ASSERT_EQ(kiln_open(&s, tmp.path().c_str(), 0, 1, 1), KILN_OK);
-    ASSERT_EQ(kiln_begin_dump(s, 1), KILN_OK);
+    OneStep step;
     kiln_view v = baseView();
     kiln_brick b = baseBrick();
     c.change(v, b);
-    EXPECT_EQ(kiln_render_f32(s, &v, &b, ghosted.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, ghosted.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);
     EXPECT_THAT(kiln_last_error(), HasSubstr(c.expected));
-    kiln_close(s);
   }
 }
 

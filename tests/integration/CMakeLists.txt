@@ -50,36 +50,30 @@ add_test(NAME SolverSide.RendersAndWritesADump
 set_tests_properties(SolverSide.LinksOnlyTheLightLibraries SolverSide.RendersAndWritesADump PROPERTIES LABELS "unit")
 
 if(KILN_WITH_MPI)
+  # kiln_add_mpi_test(NAME TARGET RANKS...): the gtest program TARGET under
+  # mpirun once per rank count, as NAME.RanksN (a minute at most: a hang fails).
+  function(kiln_add_mpi_test name target)
+    foreach(ranks ${ARGN})
+      add_test(NAME ${name}.Ranks${ranks}
+               COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
+                       $<TARGET_FILE:${target}> ${MPIEXEC_POSTFLAGS})
+      set_tests_properties(${name}.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} TIMEOUT 60
+        ENVIRONMENT "${_root_env}")
+    endforeach()
+  endfunction()
   # Team writers at several rank counts (odd ones find bugs).
   add_executable(team_writer_test team_writer_test.cpp)
   target_link_libraries(team_writer_test PRIVATE kiln::team kiln::insitu kiln_warnings fmt::fmt GTest::gtest GTest::gmock)
-  foreach(ranks 1 3 4)
-    add_test(NAME TeamDumpWriter.Ranks${ranks}
-             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
-                     $<TARGET_FILE:team_writer_test> ${MPIEXEC_POSTFLAGS})
-    set_tests_properties(TeamDumpWriter.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} ENVIRONMENT "${_root_env}")
-  endforeach()
+  kiln_add_mpi_test(TeamDumpWriter team_writer_test 1 3 4)
   # The ghost exchange: slab, pencil and block splits at 1-4 ranks against one brick.
   add_executable(ghost_exchange_test ghost_exchange_test.cpp)
   target_link_libraries(ghost_exchange_test PRIVATE kiln::insitu_mpi kiln_warnings fmt::fmt GTest::gtest GTest::gmock)
-  foreach(ranks 1 2 3 4)
-    add_test(NAME GhostExchange.Ranks${ranks}
-             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
-                     $<TARGET_FILE:ghost_exchange_test> ${MPIEXEC_POSTFLAGS})
-    set_tests_properties(GhostExchange.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} TIMEOUT 60
-      ENVIRONMENT "${_root_env}")
-  endforeach()
+  kiln_add_mpi_test(GhostExchange ghost_exchange_test 1 2 3 4)
   # Team sessions through the C API: refusals agreed on, and a refused render in the exchange.
   add_executable(capi_team_test capi_team_test.cpp)
   target_link_libraries(capi_team_test PRIVATE kiln::capi_mpi kiln::dump kiln_warnings GTest::gtest GTest::gmock)
   target_compile_definitions(capi_team_test PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
-  foreach(ranks 2 3)
-    add_test(NAME CApiTeam.Ranks${ranks}
-             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe ${MPIEXEC_PREFLAGS}
-                     $<TARGET_FILE:capi_team_test> ${MPIEXEC_POSTFLAGS})
-    set_tests_properties(CApiTeam.Ranks${ranks} PROPERTIES LABELS "mpi" PROCESSORS ${ranks} TIMEOUT 60
-      ENVIRONMENT "${_root_env}")
-  endforeach()
+  kiln_add_mpi_test(CApiTeam capi_team_test 2 3)
   # One member's encode fails (fault injection): named in the file, no hang.
   add_test(NAME TeamDumpWriter.InjectedMemberFailure
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 --oversubscribe -x KILN_FAULT ${MPIEXEC_PREFLAGS}

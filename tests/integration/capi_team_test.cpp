@@ -5,8 +5,6 @@
 // is named in the file, so no member waits for it.
 #include <mpi.h>
 
-#include <filesystem>
-#include <string>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -15,50 +13,21 @@
 #include "kiln.h"
 #include "kiln/formats/dump_folder.h"
 #include "kiln/formats/dump_reader.h"
+#include "mpi_test_support.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 
-int rank() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
+using kiln::testing::SharedTempFolder;
 
-int ranks() {
-  int n = 0;
-  MPI_Comm_size(MPI_COMM_WORLD, &n);
-  return n;
-}
-
-// A folder made by rank 0 and shared by every rank; removed at the end.
-class SharedFolder {
- public:
-  SharedFolder() {
-    char path[256] = {};
-    if (rank() == 0) {
-      std::string pattern = "/tmp/kiln-capi-team-XXXXXX";
-      if (mkdtemp(pattern.data())) std::snprintf(path, sizeof path, "%s", pattern.c_str());
-    }
-    MPI_Bcast(path, sizeof path, MPI_CHAR, 0, MPI_COMM_WORLD);
-    path_ = path;
-  }
-  ~SharedFolder() {
-    MPI_Barrier(MPI_COMM_WORLD);
-    std::error_code ec;
-    if (rank() == 0) std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
+int rank() { return kiln::testing::worldRank(); }
+int ranks() { return kiln::testing::worldSize(); }
 
 int64_t world() { return MPI_Comm_c2f(MPI_COMM_WORLD); }
 
 TEST(CApiTeam, OneRanksBadArgumentIsEveryRanksRefusal) {
-  SharedFolder root;
+  SharedTempFolder root;
   kiln_session* s = nullptr;
   const int32_t threads = rank() == 0 ? -1 : 1;
   EXPECT_EQ(kiln_open_team(&s, root.path().c_str(), world(), ranks(), threads), KILN_ERROR_INVALID_ARGUMENT);
@@ -70,7 +39,7 @@ TEST(CApiTeam, OneRanksBadArgumentIsEveryRanksRefusal) {
 
 // Slabs along x, 8 cells each, owned cells only (the ghosts come over MPI).
 TEST(CApiTeam, ARenderRefusedOnOneMemberTakesPartInTheExchangeAndIsNamed) {
-  SharedFolder root;
+  SharedTempFolder root;
   kiln_session* s = nullptr;
   ASSERT_EQ(kiln_open_team(&s, root.path().c_str(), world(), ranks(), 1), KILN_OK) << kiln_last_error();
   ASSERT_EQ(kiln_begin_dump(s, 0), KILN_OK);
@@ -114,16 +83,4 @@ TEST(CApiTeam, ARenderRefusedOnOneMemberTakesPartInTheExchangeAndIsNamed) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  if (rank() != 0) {
-    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-    delete listeners.Release(listeners.default_result_printer());
-  }
-  const int failed = RUN_ALL_TESTS();
-  int anyFailed = 0;
-  MPI_Allreduce(&failed, &anyFailed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  MPI_Finalize();
-  return anyFailed;
-}
+int main(int argc, char** argv) { return kiln::testing::runMpiTests(argc, argv); }

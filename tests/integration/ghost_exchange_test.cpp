@@ -14,20 +14,13 @@
 
 #include "kiln/core/error.h"
 #include "kiln/insitu/mpi_ghost_exchange.h"
+#include "mpi_test_support.h"
 
 namespace kiln::insitu {
 namespace {
 
-int rank() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-int ranks() {
-  int n = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &n);
-  return n;
-}
+int rank() { return kiln::testing::worldRank(); }
+int ranks() { return kiln::testing::worldSize(); }
 
 constexpr std::array<std::int64_t, 3> kDomain{11, 9, 7};
 
@@ -190,16 +183,4 @@ TEST(GhostExchangeUnderMpiRefusals, ARefusedMemberTakesPartAndTheOthersGoOn) {
 }  // namespace
 }  // namespace kiln::insitu
 
-int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  if (kiln::insitu::rank() != 0) {
-    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-    delete listeners.Release(listeners.default_result_printer());
-  }
-  const int failed = RUN_ALL_TESTS();
-  int anyFailed = 0;
-  MPI_Allreduce(&failed, &anyFailed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  MPI_Finalize();
-  return anyFailed;
-}
+int main(int argc, char** argv) { return kiln::testing::runMpiTests(argc, argv); }

@@ -15,35 +15,14 @@
 
 #include "kiln/formats/dump.h"
 #include "kiln/formats/team_writer.h"
+#include "mpi_test_support.h"
 
 namespace kiln::formats {
 namespace {
 
-}  // namespace
-
-int worldRank() {
-  int r;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-
-namespace {
-int worldSize() {
-  int s;
-  MPI_Comm_size(MPI_COMM_WORLD, &s);
-  return s;
-}
-
-// A folder made by rank 0 and shared by every rank.
-std::filesystem::path sharedTempFolder() {
-  char path[256] = {};
-  if (worldRank() == 0) {
-    std::string pattern = "/tmp/kiln-mpi-XXXXXX";
-    if (mkdtemp(pattern.data())) std::snprintf(path, sizeof path, "%s", pattern.c_str());
-  }
-  MPI_Bcast(path, sizeof path, MPI_CHAR, 0, MPI_COMM_WORLD);
-  return path;
-}
+using kiln::testing::SharedTempFolder;
+using kiln::testing::worldRank;
+using kiln::testing::worldSize;
 
 DumpContents stepOfRank(std::uint64_t dump) {
   DumpContents c;
@@ -83,7 +62,8 @@ void expectEveryRankOnce(const std::filesystem::path& root, std::uint64_t dump, 
 }
 
 TEST(TeamDumpWriter, TeamsOfEverySizeWriteEveryRankOnce) {
-  const auto root = sharedTempFolder();
+  const SharedTempFolder folder;
+  const std::filesystem::path& root = folder.path();
   for (int teamSize : {1, 2, 3}) {
     DumpWriterOptions o;
     o.root = root / fmt::format("teams{}", teamSize);
@@ -95,12 +75,11 @@ TEST(TeamDumpWriter, TeamsOfEverySizeWriteEveryRankOnce) {
     EXPECT_TRUE(writer.close().ok());
     for (std::uint64_t d = 0; d < 3; ++d) expectEveryRankOnce(o.root, d, expectedTeams);
   }
-  MPI_Barrier(MPI_COMM_WORLD);
-  if (worldRank() == 0) std::filesystem::remove_all(root);
 }
 
 TEST(TeamDumpWriter, SolverSuppliedTeamCommunicator) {
-  const auto root = sharedTempFolder();
+  const SharedTempFolder folder;
+  const std::filesystem::path& root = folder.path();
   // Even and odd ranks form two teams, not consecutive ones.
   MPI_Comm team;
   MPI_Comm_split(MPI_COMM_WORLD, worldRank() % 2, worldRank(), &team);
@@ -112,8 +91,6 @@ TEST(TeamDumpWriter, SolverSuppliedTeamCommunicator) {
   EXPECT_TRUE(writer.submit(stepOfRank(7)).ok());
   EXPECT_TRUE(writer.close().ok());
   expectEveryRankOnce(root, 7, std::min(worldSize(), 2));
-  MPI_Barrier(MPI_COMM_WORLD);
-  if (worldRank() == 0) std::filesystem::remove_all(root);
 }
 
 TEST(TeamDumpWriter, WriteFailureReachesEveryMember) {
@@ -131,7 +108,8 @@ TEST(TeamDumpWriter, WriteFailureReachesEveryMember) {
 // every member hears of it, and the other members' partials are kept.
 TEST(TeamDumpWriter, AMemberThatFailsIsNamedInTheFileAndReachesEveryMember) {
   if (worldSize() < 2) GTEST_SKIP() << "needs a team of two";
-  const auto root = sharedTempFolder();
+  const SharedTempFolder folder;
+  const std::filesystem::path& root = folder.path();
   DumpWriterOptions o;
   o.root = root;
   o.log = [](const std::string&) {};
@@ -149,7 +127,6 @@ TEST(TeamDumpWriter, AMemberThatFailsIsNamedInTheFileAndReachesEveryMember) {
     EXPECT_FALSE(c.team->missing[0].view) << "every view of the member is missing";
     EXPECT_EQ(c.partials.size(), static_cast<std::size_t>(worldSize() - 1));
     for (const PartialPlane& p : c.partials) EXPECT_NE(p.brickId, 1u);
-    std::filesystem::remove_all(root);
   }
 }
 
@@ -158,7 +135,8 @@ TEST(TeamDumpWriter, AMemberThatFailsIsNamedInTheFileAndReachesEveryMember) {
 TEST(TeamDumpWriter, InjectedEncodeFailureIsNamedAndNeverHangs) {
   if (!std::getenv("KILN_FAULT")) GTEST_SKIP() << "run with KILN_FAULT=team-encode@1";
   if (worldSize() < 2) GTEST_SKIP() << "needs a team of two";
-  const auto root = sharedTempFolder();
+  const SharedTempFolder folder;
+  const std::filesystem::path& root = folder.path();
   DumpWriterOptions o;
   o.root = root;
   o.log = [](const std::string&) {};
@@ -173,25 +151,10 @@ TEST(TeamDumpWriter, InjectedEncodeFailureIsNamedAndNeverHangs) {
     ASSERT_TRUE(c.team);
     ASSERT_EQ(c.team->missing.size(), 1u);
     EXPECT_EQ(c.team->missing[0].member, 1u);
-    std::filesystem::remove_all(root);
   }
 }
 
 }  // namespace
 }  // namespace kiln::formats
 
-int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  // Only rank 0 prints, so the output reads like one run; failures on any rank
-  // still fail the run through the exit status.
-  if (kiln::formats::worldRank() != 0) {
-    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-    delete listeners.Release(listeners.default_result_printer());
-  }
-  const int failed = RUN_ALL_TESTS();
-  int anyFailed = 0;
-  MPI_Allreduce(&failed, &anyFailed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  MPI_Finalize();
-  return anyFailed;
-}
+int main(int argc, char** argv) { return kiln::testing::runMpiTests(argc, argv); }
