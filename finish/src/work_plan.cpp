@@ -40,12 +40,32 @@ std::vector<WorkItem> itemsOfStep(const FinishOptions& options, const OpenStep& 
   std::map<std::uint32_t, View> views;
   for (const auto& [id, v] : all)
     if (selected(v, options.views)) views.emplace(id, v);
-  // Per view: the layers its partials carry and their bytes on disk.
-  std::map<std::uint32_t, std::set<std::uint32_t>> layers;
+  // Per view: the bricks each layer has partials of, and their bytes on disk.
+  std::map<std::uint32_t, std::map<std::uint32_t, std::set<std::uint32_t>>> bricks;
   std::map<std::uint32_t, std::uint64_t> bytes;
   for (const auto& reader : step.readers())
     for (const formats::IndexEntry& e : reader->index())
-      if (e.type == formats::RecordType::Partial) layers[e.viewId].insert(e.layer), bytes[e.viewId] += e.length;
+      if (e.type == formats::RecordType::Partial) bricks[e.viewId][e.layer].insert(e.brickId), bytes[e.viewId] += e.length;
+  // Every layer the view has is finished, and each must hold the bricks the
+  // others hold: a partial missing from one layer would be a hole in its
+  // image, not a loss anyone named (kiln's renderers write every layer of
+  // every brick, an empty one included).
+  const auto layerProblem = [&](const View& v) -> std::string {
+    const auto& perLayer = bricks[v.id];
+    std::set<std::uint32_t> all;
+    for (const auto& [layer, ids] : perLayer) all.insert(ids.begin(), ids.end());
+    for (std::uint32_t layer = 0; layer < layerCount(v); ++layer) {
+      const auto found = perLayer.find(layer);
+      const std::size_t held = found == perLayer.end() ? 0 : found->second.size();
+      if (held == all.size()) continue;
+      std::vector<std::uint32_t> missing;
+      for (std::uint32_t id : all)
+        if (found == perLayer.end() || !found->second.count(id)) missing.push_back(id);
+      return fmt::format("dump {} view {} '{}': layer {} lacks the partials of bricks {} that other layers have",
+                         step.dump(), v.id, v.name, layer, fmt::join(missing, ", "));
+    }
+    return {};
+  };
 
   std::vector<WorkItem> items;
   const auto add = [&](std::vector<std::uint32_t> ids, std::optional<SphereGroup> sphere) {
@@ -61,15 +81,17 @@ std::vector<WorkItem> itemsOfStep(const FinishOptions& options, const OpenStep& 
     }
     for (std::uint32_t id : ids)
       if (auto lost = step.losses().find(id); lost != step.losses().end() && item.problem.empty()) item.problem = lost->second;
-    item.layers.assign(layers[ids.front()].begin(), layers[ids.front()].end());
-    if (item.layers.empty()) item.layers.push_back(0);
+    for (std::uint32_t id : ids)
+      if (item.problem.empty()) item.problem = layerProblem(views.at(id));
+    for (std::uint32_t layer = 0; layer < layerCount(views.at(ids.front())); ++layer) item.layers.push_back(layer);
     item.cost = estimatedCost(item.storedBytes, pixels * item.layers.size());
     items.push_back(std::move(item));
   };
   std::set<std::uint32_t> grouped;
   if (options.assembleSpheres)
     for (const SphereGroup& g : findSphereGroups(views))
-      if (layers[g.band] == layers[g.north] && layers[g.band] == layers[g.south]) {
+      if (layerCount(views.at(g.band)) == layerCount(views.at(g.north)) &&
+          layerCount(views.at(g.band)) == layerCount(views.at(g.south))) {
         add({g.band, g.north, g.south}, g);
         grouped.insert({g.band, g.north, g.south});
       }

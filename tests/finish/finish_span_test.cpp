@@ -127,6 +127,35 @@ TEST(FinishSpan, MissingRankFileIsNamed) {
   EXPECT_FALSE(fs::exists(f.images / "star.000005.png"));
 }
 
+// A layer lacking a brick another layer has is a hole no loss record
+// names: the item fails, naming the layer and the brick, and writes nothing.
+TEST(FinishSpan, ALayerMissingABricksPartialIsNamed) {
+  Fixture f;
+  std::uint32_t dropped = 0;
+  bool first = true;
+  for (const fs::path& path : formats::listDumpFiles(f.dumps, 4)) {
+    formats::DumpContents c = formats::readDumpFile(path);
+    for (View& v : c.views) v.shellRadii = {0.5, 1, 2};  // two layers
+    const std::size_t n = c.partials.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (first && c.partials[i].viewId == c.views[0].id) {  // one brick's second layer of the first view is lost
+        dropped = c.partials[i].brickId, first = false;
+        continue;
+      }
+      PartialPlane shell = c.partials[i];
+      shell.layer = 1;
+      c.partials.push_back(shell);
+    }
+    formats::writeDumpFile(path, c);
+  }
+  FinishOptions o = f.options();
+  o.dumps = parseDumpSpan("4");
+  const FinishSummary s = finishSpan(o);
+  ASSERT_EQ(s.failures.size(), 1u);
+  EXPECT_THAT(s.failures[0], HasSubstr(fmt::format("layer 1 lacks the partials of bricks {}", dropped)));
+  EXPECT_EQ(filesIn(f.images), (std::vector<std::string>{"star-top.layer00.000004.png", "star-top.layer01.000004.png"}));
+}
+
 TEST(FinishSpan, LayeredViewsAreFinishedPerLayer) {
   Fixture f;
   // Give every partial of dump 4 a second layer (a shell), dimmed to half.

@@ -23,13 +23,13 @@ struct WorkItem {
   std::uint64_t dump = 0;
   std::vector<View> views;                  // one view, or band + north + south
   std::optional<SphereGroup> sphere;        // set: the three views are assembled into sphere->sphere
-  std::vector<std::uint32_t> layers;        // layers present in the partials
+  std::vector<std::uint32_t> layers;        // the view's layers, 0 .. layerCount - 1
   std::vector<std::filesystem::path> files; // the step's dump files
   std::uint64_t storedBytes = 0;            // of these views' partial records
   double cost = 0;                          // estimated seconds
   std::string problem;                      // set: the item fails with this message
 
-  bool layered() const { return layers.size() > 1 || (!layers.empty() && layers.front() != 0); }
+  bool layered() const { return layers.size() > 1; }
 };
 
 // Reads every step's files (no pixels) and lists the items of the span;
