@@ -47,9 +47,15 @@ void Session::beginDump(std::uint64_t dump) {
   inDump_ = true;
 }
 
-const render::Renderer& Session::rendererFor(const std::string& name) {
-  auto it = renderers_.find(name);
-  if (it == renderers_.end()) it = renderers_.emplace(name, render::createRenderer(name)).first;
+const render::Renderer& Session::rendererFor(const View& view) {
+  auto it = renderers_.find(view.renderer);
+  if (it == renderers_.end()) {
+    try {
+      it = renderers_.emplace(view.renderer, render::createRenderer(view.renderer)).first;
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(fmt::format("view {} '{}': {}", view.id, view.name, e.what()));
+    }
+  }
   return *it->second;
 }
 
@@ -67,7 +73,7 @@ void Session::render(const View& view, const render::Brick& brick) {
       }
     render::RenderStats call;
     std::vector<PartialPlane> partials =
-        rendererFor(view.renderer).renderLayers(brick, view, {threads_, &call});
+        rendererFor(view).renderLayers(brick, view, {threads_, &call});
     if (!stored) step_.views.push_back(view);
     for (PartialPlane& p : partials) step_.partials.push_back(std::move(p));
     stats_.samplesTaken += call.samplesTaken;

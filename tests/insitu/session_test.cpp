@@ -75,17 +75,24 @@ TEST(Session, ARefusedCallGoesOnAndTheStepRecordsTheViewsLoss) {
   View changed = shellView();
   changed.step = 0.1;  // same id, different view
   KILN_EXPECT_THROW_WITH(s.render(changed, star.sampled.brick), InvalidArgument, HasSubstr("view 0 'shells' differs"));
+  View unknown = shellView();
+  unknown.id = 7, unknown.name = "odd", unknown.renderer = "pathtracer";
+  KILN_EXPECT_THROW_WITH(s.render(unknown, star.sampled.brick), InvalidArgument,
+                         HasSubstr("view 7 'odd': renderer 'pathtracer' is unknown"));
   View other = shellView();
   other.id = 4;
   s.render(other, star.sampled.brick);  // the session goes on
-  ASSERT_TRUE(s.endDump().ok());
+  const formats::WriteStatus ended = s.endDump();
+  ASSERT_TRUE(ended.ok()) << ended.error;
   const formats::DumpContents d = formats::readDumpFile(formats::dumpFilePath(tmp.path(), 5, 0));
   EXPECT_EQ(d.partials.size(), 4u);
   ASSERT_TRUE(d.team);
-  ASSERT_EQ(d.team->missing.size(), 1u);
+  ASSERT_EQ(d.team->missing.size(), 2u);
   EXPECT_EQ(d.team->missing[0].view, 0u);
   EXPECT_THAT(d.team->missing[0].reason, HasSubstr("differs"));
+  EXPECT_EQ(d.team->missing[1].view, 7u);
   EXPECT_TRUE(d.team->lacks(0));
+  EXPECT_TRUE(d.team->lacks(7));
   EXPECT_FALSE(d.team->lacks(4));
 }
 

@@ -34,10 +34,13 @@ namespace detail {
 TeamStatus decodeTeamPayload(ByteReader& r) {
   TeamStatus t;
   t.members = r.get<std::uint32_t>("team member count");
-  const auto missing = r.get<std::uint32_t>("missing member count");
-  if (t.members == 0 || missing > t.members)
-    r.fail(fmt::format("team of {} members with {} missing; expected at least one member, at most all missing",
-                       t.members, missing));
+  // One entry per member and view lost (a member missing every view has
+  // one), so there may be more entries than members; each takes at least 12
+  // bytes, which bounds the count by the record.
+  const auto missing = r.get<std::uint32_t>("missing entry count");
+  if (t.members == 0) r.fail("team of 0 members; expected at least one");
+  if (missing > r.remaining() / 12)
+    r.fail(fmt::format("team record claims {} missing entries in {} bytes", missing, r.remaining()));
   for (std::uint32_t i = 0; i < missing; ++i) {
     TeamStatus::Missing m;
     m.member = r.get<std::uint32_t>("missing member");
@@ -56,9 +59,10 @@ TeamStatus decodeTeamPayload(ByteReader& r) {
 using namespace detail;
 
 std::vector<std::byte> encodeTeamRecord(const TeamStatus& team) {
-  if (team.members == 0 || team.missing.size() > team.members)
-    throw InvalidArgument(fmt::format("team record: {} members, {} missing; expected at least one member",
-                                      team.members, team.missing.size()));
+  if (team.members == 0) throw InvalidArgument("team record: 0 members; expected at least one");
+  for (const TeamStatus::Missing& m : team.missing)
+    if (m.member >= team.members)
+      throw InvalidArgument(fmt::format("team record: missing member {} of a team of {}", m.member, team.members));
   return makeRecord(RecordType::Team, [&](ByteWriter& w) {
     w.put(team.members);
     w.put(static_cast<std::uint32_t>(team.missing.size()));

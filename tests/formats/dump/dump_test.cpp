@@ -253,6 +253,20 @@ TEST(Dump, TrailingBytesAreAnError) {
   KILN_EXPECT_THROW_WITH(decodeDump(bytes, "long.kiln"), FormatError, HasSubstr("long.kiln"), HasSubstr("trailer"));
 }
 
+// A writer of one rank whose step lost two views names both: one entry per
+// member and view, so more entries than members (such a step used to be
+// refused whole, "not written", its other views' partials with it).
+TEST(Dump, ATeamRecordNamesEveryLostViewOfAMember) {
+  DumpContents c = sampleContents();
+  c.team = TeamStatus{1, {{0, 0u, "view 0 refused"}, {0, 5u, "view 5 refused"}}};
+  const DumpContents back = decodeDump(encodeDump(c), "memory");
+  ASSERT_TRUE(back.team);
+  EXPECT_EQ(*back.team, *c.team);
+  EXPECT_EQ(back.partials, c.partials);
+  c.team->missing[1].member = 1;
+  KILN_EXPECT_THROW_WITH(encodeDump(c), InvalidArgument, HasSubstr("missing member 1 of a team of 1"));
+}
+
 // A box with a NaN would make the visibility order (and so the image)
 // arbitrary: the reader refuses the partial, naming it.
 TEST(Dump, APartialWithANanBrickBoxIsRefused) {

@@ -75,7 +75,7 @@ class Session {
   const render::RenderStats& stats() const { return stats_; }
 
  private:
-  const render::Renderer& rendererFor(const std::string& name);
+  const render::Renderer& rendererFor(const View& view);  // its renderer; an unknown one is named with the view
 
   std::unique_ptr<formats::DumpSink> sink_;
   SessionOptions options_;
