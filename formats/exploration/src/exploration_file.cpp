@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <mutex>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -373,7 +374,24 @@ void writeExploration(const fs::path& path, const ExplorationInfo& info, const s
   writer.commit();
 }
 
+namespace {
+
+// Readers of different files may run on different threads (`kiln explore
+// serve`): where HDF5 was built without its thread-safety, their calls take
+// turns (Spack's default build, for one); a thread-safe build does not wait.
+std::unique_lock<std::mutex> hdf5Turn() {
+  static std::mutex mutex;
+  static const bool threadSafe = [] {
+    hbool_t safe = 0;
+    return H5is_library_threadsafe(&safe) >= 0 && safe;
+  }();
+  return threadSafe ? std::unique_lock<std::mutex>() : std::unique_lock<std::mutex>(mutex);
+}
+
+}  // namespace
+
 ExplorationReader::ExplorationReader(const fs::path& path) : path_(path) {
+  const auto turn = hdf5Turn();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const std::string p = path.string();
   std::error_code ec;
@@ -434,6 +452,7 @@ ExplorationReader::ExplorationReader(const fs::path& path) : path_(path) {
 }
 
 ExplorationReader::~ExplorationReader() {
+  const auto turn = hdf5Turn();
   if (file_ >= 0) H5Fclose(file_);
 }
 
@@ -445,6 +464,7 @@ std::size_t ExplorationReader::dumpIndex(std::uint64_t dump) const {
 }
 
 RgbaImage ExplorationReader::readLayer(std::size_t dumpIndex, int layer) const {
+  const auto turn = hdf5Turn();
   if (dumpIndex >= info_.dumps.size() || layer < 0 || layer >= info_.layers())
     throw InvalidArgument(fmt::format("{}: dump index {} layer {}; it has {} dumps of {} layers", path_.string(),
                                       dumpIndex, layer, info_.dumps.size(), info_.layers()));
