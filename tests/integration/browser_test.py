@@ -8,7 +8,7 @@ and picks up a replaced one. Exits 77 (skipped) without chromium/chromedriver.
 
 Usage: browser_test.py KILN
 """
-import json, os, shutil, socket, subprocess, sys, tempfile, time, urllib.request
+import json, os, shutil, socket, subprocess, sys, tempfile, time, urllib.error, urllib.request
 
 KILN = sys.argv[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -68,6 +68,23 @@ try:
     run("explore", "build", f"{work}/demo/dumps", "--view", "star-shells", "--variable", "energy", "--precision", "u16",
         "-o", f"{work}/energy.h5")
     url = start_server(f"{work}/fuel.h5", f"{work}/energy.h5", "--gallery", f"{work}/demo/images")
+
+    # The range API refuses what it cannot serve with 400 and a reason: a
+    # dump number that is not a whole 64-bit number (-1 used to wrap), one
+    # the file lacks, a shell range out of order.
+    def api_error(query):
+        try:
+            with urllib.request.urlopen(f"{url.rstrip('/')}/api/range?{query}", timeout=30) as r:
+                raise SystemExit(f"FAIL: /api/range?{query} answered {r.status}, expected 400")
+        except urllib.error.HTTPError as e:
+            return e.code, e.read().decode()
+    for query, expected in [("file=0&dump=-1&inner=0&outer=0", "expected a whole number"),
+                            ("file=0&dump=12abc&inner=0&outer=0", "expected a whole number"),
+                            ("file=0&dump=18446744073709551615&inner=0&outer=0", "18446744073709551615"),
+                            ("file=0&dump=1&inner=3&outer=1", "shells 3:1")]:
+        code, text = api_error(query)
+        if code != 400 or expected not in text:
+            raise SystemExit(f"FAIL: /api/range?{query}: {code} {text!r}, expected 400 with {expected!r}")
     driver_port = free_port()
     procs.append(subprocess.Popen([DRIVER, f"--port={driver_port}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
     for _ in range(100):
