@@ -6,7 +6,8 @@
 // checksums stop almost every mutation at the framing). 1, 2, 3: the payload
 // of a view, partial or team record, framed and checksummed here and placed
 // in an otherwise valid file, so the record decoders, the footprint, the
-// storage summary and the pixel decoder see arbitrary payloads.
+// storage summary and the pixel decoder (whole, and a tile at a time as the
+// finish reads it) see arbitrary payloads. Bit 2 picks the f16 SSE path.
 // Built only with -DKILN_BUILD_FUZZERS=ON and clang (see kiln.sh fuzz).
 #include <cstddef>
 #include <cstdint>
@@ -17,6 +18,7 @@
 
 #include "kiln/core/error.h"
 #include "kiln/formats/dump.h"
+#include "pixel_codec.h"  // decodeWithoutAvx2, the test hook
 
 namespace {
 
@@ -45,6 +47,11 @@ void readEverything(const std::vector<std::byte>& file) {
     (void)reader.footprintOf(e);
     (void)reader.storageOf(e);
     (void)reader.readPartial(e);
+    // The finish's path: every pixel of every tile handed over is read.
+    volatile float sum = 0;  // kept, so every read is made (ASan checks each)
+    reader.visitPartialTiles(e, [&](const kiln::PixelRect& tile, const kiln::PremultipliedRgba* pixels) {
+      for (std::int64_t i = 0; i < tile.area(); ++i) sum = sum + pixels[i].a;
+    });
   }
   (void)reader.readAll();
 }
@@ -81,6 +88,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   try {
     const std::uint8_t kind = data[0] % 4;
+    // Bit 2 of the first byte takes the f16 decode's SSE path on an AVX2 machine.
+    kiln::formats::detail::decodeWithoutAvx2((data[0] & 4) != 0);
     if (kind == 0) {
       std::vector<std::byte> file(size - 1);
       if (size > 1) std::memcpy(file.data(), data + 1, size - 1);
