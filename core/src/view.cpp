@@ -14,6 +14,8 @@ namespace {
 
 // Pixels of one view's image: 16384 x 16384, 4 GiB a float layer.
 constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
+// Pixels of all its layers together: 16 shells of 8192 x 4096 fit.
+constexpr std::int64_t kMaxLayerPixels = std::int64_t{1} << 30;
 
 bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -43,6 +45,13 @@ void validate(const View& view) {
     fail(view, fmt::format("image size {}x{} is {} pixels; expected at most {} ({} GiB a float layer)", view.width,
                            view.height, static_cast<std::int64_t>(view.width) * view.height, kMaxImagePixels,
                            kMaxImagePixels * 16 >> 30));
+  // A brick's partials of every layer are held at once (a shell view's whole
+  // image per layer from inside): 2^30 pixels is 16 GiB of float partials.
+  const std::int64_t layerPixels = static_cast<std::int64_t>(view.width) * view.height * layerCount(view);
+  if (layerPixels > kMaxLayerPixels)
+    fail(view, fmt::format("{} layers of {}x{} are {} pixels; expected at most {} over all layers ({} GiB of float "
+                           "partials)", layerCount(view), view.width, view.height, layerPixels, kMaxLayerPixels,
+                           kMaxLayerPixels * 16 >> 30));
   for (int a = 0; a < 3; ++a)
     if (std::isnan(view.clipBox.lo[a]) || std::isnan(view.clipBox.hi[a]) || !(view.clipBox.lo[a] < view.clipBox.hi[a]))
       fail(view, fmt::format("clip box along axis {} is [{}, {}); expected low < high (either may be infinite)", a,

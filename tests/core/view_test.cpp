@@ -40,6 +40,12 @@ TEST(View, RejectsBadFieldsNamingThem) {
   v.name = "tab\there";
   KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("control character"));
   v = View{};
+  v.width = 8192, v.height = 4096;
+  for (int r = 0; r <= 16; ++r) v.shellRadii.push_back(0.1 + r);  // 16 shells of 8192 x 4096: accepted
+  EXPECT_NO_THROW(validate(v));
+  for (int r = 17; r <= 64; ++r) v.shellRadii.push_back(0.1 + r);  // 64: 32 GiB of float partials
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("64 layers of 8192x4096"));
+  v = View{};
   v.clipBox.lo.y = std::nan("");
   KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, HasSubstr("clip box along axis 1"));
   v = View{};
