@@ -121,6 +121,9 @@ module kiln
   ! The setters with an ierr are added beside the first ones, not in place
   ! of them: a solver built against an older module keeps calling the same
   ! procedures (an optional argument added would move the hidden lengths).
+  interface kiln_view_init
+    module procedure kiln_view_init, view_init_with_status
+  end interface
   interface kiln_view_set_name
     module procedure kiln_view_set_name, set_name_with_status
   end interface
@@ -261,7 +264,8 @@ module kiln
 
 contains
 
-  ! Defaults for every field; name (optional) names the output images.
+  ! Defaults for every field; name (optional) names the output images (see
+  ! kiln_view_set_name for one too long).
   subroutine kiln_view_init(view, name)
     type(kiln_view), intent(out) :: view
     character(*), intent(in), optional :: name
@@ -269,13 +273,24 @@ contains
     if (present(name)) call kiln_view_set_name(view, name)
   end subroutine
 
+  subroutine view_init_with_status(view, name, ierr)
+    type(kiln_view), intent(out) :: view
+    character(*), intent(in) :: name
+    integer, intent(out) :: ierr
+    call c_view_defaults(view, c_sizeof(view))
+    call set_name_with_status(view, name, ierr)
+  end subroutine
+
   ! Output images are NAME.NNNNNN.png (at most 63 characters). A longer name
-  ! is refused, not cut: the view keeps its name, kiln_last_error() says
-  ! why, and ierr /= 0 where given.
+  ! is refused, not cut: with ierr, ierr /= 0 and the view keeps its name;
+  ! without, the name is left empty, so the view's first render is refused
+  ! instead of writing under another name (kiln_last_error() says why).
   subroutine kiln_view_set_name(view, name)
     type(kiln_view), intent(inout) :: view
     character(*), intent(in) :: name
-    call copy_to_c(name, 'kiln_view_set_name', view%name)
+    integer :: status
+    call copy_to_c(name, 'kiln_view_set_name', view%name, status)
+    if (status /= KILN_OK) view%name = c_null_char
   end subroutine
 
   subroutine set_name_with_status(view, name, ierr)

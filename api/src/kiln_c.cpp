@@ -45,7 +45,9 @@ std::string fixedString(const char* text, std::size_t capacity) { return std::st
 constexpr std::size_t roundedUp(std::size_t bytes, std::size_t alignment) {
   return (bytes + alignment - 1) / alignment * alignment;
 }
-constexpr std::array<std::size_t, 2> kViewSizes = {roundedUp(offsetof(kiln_view, integration), alignof(kiln_view)),
+// API 3 first had `integration` alone (c967c6f), then `max_error` too.
+constexpr std::array<std::size_t, 3> kViewSizes = {roundedUp(offsetof(kiln_view, integration), alignof(kiln_view)),
+                                                   roundedUp(offsetof(kiln_view, max_error), alignof(kiln_view)),
                                                    sizeof(kiln_view)};
 constexpr std::array<std::size_t, 1> kBrickSizes = {sizeof(kiln_brick)};
 

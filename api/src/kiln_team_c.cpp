@@ -30,8 +30,7 @@ std::string ownProblem(int64_t comm, int32_t teamSize, int32_t threads) {
 extern "C" kiln_status kiln_open_team(kiln_session** session, const char* dump_root, int64_t comm, int32_t team_size,
                                       int32_t threads) {
   return guarded("kiln_open_team", [&] {
-    if (!session || !dump_root) throw InvalidArgument("session and dump_root must not be NULL");
-    *session = nullptr;
+    if (session) *session = nullptr;
     int initialized = 0, finalized = 0;
     MPI_Initialized(&initialized);
     MPI_Finalized(&finalized);
@@ -40,6 +39,7 @@ extern "C" kiln_status kiln_open_team(kiln_session** session, const char* dump_r
                             "MPI_Finalize");
     std::string problem = ownProblem(comm, team_size, threads);
     if (problem.rfind("comm ", 0) == 0) throw InvalidArgument(problem);  // no communicator to agree over
+    if (problem.empty() && (!session || !dump_root)) problem = "session and dump_root must not be NULL";
     // The ranks agree before any of them refuses: a refusal on one rank
     // alone would leave the others waiting in the team's collectives.
     const MPI_Comm c = MPI_Comm_f2c(static_cast<MPI_Fint>(comm));

@@ -83,9 +83,10 @@ void validate(const View& view) {
     fail(view, fmt::format("sphere clip radii {} / {}; expected 0 <= inner < outer", sc.innerRadius, sc.outerRadius));
   if (view.shellRadii.size() == 1) fail(view, "one shell radius; expected none, or at least two (layer i is [r_i, r_i+1))");
   for (std::size_t i = 0; i < view.shellRadii.size(); ++i)
-    if (!(view.shellRadii[i] >= 0) || !std::isfinite(view.shellRadii[i]) ||
-        (i > 0 && !(view.shellRadii[i] > view.shellRadii[i - 1])))
-      fail(view, fmt::format("shell radius {} is {}; expected ascending finite radii >= 0", i, view.shellRadii[i]));
+    // The last may be infinite (the outermost layer reaches to the domain's
+    // end); ascending order leaves no other place for an infinity.
+    if (!(view.shellRadii[i] >= 0) || (i > 0 && !(view.shellRadii[i] > view.shellRadii[i - 1])))
+      fail(view, fmt::format("shell radius {} is {}; expected ascending radii >= 0", i, view.shellRadii[i]));
   if (static_cast<unsigned>(view.precision) > 3)
     fail(view, fmt::format("pixel precision {}; expected u8, u16, f16 or f32", static_cast<unsigned>(view.precision)));
   if (const std::string problem = outputPatternProblem(view.outputPattern, layerCount(view)); !problem.empty())

@@ -287,7 +287,10 @@ std::optional<GhostedBrick> GhostExchange::exchange(const render::Brick* owned, 
   result.brick.ghostWidth = width;
   result.brick.cells = pointedAt(owned->cells, result.values.data());
   for (int a = 0; a < 3; ++a) {
-    result.brick.domainCells[a] = domain.hi[a];
+    // The domain as a brick counts it, cells 0 .. N - 1: agreed from the
+    // owned boxes when no member knew it, it may start elsewhere, and is
+    // then left unknown rather than misstated.
+    result.brick.domainCells[a] = domain.lo[a] == 0 ? domain.hi[a] : owned->domainCells[a];
     const std::vector<double>& global = axis[static_cast<std::size_t>(a)];
     if (global.empty()) continue;
     // The ghosted array's faces (nodes): global ones, extrapolated beyond the ends.

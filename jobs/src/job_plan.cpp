@@ -85,10 +85,12 @@ MeasuredRates measureRates(PixelPrecision precision) {
     into.rect = {0, 0, 512, 512};
     into.pixels.assign(512 * 512, PremultipliedRgba{});
     PartialPlane scratch;
-    const int threads = omp_get_max_threads();
-    omp_set_num_threads(1);
+    struct OneThread {  // restored however the measurement ends
+      int threads = omp_get_max_threads();
+      OneThread() { omp_set_num_threads(1); }
+      ~OneThread() { omp_set_num_threads(threads); }
+    } oneThread;
     r.decodeCompositeBytesPerSecond = rawBytes / bestSeconds([&] { feed.compositeBehind(0, into, scratch); }, 25);
-    omp_set_num_threads(threads);
   }
   // PNG files at two sizes: what each file costs (create, fsync, rename)
   // apart from what each pixel costs, so a plan of 4096x2048 images is not

@@ -148,10 +148,14 @@ TEST(CApi, StructSizesOutsideWhatTheLibraryKnowsAreRefusedByName) {
   EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, c.data(), 0, 1, 3, kPoints), KILN_ERROR_UNSUPPORTED);
   EXPECT_THAT(kiln_last_error(), HasSubstr("newer"));
   v = baseView();
+  v.struct_size = offsetof(kiln_view, max_error);  // API 3's first kiln.h (integration, no budget yet)
+  EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, c.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
+  v = baseView();
   v.struct_size = offsetof(kiln_view, integration) + 2;  // would copy half of `integration`
   EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, c.data(), 0, 1, 3, kPoints), KILN_ERROR_INVALID_ARGUMENT);
   EXPECT_THAT(kiln_last_error(), HasSubstr("expected the size of a kiln.h's struct, " +
                                            std::to_string(offsetof(kiln_view, integration)) + " or " +
+                                           std::to_string(offsetof(kiln_view, max_error)) + " or " +
                                            std::to_string(sizeof(kiln_view))));
   v = baseView();
   b.struct_size = 8;
@@ -195,6 +199,21 @@ TEST(CApi, OwnedCellsWithGhostExchangeRenderAsABrickWithGhosts) {
   const auto pixels = step.finish();
   EXPECT_GT(maxAlpha(pixels.at(0)), 0.2f);
   EXPECT_EQ(difference(pixels.at(0), pixels.at(1)), 0.0f);
+}
+
+// A brick whose cells start below 0 in a grid of unknown size (cell
+// origins are the solver's own) renders with ghosts from the exchange; the
+// exchange leaves the domain unknown rather than claim it starts at 0.
+TEST(CApi, GhostExchangeOfABrickBelowTheOriginOfAnUnknownDomain) {
+  OneStep step;
+  const std::vector<float> owned = cells<float>(0);
+  kiln_view v = baseView();
+  kiln_brick b = baseBrick();
+  b.ghost_exchange = 1;
+  b.cell_origin[0] = -kCells / 2;  // cells -4..3: the agreed box does not start at 0
+  b.grid_origin[0] = 0.5;          // the brick stays where the view looks
+  EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, owned.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
+  EXPECT_GT(maxAlpha(step.finish().at(0)), 0.2f);
 }
 
 TEST(CApi, GhostExchangeAmongSeveralFileWritersNeedsATeam) {
@@ -393,9 +412,9 @@ TEST(CApi, BricksAndViewsBeyondAnyMachineAreRefusedByName) {
       {"a NaN clip bound", [](kiln_view& v, kiln_brick&) { v.clip_lo[0] = NAN; }, "clip box along axis 0"},
       {"an inverted clip box", [](kiln_view& v, kiln_brick&) { v.clip_lo[1] = 1, v.clip_hi[1] = 0; }, "clip box along axis 1 is [1, 0)"},
       {"infinite shininess", [](kiln_view& v, kiln_brick&) { v.shininess = INFINITY; }, "shininess inf"},
-      {"an infinite shell radius", [](kiln_view& v, kiln_brick&) {
-         v.shell_count = 2, v.shell_radii[0] = 0.1, v.shell_radii[1] = INFINITY;
-       }, "shell radius 1 is inf"},
+      {"a NaN shell radius", [](kiln_view& v, kiln_brick&) {
+         v.shell_count = 2, v.shell_radii[0] = 0.1, v.shell_radii[1] = NAN;
+       }, "shell radius 1 is nan"},
       {"a step of 1e-12", [](kiln_view& v, kiln_brick&) { v.step = 1e-12; }, "expected at least 1/1048576 of it"},
       {"a 65536 x 65536 image", [](kiln_view& v, kiln_brick&) { v.width = v.height = 65536; }, "is 4294967296 pixels"},
   };

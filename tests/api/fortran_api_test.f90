@@ -7,7 +7,7 @@
 program fortran_api_test
   use kiln
   use kiln_namelist
-  use, intrinsic :: iso_c_binding, only: c_ptr, c_null_ptr, c_float, c_double, c_char, c_size_t, c_int32_t, c_sizeof
+  use, intrinsic :: iso_c_binding, only: c_ptr, c_null_ptr, c_null_char, c_float, c_double, c_char, c_size_t, c_int32_t, c_sizeof
   use, intrinsic :: iso_fortran_env, only: int8
   implicit none
   interface
@@ -17,7 +17,7 @@ program fortran_api_test
     end function
   end interface
   type(c_ptr) :: s
-  type(kiln_view) :: view, listed(4)
+  type(kiln_view) :: view, listed(4), probe
   type(kiln_brick) :: brick, owned
   real(c_float) :: density(10, 10, 10), table(4, 0:255), tf(5, 2), wrong(9, 10, 10), inner(8, 8, 8)
   real(c_double) :: pressure(10, 10, 10), coordinates(11)
@@ -78,8 +78,13 @@ program fortran_api_test
   call kiln_view_set_name(view, repeat('x', 70), ierr)
   call expect(ierr == KILN_ERROR_INVALID_ARGUMENT .and. &
               index(kiln_last_error(), 'kiln_view_set_name: 70 characters; expected at most 63') > 0, 'a name too long')
+  call expect(view%name(1) == 'o', 'kept its name')
   call kiln_view_set_name(view, repeat('y', 70))
-  call expect(index(kiln_last_error(), '70 characters') > 0 .and. view%name(1) == 'o', 'kept its name')
+  call expect(index(kiln_last_error(), '70 characters') > 0 .and. view%name(1) == c_null_char, &
+              'without ierr, left without a name (its render is refused)')
+  call kiln_view_init(probe, repeat('z', 64), ierr)
+  call expect(ierr /= 0 .and. index(kiln_last_error(), '64 characters') > 0, 'kiln_view_init with a name too long')
+  call kiln_view_set_name(view, 'owned')
   call kiln_brick_set_coordinates(owned, 4, coordinates, ierr)
   call expect(ierr /= 0 .and. index(kiln_last_error(), 'axis 4; expected 1, 2 or 3') > 0, 'a fourth axis')
   call kiln_brick_set_coordinates(owned, 1, coordinates(1:11:2), ierr)

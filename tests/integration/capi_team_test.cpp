@@ -35,6 +35,10 @@ TEST(CApiTeam, OneRanksBadArgumentIsEveryRanksRefusal) {
   EXPECT_THAT(kiln_last_error(), HasSubstr(rank() == 0 ? "threads -1; expected >= 0" : "another rank"));
   EXPECT_EQ(kiln_open_team(&s, root.path().c_str(), world(), 0, 1), KILN_ERROR_INVALID_ARGUMENT);
   EXPECT_THAT(kiln_last_error(), HasSubstr("team size 0; expected >= 1"));
+  // A NULL folder on one rank is voted on like any other refusal.
+  EXPECT_EQ(kiln_open_team(&s, rank() == 0 ? nullptr : root.path().c_str(), world(), ranks(), 1),
+            KILN_ERROR_INVALID_ARGUMENT);
+  EXPECT_THAT(kiln_last_error(), HasSubstr(rank() == 0 ? "must not be NULL" : "another rank"));
 }
 
 // Slabs along x, 8 cells each, owned cells only (the ghosts come over MPI).

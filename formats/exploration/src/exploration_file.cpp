@@ -90,14 +90,15 @@ std::string readStringAttribute(hid_t object, const char* name) {
   if (H5Aexists(object, name) <= 0) return {};
   Handle attr(H5Aopen(object, name, H5P_DEFAULT), H5Aclose);
   Handle type(H5Aget_type(attr), H5Tclose);
-  if (H5Tget_class(type) != H5T_STRING) return {};
+  Handle space(H5Aget_space(attr), H5Sclose);
+  // One string: a read of an attribute of several would write past the one buffer.
+  if (H5Tget_class(type) != H5T_STRING || H5Sget_simple_extent_npoints(space) != 1) return {};
   if (H5Tis_variable_str(type) > 0) {  // as h5py writes strings: read as one, then given back to HDF5
     Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(memory, H5T_VARIABLE);
     char* text = nullptr;
     if (H5Aread(attr, memory, &text) < 0 || !text) return {};
     std::string value(text);
-    Handle space(H5Aget_space(attr), H5Sclose);
     H5Dvlen_reclaim(memory, space, H5P_DEFAULT, &text);
     return value;
   }
