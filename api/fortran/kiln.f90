@@ -301,7 +301,9 @@ contains
   end subroutine
 
   ! Image names without extension: {view}, {dump}, {layer} and subfolders
-  ! (at most 127 characters; a longer pattern is refused as a name is).
+  ! (at most 127 characters). A longer pattern is refused and the view keeps
+  ! the one it had (the default names images after the view, so nothing is
+  ! overwritten); kiln_last_error() says why, and ierr /= 0 where given.
   subroutine kiln_view_set_output_pattern(view, pattern)
     type(kiln_view), intent(inout) :: view
     character(*), intent(in) :: pattern
