@@ -22,7 +22,8 @@ PACKAGES=(
   slurm-wlm munge  # the Slurm job-array test starts a one-node cluster on localhost
   libcpp-httplib-dev  # kiln explore serve
   libhwy-dev openimageio-tools  # the packet kernels; OpenImageIOConfig.cmake names the tools
-  libspng-dev  # PNG writing and reading
+  libspng-dev  # PNG rows streamed, and reading
+  liblodepng-dev libdeflate-dev  # whole PNG images, compressed by libdeflate
   time  # bench/: the peak memory of whole kiln commands
   chromium chromium-driver python3  # the explorer's headless-browser test
 )

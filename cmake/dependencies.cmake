@@ -12,7 +12,19 @@ find_package(tomlplusplus CONFIG REQUIRED)  # views files (header-only; solver s
 
 if(KILN_WITH_OIIO)
   find_package(OpenImageIO CONFIG REQUIRED)  # EXR, in a module loaded on demand
-  pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)  # PNG (Debian's libspng-dev)
+  pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)  # PNG streamed by rows, and read (Debian's libspng-dev)
+  pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)  # whole PNGs' zlib streams (libdeflate-dev)
+  # Whole PNGs (Debian's liblodepng-dev, which ships no CMake or pkg-config file).
+  find_path(LODEPNG_INCLUDE_DIR lodepng.h)
+  find_library(LODEPNG_LIBRARY lodepng)
+  if(NOT LODEPNG_INCLUDE_DIR OR NOT LODEPNG_LIBRARY)
+    message(FATAL_ERROR "lodepng (lodepng.h, liblodepng) not found: install Debian's liblodepng-dev "
+      "(./kiln.sh setup does), or configure with -DKILN_WITH_OIIO=OFF to build the solver side alone")
+  endif()
+  add_library(kiln_lodepng UNKNOWN IMPORTED GLOBAL)
+  add_library(kiln::lodepng ALIAS kiln_lodepng)
+  set_target_properties(kiln_lodepng PROPERTIES IMPORTED_LOCATION "${LODEPNG_LIBRARY}"
+    INTERFACE_INCLUDE_DIRECTORIES "${LODEPNG_INCLUDE_DIR}")
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)  # scene files
   # Debian 12 packaging bug: OpenImageIOTargets.cmake names /usr/include/opencv4,

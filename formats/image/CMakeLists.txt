@@ -1,4 +1,5 @@
-# kiln::image_io: finished images (finish side only). PNG through libspng and
+# kiln::image_io: finished images (finish side only). PNG through lodepng and
+# libdeflate (whole images) or libspng (rows in bands; reading), and
 # PPM here; EXR (and reading any other format) through OpenImageIO in the
 # module kiln-image-oiio.so, loaded on first use: OpenImageIO pulls some 260
 # shared libraries (OpenCV, GStreamer, DCMTK, ...), 0.2 s and 130 MB per
@@ -6,7 +7,8 @@
 set(KILN_IMAGE_MODULE_NAME kiln-image-oiio.so)
 kiln_add_library(kiln_image_io kiln::image_io src/image_io.cpp src/png_codec.cpp src/ppm_codec.cpp src/row_pack.cpp
   src/module_codec.cpp)
-target_link_libraries(kiln_image_io PUBLIC kiln::core PRIVATE fmt::fmt PkgConfig::SPNG ${CMAKE_DL_LIBS})
+target_link_libraries(kiln_image_io PUBLIC kiln::core PRIVATE fmt::fmt PkgConfig::SPNG PkgConfig::LIBDEFLATE kiln::lodepng
+  ${CMAKE_DL_LIBS})
 target_compile_definitions(kiln_image_io PRIVATE KILN_IMAGE_MODULE_NAME="${KILN_IMAGE_MODULE_NAME}"
   KILN_IMAGE_MODULE_BUILD_PATH="${PROJECT_BINARY_DIR}/bin/${KILN_IMAGE_MODULE_NAME}")
 

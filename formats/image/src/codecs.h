@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// The image codecs behind image_io.h, one per format: PNG through libspng
-// (light, and its zlib level is ours to choose), PPM written and read here
+// The image codecs behind image_io.h, one per format: PNG through lodepng
+// and libdeflate (whole images) or libspng (rows in bands, and reading), PPM written and read here
 // (a header and bytes), EXR and any other format through OpenImageIO in a
 // module loaded on first use (it pulls some 260 shared libraries, so the
 // programs that never write EXR never load it).
@@ -44,7 +44,8 @@ RgbaImage readPng(const std::filesystem::path& path);
 RgbaImage readPpm(const std::filesystem::path& path);
 RgbaImage readWithModule(const std::filesystem::path& path);
 
-std::string spngVersion();
+// "lodepng X with libdeflate Y, libspng Z": what writes and reads PNG.
+std::string pngLibraryVersions();
 // "OpenImageIO X.Y.Z", loading the module; or why it cannot be loaded.
 std::string moduleVersion();
 

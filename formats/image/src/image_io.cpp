@@ -30,7 +30,7 @@ bool opaque(const RgbaImage& image) {
 }  // namespace
 
 std::string imageLibraryVersion() {
-  return fmt::format("{}; EXR: {} (loaded on demand)", detail::spngVersion(), detail::moduleVersion());
+  return fmt::format("{}; EXR: {} (loaded on demand)", detail::pngLibraryVersions(), detail::moduleVersion());
 }
 
 const std::vector<std::string>& imageExtensions() {

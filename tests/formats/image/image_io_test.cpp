@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// kiln's own PNG (libspng) and PPM codecs, checked against a second decoder
+// kiln's own PNG (lodepng + libdeflate whole, libspng in bands) and PPM codecs, checked against a second decoder
 // (OpenImageIO, through the module) and by round trips: 8- and 16-bit PNG,
 // RGB when opaque, straight alpha, every compression level, banded writes,
 // errors that name the file; EXR through the module.
@@ -106,6 +106,36 @@ TEST(ImageIo, BandsOfRowsMakeTheWholeImage) {
       EXPECT_LE(maxDifference(back, image), 1.0f / 255);
     }
   }
+}
+
+// A whole image is encoded at once (lodepng + libdeflate), rows in bands
+// are streamed (libspng): both must store the same pixels, at every depth,
+// with and without alpha, at the fast and the default levels.
+TEST(ImageIo, AWholePngAndTheSameRowsInBandsHoldTheSamePixels) {
+  TempFolder tmp;
+  for (int bits : {8, 16})
+    for (bool opaque : {true, false})
+      for (int level : {1, 6}) {
+        const RgbaImage image = gradient(41, 29, opaque);
+        ImageWriteOptions o;
+        o.pngBits = bits;
+        o.pngCompression = level;
+        const std::string name = fmt::format("{}bit-{}-level{}", bits, opaque ? "rgb" : "rgba", level);
+        const fs::path whole = tmp.path() / (name + "-whole.png"), banded = tmp.path() / (name + "-bands.png");
+        writeImage(whole, image, o);
+        ImageRowWriter writer(banded, 41, 29, !opaque, o);
+        for (int y = 0; y < 29; y += 8) {
+          RgbaImage rows(41, std::min(8, 29 - y));
+          for (int r = 0; r < rows.height; ++r)
+            for (int x = 0; x < 41; ++x) rows.at(x, r) = image.at(x, y + r);
+          writer.write(rows);
+        }
+        writer.commit();
+        const RgbaImage a = readImage(whole), b = readImage(banded);
+        EXPECT_EQ(maxDifference(a, b), 0.0f) << name;
+        EXPECT_LE(maxDifference(a, readImageWithOpenImageIO(whole)), 1e-6f) << name;  // its own division
+        EXPECT_LE(maxDifference(a, image), bits == 8 ? 1.0f / 255 : 1.0f / 65535) << name;
+      }
 }
 
 TEST(ImageIo, VectorRowPackingGivesTheScalarBytes) {

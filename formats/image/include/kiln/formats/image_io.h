@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Finished images on disk. The format follows the file extension: .png
-// (libspng; 8 or 16 bits; RGB when opaque, straight-alpha RGBA otherwise),
+// (lodepng + libdeflate, or libspng for bands of rows; 8 or 16 bits; RGB when opaque, straight-alpha RGBA otherwise),
 // .ppm (8-bit RGB, the image over black) and .exr (float, premultiplied
 // RGBA, as EXR stores it; through OpenImageIO in a module loaded on first
 // use, so programs that never touch EXR never load its ~260 libraries). Pixels stay float until here and are
@@ -18,7 +18,7 @@
 
 namespace kiln::formats {
 
-// "libspng X.Y.Z; EXR: OpenImageIO X.Y.Z (loaded on demand)", for `kiln features`.
+// "lodepng X with libdeflate Y, libspng Z; EXR: OpenImageIO X.Y.Z (loaded on demand)", for `kiln features`.
 std::string imageLibraryVersion();
 
 // Extensions writeImage accepts, without the dot.
@@ -26,8 +26,9 @@ const std::vector<std::string>& imageExtensions();
 
 struct ImageWriteOptions {
   int pngBits = 8;       // 8 or 16
-  // zlib level 0..9. 1 (with the SUB/UP filters) is ~5x faster to write
-  // than zlib's default 6 for ~10-20 % larger files (bench_finish prints both).
+  // Deflate level 0..9 (libdeflate's, or zlib's for bands of rows). 1 (with
+  // the UP filter) is several times faster to write than 6 for ~10-20 %
+  // larger files (bench_finish prints both).
   int pngCompression = 1;
   bool exrHalf = false;  // EXR channels as half instead of float
 };
