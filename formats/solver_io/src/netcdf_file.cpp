@@ -94,8 +94,14 @@ class NetcdfFile final : public SolverFile {
     std::vector<float> raw(static_cast<std::size_t>(count[0] * count[1] * count[2]));
     const int rc = nc_get_vara_float(id_, l.id, start.data(), extent.data(), raw.data());
     if (rc != NC_NOERR) throw IoError(fmt::format("{}: cannot read {}: {}", path_, variable, nc_strerror(rc)));
-    for (float& v : raw)
-      if ((l.hasFill && v == l.fill) || (l.hasMissing && v == l.missing)) v = std::numeric_limits<float>::quiet_NaN();
+    for (float& v : raw) {
+      if (!(v >= l.validMin && v <= l.validMax) ||
+          std::find(l.missing.begin(), l.missing.end(), v) != l.missing.end()) {
+        v = std::numeric_limits<float>::quiet_NaN();
+      } else if (l.packed) {
+        v = static_cast<float>(v * l.scale + l.offset);
+      }
+    }
 
     // Average staggered faces to centres, one axis at a time.
     std::array<std::int64_t, 3> n = count;
@@ -143,9 +149,89 @@ class NetcdfFile final : public SolverFile {
     int times = 1;
     std::array<std::int64_t, 3> centred{};
     std::array<bool, 3> staggered{};
-    bool hasFill = false, hasMissing = false;
-    float fill = 0, missing = 0;
+    std::vector<float> missing;          // _FillValue (or the type's default fill) and missing_value
+    float validMin = -std::numeric_limits<float>::infinity(), validMax = std::numeric_limits<float>::infinity();
+    double scale = 1, offset = 0;        // CF packing: value = stored * scale_factor + add_offset
+    bool packed = false;
   };
+
+  std::string variableName(int var) const {
+    if (var == NC_GLOBAL) return "the file";
+    char name[NC_MAX_NAME + 1] = {};
+    nc_inq_varname(id_, var, name);
+    return fmt::format("variable '{}'", name);
+  }
+
+  // A numeric attribute's values (none when absent), refused by name when
+  // it is text or holds other than 1..most values: they are read into
+  // buffers of that size, so a file's count is never trusted.
+  std::vector<double> numbers(int var, const char* name, std::size_t most) const {
+    nc_type type = NC_NAT;
+    size_t length = 0;
+    if (nc_inq_att(id_, var, name, &type, &length) != NC_NOERR) return {};
+    if (type == NC_CHAR || type == NC_STRING)
+      throw InvalidArgument(fmt::format("{}: {}: attribute {} is text; expected a number", path_, variableName(var), name));
+    if (length < 1 || length > most)
+      throw InvalidArgument(fmt::format("{}: {}: attribute {} holds {} values; expected {}", path_, variableName(var),
+                                        name, length, most == 1 ? "one" : fmt::format("1 to {}", most)));
+    std::vector<double> values(length);
+    if (nc_get_att_double(id_, var, name, values.data()) != NC_NOERR)
+      throw InvalidArgument(fmt::format("{}: {}: attribute {} cannot be read as numbers", path_, variableName(var), name));
+    return values;
+  }
+
+  // A text attribute (empty when absent or not text), however long.
+  std::string text(int var, const char* name) const {
+    nc_type type = NC_NAT;
+    size_t length = 0;
+    if (nc_inq_att(id_, var, name, &type, &length) != NC_NOERR || type != NC_CHAR) return {};
+    std::string value(length, '\0');
+    if (length > 0 && nc_get_att_text(id_, var, name, value.data()) != NC_NOERR) return {};
+    return value.substr(0, value.find('\0'));
+  }
+
+  // The values a variable's cells hold where nothing was written, and the
+  // CF packing and valid range (compared with the stored values, as CF says).
+  void readConventions(Layout& l, const std::string& variable) const {
+    if (const std::vector<double> fill = numbers(l.id, "_FillValue", 1); !fill.empty()) {
+      l.missing.push_back(static_cast<float>(fill[0]));
+    } else {
+      // Unwritten cells hold the type's default fill unless the variable
+      // says it has none; bytes have no default CF honours.
+      nc_type type = NC_NAT;
+      nc_inq_vartype(id_, l.id, &type);
+      int noFill = 1;
+      alignas(8) unsigned char value[8] = {};
+      if (type != NC_BYTE && type != NC_UBYTE && type != NC_CHAR && nc_inq_var_fill(id_, l.id, &noFill, value) == NC_NOERR && !noFill) {
+        double v = 0;
+        switch (type) {
+          case NC_SHORT: v = *reinterpret_cast<const short*>(value); break;
+          case NC_USHORT: v = *reinterpret_cast<const unsigned short*>(value); break;
+          case NC_INT: v = *reinterpret_cast<const int*>(value); break;
+          case NC_UINT: v = *reinterpret_cast<const unsigned int*>(value); break;
+          case NC_FLOAT: v = *reinterpret_cast<const float*>(value); break;
+          case NC_DOUBLE: v = *reinterpret_cast<const double*>(value); break;
+          default: noFill = 1;  // 64-bit integers: no float stands for their fill
+        }
+        if (!noFill) l.missing.push_back(static_cast<float>(v));
+      }
+    }
+    for (double m : numbers(l.id, "missing_value", 16)) l.missing.push_back(static_cast<float>(m));
+    if (const std::vector<double> range = numbers(l.id, "valid_range", 2); !range.empty()) {
+      if (range.size() != 2 || !(range[0] <= range[1]))
+        throw InvalidArgument(fmt::format("{}: variable '{}': valid_range needs two values, the smaller first", path_, variable));
+      l.validMin = static_cast<float>(range[0]), l.validMax = static_cast<float>(range[1]);
+    }
+    if (const std::vector<double> v = numbers(l.id, "valid_min", 1); !v.empty()) l.validMin = static_cast<float>(v[0]);
+    if (const std::vector<double> v = numbers(l.id, "valid_max", 1); !v.empty()) l.validMax = static_cast<float>(v[0]);
+    const std::vector<double> scale = numbers(l.id, "scale_factor", 1), offset = numbers(l.id, "add_offset", 1);
+    if (!scale.empty()) l.scale = scale[0];
+    if (!offset.empty()) l.offset = offset[0];
+    if (!std::isfinite(l.scale) || !std::isfinite(l.offset))
+      throw InvalidArgument(fmt::format("{}: variable '{}': scale_factor {:g} and add_offset {:g}; expected finite numbers",
+                                        path_, variable, l.scale, l.offset));
+    l.packed = !scale.empty() || !offset.empty();
+  }
 
   Layout layoutOf(const std::string& variable) const {
     Layout l;
@@ -170,11 +256,18 @@ class NetcdfFile final : public SolverFile {
       throw InvalidArgument(fmt::format("{}: variable '{}' has {} spatial dimensions ({}); expected 3 (z, y, x), "
                                         "optionally after a time dimension", path_, variable,
                                         ndims - (l.hasTime ? 1 : 0), fmt::join(names, ", ")));
-    if (l.hasTime) l.times = static_cast<int>(lengths[0]);
+    if (l.hasTime) {
+      if (lengths[0] < 1 || lengths[0] > std::numeric_limits<int>::max())
+        throw InvalidArgument(fmt::format("{}: variable '{}' has {} times along {}; expected 1 to {}", path_, variable,
+                                          lengths[0], names[0], std::numeric_limits<int>::max()));
+      l.times = static_cast<int>(lengths[0]);
+    }
     const std::size_t first = l.hasTime ? 1 : 0;
     for (int a = 0; a < 3; ++a) {
       const std::int64_t n = lengths[first + 2 - static_cast<std::size_t>(a)];  // z, y, x order in the file
       const std::string& dim = names[first + 2 - static_cast<std::size_t>(a)];
+      if (n < 1)
+        throw InvalidArgument(fmt::format("{}: variable '{}' has no cells along {} ({} = 0)", path_, variable, "xyz"[a], dim));
       if (mass_[a] == 0) {
         l.centred[a] = n;
       } else if (n == mass_[a]) {
@@ -187,18 +280,24 @@ class NetcdfFile final : public SolverFile {
                                           "(staggered)", path_, variable, dim, n, "xyz"[a], mass_[a], mass_[a] + 1));
       }
     }
-    l.hasFill = nc_get_att_float(id_, l.id, "_FillValue", &l.fill) == NC_NOERR;
-    l.hasMissing = nc_get_att_float(id_, l.id, "missing_value", &l.missing) == NC_NOERR;
+    readConventions(l, variable);
     return l;
   }
 
   // Cell sizes from the conventions; notes say what was assumed.
   void spacing(GridDescription& g) const {
     if (conventions_ == "WRF") {
-      float dx = 1, dy = 1;
-      if (nc_get_att_float(id_, NC_GLOBAL, "DX", &dx) != NC_NOERR || nc_get_att_float(id_, NC_GLOBAL, "DY", &dy) != NC_NOERR)
+      const std::vector<double> dx = numbers(NC_GLOBAL, "DX", 1), dy = numbers(NC_GLOBAL, "DY", 1);
+      if (dx.empty() || dy.empty()) {
         g.notes.push_back("no DX/DY global attributes: cells of 1 m");
-      g.spacing = {dx, dy, dx};
+        g.spacing = {1, 1, 1};
+      } else {
+        for (const auto& [name, v] : {std::pair{"DX", dx[0]}, std::pair{"DY", dy[0]}})
+          if (!(std::isfinite(v) && v > 0))
+            throw InvalidArgument(fmt::format("{}: global attribute {} is {:g}; expected a cell size in metres above 0",
+                                              path_, name, v));
+        g.spacing = {dx[0], dy[0], dx[0]};
+      }
       wrfLevels(g);
     } else if (conventions_ == "CM1") {
       const char* centres[3] = {"xh", "yh", "zh"};
@@ -206,12 +305,14 @@ class NetcdfFile final : public SolverFile {
       for (int a = 0; a < 3; ++a) {
         std::vector<double> c(static_cast<std::size_t>(mass_[a]));
         int v = -1;
-        if (mass_[a] < 2 || nc_inq_varid(id_, centres[a], &v) != NC_NOERR || nc_get_var_double(id_, v, c.data()) != NC_NOERR) {
+        if (mass_[a] < 2 || nc_inq_varid(id_, centres[a], &v) != NC_NOERR) {
           g.notes.push_back(fmt::format("no {} coordinate: cells of 1 along {}", centres[a], "xyz"[a]));
           continue;
         }
+        readCoordinate(v, centres[a], c);
         const double scale = unitsScale(v);
         for (double& x : c) x *= scale;
+        checkRising(centres[a], c);
         g.spacing[static_cast<std::size_t>(a)] = (c.back() - c.front()) / static_cast<double>(c.size() - 1);
         double smallest = 1e300, largest = 0;
         for (std::size_t i = 1; i < c.size(); ++i) {
@@ -222,10 +323,12 @@ class NetcdfFile final : public SolverFile {
         // Stretched: on its own faces (xf/yf/zf), or midway between the centres.
         std::vector<double> f(c.size() + 1);
         int fv = -1;
-        const bool stored = nc_inq_varid(id_, faces[a], &fv) == NC_NOERR && nc_get_var_double(id_, fv, f.data()) == NC_NOERR;
+        const bool stored = nc_inq_varid(id_, faces[a], &fv) == NC_NOERR;
         if (stored) {
+          readCoordinate(fv, faces[a], f);
           const double fscale = unitsScale(fv);
           for (double& x : f) x *= fscale;
+          checkRising(faces[a], f);
         } else {
           for (std::size_t i = 1; i < c.size(); ++i) f[i] = 0.5 * (c[i - 1] + c[i]);
           f.front() = c.front() - (f[1] - c.front());
@@ -241,10 +344,42 @@ class NetcdfFile final : public SolverFile {
   }
 
   // 1000 for coordinates in km, else 1 (m).
-  double unitsScale(int var) const {
-    char units[64] = {};
-    nc_get_att_text(id_, var, "units", units);
-    return std::string(units).rfind("km", 0) == 0 ? 1000.0 : 1.0;
+  double unitsScale(int var) const { return text(var, "units").rfind("km", 0) == 0 ? 1000.0 : 1.0; }
+
+  // A 1-D coordinate of exactly out.size() values, or an error naming it.
+  void readCoordinate(int var, const char* name, std::vector<double>& out) const {
+    int ndims = 0, dim = -1;
+    size_t length = 0;
+    nc_inq_varndims(id_, var, &ndims);
+    if (ndims == 1) nc_inq_vardimid(id_, var, &dim), nc_inq_dimlen(id_, dim, &length);
+    if (ndims != 1 || length != out.size())
+      throw InvalidArgument(fmt::format("{}: coordinate {} has {} dimension(s) of {} values; expected one of {}", path_,
+                                        name, ndims, ndims == 1 ? length : 0, out.size()));
+    if (const int rc = nc_get_var_double(id_, var, out.data()); rc != NC_NOERR)
+      throw IoError(fmt::format("{}: cannot read coordinate {}: {}", path_, name, nc_strerror(rc)));
+  }
+
+  void checkRising(const char* name, const std::vector<double>& x) const {
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (!std::isfinite(x[i]) || (i > 0 && !(x[i] > x[i - 1])))
+        throw InvalidArgument(fmt::format("{}: coordinate {} is {:g} at index {}{}; expected finite values rising "
+                                          "from index to index",
+                                          path_, name, x[i], i, i > 0 ? fmt::format(" after {:g}", x[i - 1]) : ""));
+  }
+
+  // (Time, bottom_top_stag, south_north, west_east), as WRF writes PH and PHB.
+  bool onWLevels(int var) const {
+    int ndims = 0, dims[NC_MAX_VAR_DIMS];
+    nc_inq_varndims(id_, var, &ndims);
+    if (ndims != 4) return false;
+    nc_inq_vardimid(id_, var, dims);
+    const std::int64_t expected[4] = {0, mass_[2] + 1, mass_[1], mass_[0]};
+    for (int d = 1; d < 4; ++d) {
+      size_t n = 0;
+      nc_inq_dimlen(id_, dims[d], &n);
+      if (static_cast<std::int64_t>(n) != expected[d]) return false;
+    }
+    return true;
   }
 
   // WRF's vertical levels: heights of the w levels from the geopotential
@@ -258,28 +393,38 @@ class NetcdfFile final : public SolverFile {
       g.notes.push_back(fmt::format("no PH/PHB: vertical levels rendered as uniform cells of DX = {:g} m", g.spacing[2]));
       return;
     }
-    const std::size_t n = static_cast<std::size_t>(nx * ny * (nz + 1));
-    std::vector<float> a(n), b(n);
-    const size_t start[4] = {0, 0, 0, 0};
-    const size_t count[4] = {1, static_cast<size_t>(nz + 1), static_cast<size_t>(ny), static_cast<size_t>(nx)};
-    if (nc_get_vara_float(id_, ph, start, count, a.data()) != NC_NOERR ||
-        nc_get_vara_float(id_, phb, start, count, b.data()) != NC_NOERR) {
+    if (!onWLevels(ph) || !onWLevels(phb)) {
       g.notes.push_back("PH/PHB not on the w levels: vertical levels rendered as uniform cells");
       return;
     }
+    // Bands of rows of one level at a time (at most ~2^20 values each, so
+    // memory stays bounded whatever the grid): each level's mean height and
+    // how far its columns stray from it.
     constexpr double kGravity = 9.81;
+    const std::int64_t rows = std::clamp<std::int64_t>((std::int64_t{1} << 20) / std::max<std::int64_t>(nx, 1), 1, ny);
+    std::vector<float> pa(static_cast<std::size_t>(nx * rows)), pb(pa.size());
     std::vector<double> mean(static_cast<std::size_t>(nz + 1), 0.0);
-    const auto column = static_cast<double>(nx * ny);
-    for (std::int64_t k = 0; k <= nz; ++k)
-      for (std::int64_t c = 0; c < nx * ny; ++c)
-        mean[static_cast<std::size_t>(k)] += (a[static_cast<std::size_t>(k * nx * ny + c)] + b[static_cast<std::size_t>(k * nx * ny + c)]) / kGravity / column;
     double spread = 0, thinnest = 1e300;
     for (std::int64_t k = 0; k <= nz; ++k) {
-      if (k > 0) thinnest = std::min(thinnest, mean[static_cast<std::size_t>(k)] - mean[static_cast<std::size_t>(k - 1)]);
-      for (std::int64_t c = 0; c < nx * ny; ++c) {
-        const double z = (a[static_cast<std::size_t>(k * nx * ny + c)] + b[static_cast<std::size_t>(k * nx * ny + c)]) / kGravity;
-        spread = std::max(spread, std::abs(z - mean[static_cast<std::size_t>(k)]));
+      double sum = 0, low = 1e300, high = -1e300;
+      for (std::int64_t j = 0; j < ny; j += rows) {
+        const std::int64_t band = std::min(rows, ny - j);
+        const size_t start[4] = {0, static_cast<size_t>(k), static_cast<size_t>(j), 0};
+        const size_t count[4] = {1, 1, static_cast<size_t>(band), static_cast<size_t>(nx)};
+        if (nc_get_vara_float(id_, ph, start, count, pa.data()) != NC_NOERR ||
+            nc_get_vara_float(id_, phb, start, count, pb.data()) != NC_NOERR) {
+          g.notes.push_back("PH/PHB cannot be read: vertical levels rendered as uniform cells");
+          return;
+        }
+        for (std::size_t i = 0; i < static_cast<std::size_t>(band * nx); ++i) {
+          const double z = (pa[i] + pb[i]) / kGravity;
+          sum += z, low = std::min(low, z), high = std::max(high, z);
+        }
       }
+      const double m = sum / static_cast<double>(nx * ny);
+      mean[static_cast<std::size_t>(k)] = m;
+      spread = std::max({spread, high - m, m - low});
+      if (k > 0) thinnest = std::min(thinnest, m - mean[static_cast<std::size_t>(k - 1)]);
     }
     if (!(thinnest > 0) || spread > 0.01 * thinnest) {
       g.notes.push_back(fmt::format("WRF levels differ between columns by up to {:.0f} m (terrain): rendered as uniform "

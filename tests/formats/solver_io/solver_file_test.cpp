@@ -5,8 +5,13 @@
 #include "kiln_test.h"
 #include "solver_files.h"
 
-#include <cmath>
+#include <netcdf.h>
 
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "kiln/core/error.h"
 #include "kiln/formats/solver_file.h"
 
 namespace kiln::formats {
@@ -69,6 +74,121 @@ TEST(SolverFile, WrfLevelsAreUsedWhenEveryColumnHasTheSame) {
   EXPECT_TRUE(terrain.faces[2].empty());
   EXPECT_THAT(terrain.notes, ::testing::Contains(HasSubstr("differ between columns")));
   EXPECT_THAT(describe(WrfLevels::None).notes, ::testing::Contains(HasSubstr("no PH/PHB")));
+}
+
+// A netCDF file written by the test: dimensions (name, length; 0 = the
+// unlimited time), then `define` adds variables and attributes and `fill`
+// writes values after nc_enddef.
+using Dimensions = std::vector<std::pair<const char*, size_t>>;
+using Definitions = std::function<void(int, const std::vector<int>&)>;
+
+fs::path writeNetcdf(const fs::path& path, const Dimensions& dims, const Definitions& define,
+                     const std::function<void(int)>& fill = [](int) {}) {
+  const auto ok = [](int rc) { ASSERT_EQ(rc, NC_NOERR) << nc_strerror(rc); };
+  int id = -1;
+  ok(nc_create(path.c_str(), NC_CLOBBER | NC_NETCDF4, &id));
+  std::vector<int> ids(dims.size());
+  for (std::size_t d = 0; d < dims.size(); ++d) ok(nc_def_dim(id, dims[d].first, dims[d].second, &ids[d]));
+  define(id, ids);
+  ok(nc_enddef(id));
+  fill(id);
+  ok(nc_close(id));
+  return path;
+}
+
+int defineVariable(int id, const char* name, nc_type type, const std::vector<int>& dims) {
+  int var = -1;
+  EXPECT_EQ(nc_def_var(id, name, type, static_cast<int>(dims.size()), dims.data(), &var), NC_NOERR);
+  return var;
+}
+
+// CF's conventions: _FillValue, missing_value and values outside valid_range
+// are missing (NaN); scale_factor and add_offset unpack the rest; cells never
+// written hold the type's default fill, which is missing too.
+TEST(SolverFile, NetcdfMissingValuesAndPackingFollowCf) {
+  TempFolder tmp;
+  const fs::path path = writeNetcdf(
+      tmp.path() / "cf.nc", {{"z", 1}, {"y", 1}, {"x", 6}},
+      [](int id, const std::vector<int>& d) {
+        const int p = defineVariable(id, "p", NC_SHORT, d);
+        const short fill = -1, missing = 7, range[2] = {0, 50};
+        const double scale = 0.5, offset = 10;
+        nc_put_att_short(id, p, "_FillValue", NC_SHORT, 1, &fill);
+        nc_put_att_short(id, p, "missing_value", NC_SHORT, 1, &missing);
+        nc_put_att_short(id, p, "valid_range", NC_SHORT, 2, range);
+        nc_put_att_double(id, p, "scale_factor", NC_DOUBLE, 1, &scale);
+        nc_put_att_double(id, p, "add_offset", NC_DOUBLE, 1, &offset);
+        defineVariable(id, "f", NC_FLOAT, d);
+      },
+      [](int id) {
+        const short p[6] = {0, 1, 50, 100, -1, 7};
+        const float f[3] = {1, 2, 3};
+        const size_t start[3] = {0, 0, 0}, half[3] = {1, 1, 3};
+        nc_put_var_short(id, 0, p);
+        nc_put_vara_float(id, 1, start, half, f);  // cells 3..5 keep the default fill
+      });
+  const auto file = formats::SolverFile::open(path.string());
+  std::vector<float> cells;
+  file->read("p", 0, {0, 0, 0}, {6, 1, 1}, 0, cells);
+  ASSERT_EQ(cells.size(), 6u);
+  EXPECT_FLOAT_EQ(cells[0], 10.0f);
+  EXPECT_FLOAT_EQ(cells[1], 10.5f);
+  EXPECT_FLOAT_EQ(cells[2], 35.0f);
+  for (std::size_t i : {3u, 4u, 5u}) EXPECT_TRUE(std::isnan(cells[i])) << "cell " << i << " = " << cells[i];
+  file->read("f", 0, {0, 0, 0}, {6, 1, 1}, 0, cells);
+  EXPECT_EQ(cells[0], 1.0f);
+  EXPECT_EQ(cells[2], 3.0f);
+  for (std::size_t i : {3u, 4u, 5u}) EXPECT_TRUE(std::isnan(cells[i])) << "cell " << i << " = " << cells[i];
+}
+
+// Attributes and coordinates kiln cannot use are refused by file, variable
+// and attribute, never read into a buffer of the wrong size or guessed.
+TEST(SolverFile, NetcdfAttributesAndCoordinatesThatCannotBeUsedAreNamed) {
+  TempFolder tmp;
+  const Dimensions plain = {{"z", 2}, {"y", 2}, {"x", 3}};
+  const auto describe = [&](const char* name, const Dimensions& dims, const Definitions& define,
+                            const std::function<void(int)>& fill = [](int) {}) {
+    return [&tmp, name, dims, define, fill] {
+      formats::SolverFile::open(writeNetcdf(tmp.path() / name, dims, define, fill).string())->describe("q");
+    };
+  };
+  KILN_EXPECT_THROW_WITH(describe("text.nc", plain, [](int id, const std::vector<int>& d) {
+    nc_put_att_text(id, defineVariable(id, "q", NC_FLOAT, d), "_FillValue", 4, "none");
+  })(), InvalidArgument, HasSubstr("text.nc: variable 'q': attribute _FillValue is text; expected a number"));
+  KILN_EXPECT_THROW_WITH(describe("many.nc", plain, [](int id, const std::vector<int>& d) {
+    const std::vector<float> values(17, 1.0f);
+    nc_put_att_float(id, defineVariable(id, "q", NC_FLOAT, d), "missing_value", NC_FLOAT, 17, values.data());
+  })(), InvalidArgument, HasSubstr("many.nc: variable 'q': attribute missing_value holds 17 values; expected 1 to 16"));
+  KILN_EXPECT_THROW_WITH(describe("range.nc", plain, [](int id, const std::vector<int>& d) {
+    const float range[2] = {5, 1};
+    nc_put_att_float(id, defineVariable(id, "q", NC_FLOAT, d), "valid_range", NC_FLOAT, 2, range);
+  })(), InvalidArgument, HasSubstr("range.nc: variable 'q': valid_range needs two values, the smaller first"));
+  KILN_EXPECT_THROW_WITH(describe("scale.nc", plain, [](int id, const std::vector<int>& d) {
+    const double scale = std::numeric_limits<double>::infinity();
+    nc_put_att_double(id, defineVariable(id, "q", NC_FLOAT, d), "scale_factor", NC_DOUBLE, 1, &scale);
+  })(), InvalidArgument, HasSubstr("scale.nc: variable 'q': scale_factor inf and add_offset 0; expected finite numbers"));
+  KILN_EXPECT_THROW_WITH(describe("notimes.nc", {{"time", NC_UNLIMITED}, {"z", 2}, {"y", 2}, {"x", 3}},
+                                  [](int id, const std::vector<int>& d) { defineVariable(id, "q", NC_FLOAT, d); })(),
+                         InvalidArgument, HasSubstr("notimes.nc: variable 'q' has 0 times along time; expected 1 to"));
+  const Dimensions wrf = {{"bottom_top", 2}, {"south_north", 2}, {"west_east", 3}};
+  KILN_EXPECT_THROW_WITH(describe("dx.nc", wrf, [](int id, const std::vector<int>& d) {
+    defineVariable(id, "q", NC_FLOAT, d);
+    const float dx = 0, dy = 500;
+    nc_put_att_float(id, NC_GLOBAL, "DX", NC_FLOAT, 1, &dx);
+    nc_put_att_float(id, NC_GLOBAL, "DY", NC_FLOAT, 1, &dy);
+  })(), InvalidArgument, HasSubstr("dx.nc: global attribute DX is 0; expected a cell size in metres above 0"));
+  const Dimensions cm1 = {{"nk", 2}, {"nj", 2}, {"ni", 3}};
+  KILN_EXPECT_THROW_WITH(describe("falling.nc", cm1, [](int id, const std::vector<int>& d) {
+    defineVariable(id, "q", NC_FLOAT, d);
+    defineVariable(id, "xh", NC_DOUBLE, {d[2]});
+  }, [](int id) {
+    const double x[3] = {0, 2, 1};
+    nc_put_var_double(id, 1, x);
+  })(), InvalidArgument, HasSubstr("falling.nc: coordinate xh is 1 at index 2 after 2; expected finite values rising"));
+  KILN_EXPECT_THROW_WITH(describe("flat.nc", cm1, [](int id, const std::vector<int>& d) {
+    defineVariable(id, "q", NC_FLOAT, d);
+    defineVariable(id, "xh", NC_DOUBLE, {d[1], d[2]});
+  })(), InvalidArgument, HasSubstr("flat.nc: coordinate xh has 2 dimension(s) of 0 values; expected one of 3"));
 }
 
 }  // namespace
