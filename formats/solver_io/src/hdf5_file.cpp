@@ -41,12 +41,10 @@ class Hdf5File final : public SolverFile {
       throw InvalidArgument(fmt::format("{}:{}: dataset has rank {}; expected 3 (z, y, x) or 4 (time, z, y, x)", path,
                                         dataset, rank_));
     H5Sget_simple_extent_dims(space.id, dims_, nullptr);
-    for (const char* name : {"_FillValue", "missing_value"}) {
-      if (H5Aexists(data_, name) <= 0) continue;
-      Handle attr{H5Aopen(data_, name, H5P_DEFAULT), H5Aclose};
-      float value = 0;
-      if (attr.id >= 0 && H5Aread(attr.id, H5T_NATIVE_FLOAT, &value) >= 0) fills_.push_back(value);
-    }
+    checkHoldsNumbers();
+    checkExtents();
+    for (double v : numbers("_FillValue", 1)) fills_.push_back(static_cast<float>(v));
+    for (double v : numbers("missing_value", 16)) fills_.push_back(static_cast<float>(v));
   }
   ~Hdf5File() override {
     if (data_ >= 0) H5Dclose(data_);
@@ -111,6 +109,62 @@ class Hdf5File final : public SolverFile {
   }
 
  private:
+  std::string subject() const { return fmt::format("{}:{}", path_, dataset_); }
+
+  // Strings, compounds and references cannot become cell values.
+  void checkHoldsNumbers() const {
+    Handle type{H5Dget_type(data_), H5Tclose};
+    const H5T_class_t c = H5Tget_class(type.id);
+    if (c != H5T_INTEGER && c != H5T_FLOAT)
+      throw InvalidArgument(fmt::format("{}: dataset holds {}; expected integers or floating-point numbers", subject(),
+                                        typeClassName(c)));
+  }
+
+  void checkExtents() const {
+    for (int d = 0; d < rank_; ++d)
+      if (dims_[d] < 1 || dims_[d] > static_cast<hsize_t>(std::numeric_limits<std::int64_t>::max()))
+        throw InvalidArgument(fmt::format("{}: dataset dimension {} has {} values; expected at least 1", subject(), d,
+                                          dims_[d]));
+    const hsize_t times = rank_ == 4 ? (order_ == ArrayOrder::C ? dims_[0] : dims_[3]) : 1;
+    if (times > static_cast<hsize_t>(std::numeric_limits<int>::max()))
+      throw InvalidArgument(fmt::format("{}: dataset has {} times; expected at most {}", subject(), times,
+                                        std::numeric_limits<int>::max()));
+  }
+
+  // A numeric attribute's 1..most values (none when absent), refused by name
+  // when it is text or another shape, so a file's count is never trusted.
+  std::vector<double> numbers(const char* name, hssize_t most) const {
+    if (H5Aexists(data_, name) <= 0) return {};
+    Handle attr{H5Aopen(data_, name, H5P_DEFAULT), H5Aclose};
+    Handle type{H5Aget_type(attr.id), H5Tclose};
+    Handle space{H5Aget_space(attr.id), H5Sclose};
+    const H5T_class_t c = H5Tget_class(type.id);
+    if (c != H5T_INTEGER && c != H5T_FLOAT)
+      throw InvalidArgument(fmt::format("{}: attribute {} holds {}; expected a number", subject(), name, typeClassName(c)));
+    const hssize_t count = H5Sget_simple_extent_npoints(space.id);
+    if (count < 1 || count > most)
+      throw InvalidArgument(fmt::format("{}: attribute {} holds {} values; expected {}", subject(), name, count,
+                                        most == 1 ? "one" : fmt::format("1 to {}", most)));
+    std::vector<double> values(static_cast<std::size_t>(count));
+    if (H5Aread(attr.id, H5T_NATIVE_DOUBLE, values.data()) < 0)
+      throw InvalidArgument(fmt::format("{}: attribute {} cannot be read as numbers", subject(), name));
+    return values;
+  }
+
+  static const char* typeClassName(H5T_class_t c) {
+    switch (c) {
+      case H5T_STRING: return "strings";
+      case H5T_COMPOUND: return "compound records";
+      case H5T_ENUM: return "enumerations";
+      case H5T_ARRAY: return "arrays";
+      case H5T_VLEN: return "variable-length sequences";
+      case H5T_REFERENCE: return "references";
+      case H5T_OPAQUE: return "opaque bytes";
+      case H5T_BITFIELD: return "bit fields";
+      default: return "values of an unknown type";
+    }
+  }
+
   std::string dataset_;
   ArrayOrder order_;
   hid_t file_ = -1, data_ = -1;

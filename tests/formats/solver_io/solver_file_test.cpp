@@ -5,6 +5,7 @@
 #include "kiln_test.h"
 #include "solver_files.h"
 
+#include <hdf5.h>
 #include <netcdf.h>
 
 #include <cmath>
@@ -189,6 +190,65 @@ TEST(SolverFile, NetcdfAttributesAndCoordinatesThatCannotBeUsedAreNamed) {
     defineVariable(id, "q", NC_FLOAT, d);
     defineVariable(id, "xh", NC_DOUBLE, {d[1], d[2]});
   })(), InvalidArgument, HasSubstr("flat.nc: coordinate xh has 2 dimension(s) of 0 values; expected one of 3"));
+}
+
+// An HDF5 file holding /q (z, y, x) = (1, 1, 4) of `type` with the values
+// 1..4, and `decorate` adding attributes to it.
+fs::path writeHdf5Dataset(const fs::path& path, hid_t type, const std::function<void(hid_t)>& decorate) {
+  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t dims[3] = {1, 1, 4};
+  const hid_t space = H5Screate_simple(3, dims, nullptr);
+  const hid_t data = H5Dcreate2(file, "q", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (H5Tget_class(type) == H5T_FLOAT) {
+    const float v[4] = {1, 2, 3, 4};
+    H5Dwrite(data, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+  }
+  decorate(data);
+  H5Dclose(data);
+  H5Sclose(space);
+  H5Fclose(file);
+  return path;
+}
+
+void addAttribute(hid_t data, const char* name, hid_t type, hsize_t count, const void* values) {
+  const hid_t space = H5Screate_simple(1, &count, nullptr);
+  const hid_t attr = H5Acreate2(data, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(attr, type, values);
+  H5Aclose(attr);
+  H5Sclose(space);
+}
+
+TEST(SolverFile, Hdf5MissingValuesAreNaNAndUnusableAttributesAreNamed) {
+  TempFolder tmp;
+  const fs::path good = writeHdf5Dataset(tmp.path() / "good.h5", H5T_NATIVE_FLOAT, [](hid_t data) {
+    const double missing[2] = {2, 4};
+    const int fill = 3;
+    addAttribute(data, "missing_value", H5T_NATIVE_DOUBLE, 2, missing);
+    addAttribute(data, "_FillValue", H5T_NATIVE_INT, 1, &fill);
+  });
+  std::vector<float> cells;
+  formats::SolverFile::open(good.string() + ":/q")->read("q", 0, {0, 0, 0}, {4, 1, 1}, 0, cells);
+  ASSERT_EQ(cells.size(), 4u);
+  EXPECT_EQ(cells[0], 1.0f);
+  for (std::size_t i : {1u, 2u, 3u}) EXPECT_TRUE(std::isnan(cells[i])) << "cell " << i << " = " << cells[i];
+
+  const auto open = [&](const char* name, hid_t type, const std::function<void(hid_t)>& decorate) {
+    return [&tmp, name, type, decorate] {
+      formats::SolverFile::open(writeHdf5Dataset(tmp.path() / name, type, decorate).string() + ":/q");
+    };
+  };
+  const hid_t text = H5Tcopy(H5T_C_S1);
+  H5Tset_size(text, 4);
+  KILN_EXPECT_THROW_WITH(open("textfill.h5", H5T_NATIVE_FLOAT, [&](hid_t data) {
+    addAttribute(data, "_FillValue", text, 1, "none");
+  })(), InvalidArgument, HasSubstr("textfill.h5:/q: attribute _FillValue holds strings; expected a number"));
+  KILN_EXPECT_THROW_WITH(open("twofills.h5", H5T_NATIVE_FLOAT, [](hid_t data) {
+    const float fills[2] = {1, 2};
+    addAttribute(data, "_FillValue", H5T_NATIVE_FLOAT, 2, fills);
+  })(), InvalidArgument, HasSubstr("twofills.h5:/q: attribute _FillValue holds 2 values; expected one"));
+  KILN_EXPECT_THROW_WITH(open("strings.h5", text, [](hid_t) {})(), InvalidArgument,
+                         HasSubstr("strings.h5:/q: dataset holds strings; expected integers or floating-point numbers"));
+  H5Tclose(text);
 }
 
 }  // namespace
