@@ -8,7 +8,7 @@
 #include <cstring>
 #include <numbers>
 #include <optional>
-#include <set>
+#include <initializer_list>
 #include <sstream>
 #include <string_view>
 #include <type_traits>
@@ -21,6 +21,12 @@
 namespace kiln::formats {
 namespace fs = std::filesystem;
 namespace {
+
+const std::initializer_list<std::string_view> kViewKeys{
+    "name",       "projection", "eye",    "look_at", "up",     "fov",            "height_fraction",
+    "width",      "height",     "step",   "precision", "background", "near",   "half_spaces",
+    "sphere",     "shells",     "output", "reconstruction", "opacity_correction", "integration", "error",
+    "effects"};
 
 std::string asToml(const toml::node& node) {
   std::ostringstream text;
@@ -84,6 +90,25 @@ Vec3 domainPoint(const toml::node* node, const Box3& d, const std::string& where
   return f;
 }
 
+// Keys a table may hold; any other is reported (a typo would otherwise be
+// ignored in silence) and the rest of the table is still read.
+void warnUnknownKeys(const toml::table& t, std::initializer_list<std::string_view> known, const std::string& where,
+                     const std::function<void(const std::string&)>& warn) {
+  for (const auto& [key, value] : t)
+    if (std::find(known.begin(), known.end(), key.str()) == known.end())
+      warn(fmt::format("{}: unknown key '{}' ignored", where, key.str()));
+}
+
+// A key that must hold a table or an array where present: another type is
+// an error naming it, never the same as the key being absent.
+template <class T>
+const T* shaped(const toml::table& t, std::string_view key, const std::string& where, const char* expected) {
+  const toml::node* node = t.get(key);
+  if (!node) return nullptr;
+  if (const T* v = node->as<T>()) return v;
+  throw InvalidArgument(fmt::format("{}: {} = {}; expected {}", where, key, asToml(*node), expected));
+}
+
 }  // namespace
 
 View obliqueView(const Box3& d, double cell, int width, int height) {
@@ -127,11 +152,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
   }
   const toml::array* list = doc["view"].as_array();
   if (!list || list->empty()) throw InvalidArgument(fmt::format("{}: no [[view]] tables", path.string()));
-  static const std::set<std::string> known{"name",  "projection", "eye",       "look_at",    "up",
-                                           "fov",   "height_fraction", "width", "height",   "step",
-                                           "precision", "background", "near", "half_spaces", "sphere",
-                                           "shells", "output", "reconstruction", "opacity_correction", "integration", "error",
-                                           "effects"};
+  warnUnknownKeys(doc, {"view"}, path.string(), warn);
   std::vector<View> views;
   for (std::size_t i = 0; i < list->size(); ++i) {
     const toml::table* t = (*list)[i].as_table();
@@ -140,9 +161,11 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     v.id = static_cast<std::uint32_t>(i);
     v.name = text(*t, "name", fmt::format("view{}", i), fmt::format("{}: view {}", path.string(), i));
     const std::string where = fmt::format("{}: view {} '{}'", path.string(), i, v.name);
-    for (const auto& [key, value] : *t)
-      if (!known.count(std::string(key.str())))
-        warn(fmt::format("{}: unknown key '{}' ignored", where, key.str()));
+    warnUnknownKeys(*t, kViewKeys, where, warn);
+    for (std::size_t j = 0; j < views.size(); ++j)
+      if (views[j].name == v.name)
+        throw InvalidArgument(fmt::format("{}: views {} and {} are both named '{}'; expected names that differ (a "
+                                          "view's name names its images)", path.string(), j, i, v.name));
     const std::string projection = text(*t, "projection", "perspective", where);
     const std::optional<Projection> parsed = projectionFromString(projection);
     if (!parsed)
@@ -175,17 +198,19 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
       v.background = {static_cast<float>(bg->x), static_cast<float>(bg->y), static_cast<float>(bg->z), 1.0f};
     // Clipping: half_spaces = [{normal = [..], point = [..]}], sphere = {centre = [..], inner = r, outer = r},
     // shells = [r0, r1, ...]; radii are fractions of the domain's largest side.
-    if (const toml::array* hs = (*t)["half_spaces"].as_array()) {
+    if (const toml::array* hs = shaped<toml::array>(*t, "half_spaces", where, "an array [{normal, point}, ...]")) {
       for (std::size_t h = 0; h < hs->size(); ++h) {
         const toml::table* ht = (*hs)[h].as_table();
         if (!ht) throw InvalidArgument(fmt::format("{}: half_spaces[{}] is not a table {{normal, point}}", where, h));
         const std::string at = fmt::format("{}: half_spaces[{}]", where, h);
+        warnUnknownKeys(*ht, {"normal", "point"}, at, warn);
         const std::optional<Vec3> normal = triple(*ht, "normal", at);
         if (!normal) throw InvalidArgument(fmt::format("{}: no normal; expected normal = [x, y, z]", at));
         v.halfSpaces.push_back({*normal, domainPoint(ht->get("point"), domain, at + ".point")});
       }
     }
-    if (const toml::table* sphere = (*t)["sphere"].as_table()) {
+    if (const toml::table* sphere = shaped<toml::table>(*t, "sphere", where, "a table {centre, inner, outer}")) {
+      warnUnknownKeys(*sphere, {"centre", "inner", "outer"}, where + ": sphere", warn);
       v.sphereClip.centre = domainPoint(sphere->get("centre"), domain, where + ": sphere.centre");
       v.sphereClip.innerRadius = number(*sphere, "inner", 0.0, where + ": sphere") * largest;
       if (sphere->contains("outer")) v.sphereClip.outerRadius = number(*sphere, "outer", 0.0, where + ": sphere") * largest;
@@ -217,10 +242,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
     else
       throw InvalidArgument(fmt::format("{}: integration '{}'; expected point-sampled or pre-integrated", where,
                                         integration));
-    if (t->contains("effects") && !(*t)["effects"].as_table())
-      throw InvalidArgument(fmt::format("{}: effects = {}; expected a table {{shading = true, ...}}", where,
-                                        asToml(*t->get("effects"))));
-    if (const toml::table* fx = (*t)["effects"].as_table()) {
+    if (const toml::table* fx = shaped<toml::table>(*t, "effects", where, "a table {shading = true, ...}")) {
       Effects& e = v.effects;
       const std::string at = where + ": effects";
       e.shading = flag(*fx, "shading", false, at);
@@ -235,9 +257,7 @@ std::vector<View> loadViews(const fs::path& path, const Box3& domain, double cel
       }
       e.maximumIntensity = flag(*fx, "mip", false, at);
       e.highlightWidth = number(*fx, "highlight", 0.0, at) * largest;
-      for (const auto& [key, value] : *fx)
-        if (!std::set<std::string>{"shading", "light", "depth_cue", "mip", "highlight"}.count(std::string(key.str())))
-          warn(fmt::format("{}: effects: unknown key '{}' ignored", where, key.str()));
+      warnUnknownKeys(*fx, {"shading", "light", "depth_cue", "mip", "highlight"}, at, warn);
     }
     try {
       validate(v);

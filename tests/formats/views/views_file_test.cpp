@@ -88,6 +88,9 @@ TEST(ViewsFile, AValueOfTheWrongTypeIsAnErrorNamingItsKey) {
       {"effects = {light = [1, 2]}", "effects: light = [ 1, 2 ]; expected three numbers"},
       {"sphere = {centre = [0.5, 0.5, 0.5], inner = \"r\"}", "sphere: inner = 'r'; expected a number"},
       {"half_spaces = [{normal = [0, 1], point = [0, 0, 0]}]", "half_spaces[0]: normal = [ 0, 1 ]; expected three"},
+      {"half_spaces = {normal = [0, 0, 1], point = [0, 0, 0]}", "half_spaces = { normal"},  // a table, not a list
+      {"sphere = 3", "sphere = 3; expected a table {centre, inner, outer}"},
+      {"sphere = [0.5, 0.5, 0.5]", "sphere = [ 0.5, 0.5, 0.5 ]; expected a table"},
   };
   for (const auto& [line, message] : wrong)
     KILN_EXPECT_THROW_WITH(load(line), InvalidArgument, AllOf(HasSubstr(file.string()), HasSubstr(message))) << line;
@@ -98,6 +101,30 @@ TEST(ViewsFile, AValueOfTheWrongTypeIsAnErrorNamingItsKey) {
   EXPECT_EQ(v.background.r, 1.0f);
   EXPECT_EQ(v.shellRadii, (std::vector<double>{1.0, 10.0}));  // fractions of the largest side
   EXPECT_EQ(v.maxError, 1.0);
+}
+
+// Two views of one name would write the same images, the second over the
+// first: refused. Keys nobody reads, at the top, in a sphere or a half
+// space, are reported by where they are.
+TEST(ViewsFile, ViewsOfOneNameAreRefusedAndEveryUnknownKeyIsReported) {
+  TempFolder tmp;
+  const std::filesystem::path file = tmp.path() / "views.toml";
+  const Box3 domain{{0, 0, 0}, {10, 10, 5}};
+  std::ofstream(file) << "[[view]]\nname = \"a\"\n[[view]]\nname = \"b\"\n[[view]]\nname = \"a\"\n";
+  KILN_EXPECT_THROW_WITH(loadViews(file, domain, 0.5, 64, 48, [](const std::string&) {}), InvalidArgument,
+                         HasSubstr(file.string() + ": views 0 and 2 are both named 'a'; expected names that differ"));
+  std::ofstream(file) << "colour = 1\n[[view]]\nname = \"a\"\n"
+                         "sphere = {centre = [0.5, 0.5, 0.5], outer = 0.4, radius = 1}\n"
+                         "half_spaces = [{normal = [0, 0, 1], point = [0.5, 0.5, 0.5], side = 1}]\n";
+  std::vector<std::string> warnings;
+  const std::vector<View> views = loadViews(file, domain, 0.5, 64, 48, [&](const std::string& w) { warnings.push_back(w); });
+  ASSERT_EQ(views.size(), 1u);
+  EXPECT_DOUBLE_EQ(views[0].sphereClip.outerRadius, 4.0);
+  ASSERT_EQ(views[0].halfSpaces.size(), 1u);
+  EXPECT_THAT(warnings, ::testing::UnorderedElementsAre(
+                            AllOf(HasSubstr(file.string() + ": unknown key 'colour'")),
+                            HasSubstr("view 0 'a': sphere: unknown key 'radius'"),
+                            HasSubstr("view 0 'a': half_spaces[0]: unknown key 'side'")));
 }
 
 // The frame a views file is read in, and the file itself: a missing file
