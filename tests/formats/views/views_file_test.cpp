@@ -162,13 +162,55 @@ TEST(ColormapFile, ItsMistakesNameTheFileAndLine) {
       {"0 1 0 0 0\n1 1 0 0 1.5\n", ":2: opacity 1.5 is outside [0, 1]"},
       {"1 1 0 0\n0 0 0 1\n", "map.txt: transfer function: color point 1 has f 0 < 1"},
       {"# nothing\n", "map.txt: no colours"},
+      {"0 1 0 0 1\n0.5 0 1 0\n1 0 0 1 1\n", ":2: has no opacity but line 1 has one; expected every line with one"},
+      {"# r g b\n1 0 0\n0 1 0 0 1\n", ":3: 5 numbers; expected 'r g b [a]' (a colour table)"},
   };
   for (const auto& [text, message] : wrong) {
     { std::ofstream(table) << text; }
     KILN_EXPECT_THROW_WITH(readColormapFile(table, 0.5), InvalidArgument, HasSubstr(message)) << text;
   }
   { std::ofstream(table) << "0 1 0 0  # red, opacity from the default ramp\n1 0 0 1\n"; }
-  EXPECT_NO_THROW(readColormapFile(table, 0.5));
+  const render::TransferFunction ramp = readColormapFile(table, 0.5);
+  ASSERT_EQ(ramp.colorPoints().size(), 2u);
+  EXPECT_EQ(ramp.colorPoints()[1].f, 1.0f);
+  EXPECT_EQ(ramp.colorPoints()[1].b, 1.0f);
+  ASSERT_EQ(ramp.opacityPoints().size(), 2u);
+  EXPECT_EQ(ramp.opacityPoints()[1].a, 0.5f);
+}
+
+// 256 lines of four numbers are 'r g b a' (a colour table) or 'f r g b'
+// (colours at positions): where the first column rises from 0 to 1 as
+// positions do, the file must say which; otherwise it is a table.
+TEST(ColormapFile, TwoHundredFiftySixLinesOfFourNumbersAreReadAsTheFileSays) {
+  TempFolder tmp;
+  const std::filesystem::path file = tmp.path() / "map.txt";
+  const auto write = [&](const char* header, bool rising) {
+    std::ofstream out(file);
+    out << header;
+    for (int i = 0; i < 256; ++i) out << (rising ? i / 255.0 : 0.5) << " 0.25 " << (i % 2) << " 1\n";
+  };
+  write("", true);
+  KILN_EXPECT_THROW_WITH(readColormapFile(file, 0.5), InvalidArgument,
+                         HasSubstr("map.txt: 256 lines of four numbers whose first rises from 0 to 1 read as 'r g b a' "
+                                   "or as 'f r g b'; expected a comment line"));
+  write("# f r g b\n", true);
+  const render::TransferFunction positioned = readColormapFile(file, 0.5);
+  ASSERT_EQ(positioned.colorPoints().size(), 256u);
+  EXPECT_FLOAT_EQ(positioned.colorPoints()[255].f, 1.0f);
+  EXPECT_EQ(positioned.colorPoints()[255].r, 0.25f);
+  EXPECT_EQ(positioned.colorPoints()[255].b, 1.0f);
+  EXPECT_EQ(positioned.opacityPoints().size(), 2u);  // no opacity column: the default ramp
+  write("# r g b a\n", true);
+  const render::TransferFunction declared = readColormapFile(file, 0.5);
+  EXPECT_EQ(declared.colorPoints()[255].g, 0.25f);
+  EXPECT_EQ(declared.opacityPoints().size(), 256u);
+  write("", false);  // a first column that stays put cannot be positions
+  const render::TransferFunction table = readColormapFile(file, 0.5);
+  ASSERT_EQ(table.colorPoints().size(), 256u);
+  EXPECT_FLOAT_EQ(table.colorPoints()[51].f, 0.2f);
+  EXPECT_EQ(table.colorPoints()[51].r, 0.5f);
+  EXPECT_EQ(table.colorPoints()[51].b, 1.0f);
+  EXPECT_EQ(table.opacityPoints()[51].a, 1.0f);
 }
 
 }  // namespace
