@@ -49,10 +49,24 @@ Expression parseExpression(const std::string& text) {
 
 }  // namespace detail
 
+// Every brick reads through this, and describing may read whole coordinate
+// and level variables: once per expression, not once per brick.
+GridDescription SolverFile::describedOnce(const std::string& expression) const {
+  const std::lock_guard lock(describedMutex_);
+  auto found = described_.find(expression);
+  if (found == described_.end()) found = described_.emplace(expression, describe(expression)).first;
+  return found->second;
+}
+
 void SolverFile::read(const std::string& expression, int time, std::array<std::int64_t, 3> origin,
                       std::array<int, 3> size, int ghost, std::vector<float>& out) const {
   const detail::Expression e = detail::parseExpression(expression);
-  const GridDescription grid = describe(expression);
+  const GridDescription grid = describedOnce(expression);
+  for (int a = 0; a < 3; ++a)
+    if (grid.cells[a] < 1 || size[a] < 1 || ghost < 0)
+      throw InvalidArgument(fmt::format("{}: '{}': a brick of {} cells with {} ghosts along {} of a grid of {}; expected "
+                                        "at least one cell in both and no negative ghosts",
+                                        path_, expression, size[a], ghost, "xyz"[a], grid.cells[a]));
   if (time < 0 || time >= grid.times)
     throw InvalidArgument(fmt::format("{}: time index {} is out of range; the file has {} times (0..{})", path_, time,
                                       grid.times, grid.times - 1));

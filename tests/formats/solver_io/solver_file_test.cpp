@@ -251,5 +251,47 @@ TEST(SolverFile, Hdf5MissingValuesAreNaNAndUnusableAttributesAreNamed) {
   H5Tclose(text);
 }
 
+// A grid of 4 x 3 x 2 cells whose value is the cell's x index, counting
+// how often it is described.
+class CountingFile final : public formats::SolverFile {
+ public:
+  CountingFile() : SolverFile("counting") {}
+  mutable int described = 0;
+  std::vector<std::string> variables() const override { return {"q"}; }
+  formats::GridDescription describe(const std::string&) const override {
+    ++described;
+    formats::GridDescription g;
+    g.cells = {4, 3, 2};
+    return g;
+  }
+
+ protected:
+  void readCentred(const std::string&, int, std::array<std::int64_t, 3> lo, std::array<std::int64_t, 3> hi,
+                   std::vector<float>& out) const override {
+    out.clear();
+    for (std::int64_t k = lo[2]; k < hi[2]; ++k)
+      for (std::int64_t j = lo[1]; j < hi[1]; ++j)
+        for (std::int64_t i = lo[0]; i < hi[0]; ++i) out.push_back(static_cast<float>(i));
+  }
+};
+
+// Bricks read through one description per expression (describing a WRF
+// file reads its whole geopotential), and a brick of no cells is refused.
+TEST(SolverFile, EveryBrickReadsThroughOneDescription) {
+  CountingFile file;
+  std::vector<float> cells;
+  for (std::int64_t x = 0; x < 4; ++x) {
+    file.read("q", 0, {x, 0, 0}, {1, 3, 2}, 1, cells);
+    ASSERT_EQ(cells.size(), 3u * 5u * 4u);
+    EXPECT_EQ(cells[1 + 3 * (1 + 5 * 1)], static_cast<float>(x));
+    EXPECT_EQ(cells[0], static_cast<float>(std::max<std::int64_t>(x - 1, 0)));  // the ghost repeats the edge
+  }
+  file.read("q+q", 0, {0, 0, 0}, {4, 3, 2}, 0, cells);
+  EXPECT_EQ(cells[3], 6.0f);
+  EXPECT_EQ(file.described, 2);
+  KILN_EXPECT_THROW_WITH(file.read("q", 0, {0, 0, 0}, {4, 0, 2}, 0, cells), InvalidArgument,
+                         HasSubstr("counting: 'q': a brick of 0 cells with 0 ghosts along y of a grid of 3"));
+}
+
 }  // namespace
 }  // namespace kiln::formats

@@ -6,7 +6,9 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -56,6 +58,11 @@ class SolverFile {
                            std::array<std::int64_t, 3> hi, std::vector<float>& out) const = 0;
 
   std::string path_;
+
+ private:
+  GridDescription describedOnce(const std::string& expression) const;
+  mutable std::mutex describedMutex_;
+  mutable std::map<std::string, GridDescription> described_;
 };
 
 // Writes small files in WRF and CM1 layouts with a known field, for tests and
