@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "kiln/core/error.h"
+#include "kiln/core/whole_numbers.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump_folder.h"
 #include "kiln/formats/dump_writer.h"
@@ -32,27 +33,26 @@ namespace {
 
 std::vector<int> parseTimes(const std::string& text, int available, const std::string& file) {
   std::vector<int> times;
-  const auto check = [&](long t) {
-    if (t < 0 || t >= available)
-      throw InvalidArgument(fmt::format("{}: --time {} is out of range; the file has {} times (0..{})", file, t,
-                                        available, available - 1));
-    return static_cast<int>(t);
-  };
   if (text == "all") {
     for (int t = 0; t < available; ++t) times.push_back(t);
     return times;
   }
-  const std::size_t colon = text.find(':');
-  try {
-    if (colon == std::string::npos) return {check(std::stol(text))};
-    const int a = check(std::stol(text.substr(0, colon))), b = check(std::stol(text.substr(colon + 1)));
-    for (int t = a; t <= b; ++t) times.push_back(t);
-  } catch (const std::logic_error&) {
-    throw InvalidArgument(fmt::format("--time '{}': expected T, A:B or all", text));
-  }
+  const std::vector<std::string_view> fields = splitFields(text, ':');
+  const auto index = [&](std::string_view field) {
+    const std::optional<std::int64_t> t = fields.size() <= 2 ? wholeInteger(field) : std::nullopt;
+    if (!t) throw InvalidArgument(fmt::format("--time '{}': expected T, A:B or all, with whole numbers T, A, B", text));
+    if (*t < 0 || *t >= available)
+      throw InvalidArgument(fmt::format("{}: --time {} is out of range; the file has {} times (0..{})", file, *t,
+                                        available, available - 1));
+    return static_cast<int>(*t);
+  };
+  const int a = index(fields.front()), b = index(fields.back());
+  for (int t = a; t <= b; ++t) times.push_back(t);
   if (times.empty()) throw InvalidArgument(fmt::format("--time '{}' selects no time", text));
   return times;
 }
+
+constexpr std::size_t kMostBricksPerProcess = 4096;
 
 // Splits `ranks` bricks over the axes in proportion to the grid (as MPI_Dims_create would).
 std::array<int, 3> bricksForRanks(int ranks, const std::array<std::int64_t, 3>& cells) {
@@ -166,6 +166,12 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   std::vector<std::size_t> mine;
   for (std::size_t b = 0; b < extents.size(); ++b)
     if (!distributed || static_cast<int>(b) == ranks.rank()) mine.push_back(b);
+  // Each brick is written as its solver rank would, by a writer with its own
+  // thread: beyond a few thousand a process runs out of threads mid-render.
+  if (mine.size() > kMostBricksPerProcess)
+    throw InvalidArgument(fmt::format("--bricks {}x{}x{} makes {} bricks in one process; expected at most {} (each has "
+                                      "its own dump writer, as a solver rank would): use fewer, or run under mpirun",
+                                      parts[0], parts[1], parts[2], mine.size(), kMostBricksPerProcess));
 
   const bool logScale = o.scaling.mode == Scaling::Mode::Log;
   const auto transform = [&](std::vector<float>& cells) {

@@ -143,6 +143,12 @@ TEST(SolverRender, BadInputIsNamed) {
   o.times = "5";
   KILN_EXPECT_THROW_WITH(renderSolverOutput(o), InvalidArgument, HasSubstr("--time 5 is out of range"),
                          HasSubstr("2 times"));
+  // std::stol stopped at the 'x' (time 1); the whole text is the time.
+  for (const char* bad : {"1x", "0:1junk", "0:1:1", "99999999999999999999"}) {
+    o.times = bad;
+    KILN_EXPECT_THROW_WITH(renderSolverOutput(o), InvalidArgument,
+                           HasSubstr(fmt::format("--time '{}': expected T, A:B or all", bad)));
+  }
   o.times = "0";
   o.variable = "QRAIN";  // every value is the fill value
   KILN_EXPECT_THROW_WITH(renderSolverOutput(o), InvalidArgument, HasSubstr("no valid value"));
@@ -172,6 +178,12 @@ TEST(SolverRender, BadInputIsNamed) {
   refused([](SolverRenderOptions& b) { b.opacity = 2; }, "--opacity 2: expected an opacity per cell in [0, 1]");
   refused([](SolverRenderOptions& b) { b.verticalScale = 0; }, "--vertical-scale 0: expected a finite factor > 0");
   EXPECT_FALSE(fs::exists(tmp.path() / "x.png"));
+  // Each brick has its own writer thread: thousands in one process are refused before any is made.
+  o.input = (tmp.path() / "storm.nc").string();
+  formats::writeWrfExample(o.input, formats::SyntheticStorm{});  // 40 x 32 x 16 cells
+  o.bricks = {40, 32, 4};
+  KILN_EXPECT_THROW_WITH(renderSolverOutput(o), InvalidArgument,
+                         HasSubstr("--bricks 40x32x4 makes 5120 bricks in one process; expected at most 4096"));
 }
 
 TEST(SolverRender, ColormapFileAndLogScaling) {
