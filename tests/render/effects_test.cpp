@@ -136,10 +136,16 @@ TEST(Effects, ReconstructionsAgreeOnSmoothFieldsAndOpacityCorrectionOffIsWrongOf
   View v = front();
   const RgbaImage trilinear = renderSplit(v, kOne);
   v.reconstruction = Reconstruction::CubicBSpline;
-  EXPECT_LE(maxDifference(renderSplit(v, kOne), trilinear), 0.03f);
-  EXPECT_LE(maxDifference(renderSplit(v, kOne), renderSplit(v, kSplit)), 1.0f / 255) << "two ghost layers";
+  const RgbaImage cubic = renderSplit(v, kOne);
+  EXPECT_LE(maxDifference(cubic, trilinear), 0.03f);
+  // The B-spline approximates rather than interpolates: it lowers the ball's
+  // peak, so the two differ measurably (a fall-back to trilinear would not).
+  EXPECT_GT(maxDifference(cubic, trilinear), 1e-3f);
+  EXPECT_LE(maxDifference(cubic, renderSplit(v, kSplit)), 1.0f / 255) << "two ghost layers";
   v.reconstruction = Reconstruction::Nearest;  // blocky: a cell's value jumps at its faces
-  EXPECT_LE(maxDifference(renderSplit(v, kOne), trilinear), 0.2f);
+  const RgbaImage nearest = renderSplit(v, kOne);
+  EXPECT_LE(maxDifference(nearest, trilinear), 0.2f);
+  EXPECT_GT(maxDifference(nearest, trilinear), 1e-3f);
   EXPECT_LE(maxDifference(renderSplit(v, kOne), renderSplit(v, kSplit)), 1.0f / 255);
   View off = front();
   off.opacityCorrection = false;  // half-cell steps with per-cell alphas: too opaque

@@ -314,8 +314,31 @@ TEST(Raycast, InfiniteCellsClampToTheTableEnds) {
   EXPECT_NEAR(p.pixels[0].r, 0.9375f, 1e-6);
 }
 
+// Rows split between threads differently must give the same bits: a field
+// that varies cell to cell, an image of 37 x 29 (rows and packets that do not
+// divide evenly), 1, 2 and 7 threads.
 TEST(Raycast, ThreadCountDoesNotChangePixels) {
-  EXPECT_EQ(renderConstant(0.3f, 1.0 / 64, 1).pixels, renderConstant(0.3f, 1.0 / 64, 2).pixels);
+  ConstantBrick brick(0.0f);
+  for (std::size_t i = 0; i < brick.cells.size(); ++i) brick.cells[i] = static_cast<float>((i * 2654435761u) % 997) / 996.0f;
+  const TransferFunction transfer({{0, 0, 0, 1}, {1, 1, 0.5f, 0}}, {{0, 0.1f}, {1, 0.9f}});
+  std::get<Float32Cells>(brick.brick.cells).transfer = &transfer;
+  View view = headOnView(1.0 / 64);
+  view.camera.projection = Projection::Perspective;
+  view.camera.eye = {0.2, 0.3, -1.5};
+  view.camera.verticalFovDegrees = 40;
+  view.width = 37, view.height = 29;
+  const auto renderer = createRenderer("raycast");
+  const PartialPlane one = renderer->render(brick.brick, view, 0, {1});
+  ASSERT_GT(one.pixels.size(), 100u);
+  float lowest = 1, highest = 0;
+  for (const PremultipliedRgba& p : one.pixels)
+    if (p.a > 0) lowest = std::min(lowest, p.r), highest = std::max(highest, p.r);
+  ASSERT_GT(highest - lowest, 0.05f) << "the pixels differ from one another, so a row given to the wrong ray would show";
+  for (int threads : {2, 7}) {
+    const PartialPlane many = renderer->render(brick.brick, view, 0, {threads});
+    EXPECT_EQ(many.rect, one.rect);
+    EXPECT_EQ(many.pixels, one.pixels) << threads << " threads";
+  }
 }
 
 TEST(Raycast, BrickOffScreenGivesEmptyPartial) {
