@@ -9,8 +9,9 @@ bin=$1
 shift
 fail=0
 check() {  # PROGRAM PATTERN WHAT
-  local found
-  found=$(ldd "$bin/$1" | grep -oE "$2" | sort -u | tr '\n' ' ' || true)
+  local libraries found
+  libraries=$(ldd "$bin/$1")  # fails the check when ldd does, not only when a pattern is found
+  found=$(grep -oE "$2" <<<"$libraries" | sort -u | tr '\n' ' ' || true)
   if [ -n "$found" ]; then
     printf 'check_light_commands: %s links %s(expected no %s)\n' "$1" "$found" "$3"
     fail=1

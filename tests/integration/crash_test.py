@@ -104,6 +104,9 @@ def main():
                 if v.returncode != 0:
                     print(f"kill {k}: a published dump does not verify:\n{v.stdout}")
                     return 1
+        if dumpfiles == 0:  # every kill came before the first dump: nothing above was checked
+            print(f"{KILLS} kills of the dump writers left no published dump to verify")
+            return 1
         print(f"{KILLS} kills of kiln finish ({partial} of {len(expected)} images published by then, all complete; the rerun "
               f"finished the rest) and {KILLS} of the dump writers ({dumpfiles} published dumps, all verified)")
         return 0
