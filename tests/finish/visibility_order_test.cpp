@@ -209,6 +209,34 @@ TEST(VisibilityOrder, ScalesToTheHundredThousandBricksOfTheSrendConfiguration) {
   const std::vector<std::size_t> order = visibilityOrder(view, boxes, rects);
   ASSERT_EQ(order.size(), boxes.size());
   EXPECT_TRUE(boxes[order.front()].contains(view.camera.eye));
+  // A permutation, and every ray meets the bricks it crosses in that order
+  // (the brick of a point is found by index on this regular lattice).
+  std::vector<std::size_t> rank(boxes.size(), SIZE_MAX);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    ASSERT_EQ(rank[order[i]], SIZE_MAX) << "brick " << order[i] << " is listed twice";
+    rank[order[i]] = i;
+  }
+  const CameraRays rays(view);
+  const auto cellOf = [](double x) { return std::clamp(static_cast<int>(std::floor((x + 1) * n / 2)), 0, n - 1); };
+  int crossings = 0;
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      const Ray ray = rays.throughPixel(x, y);
+      std::size_t previous = SIZE_MAX;
+      for (double t = 0; t < 4; t += 0.004) {
+        const Vec3 p = ray.origin + t * ray.direction;
+        if (std::abs(p.x) >= 1 || std::abs(p.y) >= 1 || std::abs(p.z) >= 1) break;
+        const auto b = static_cast<std::size_t>(cellOf(p.x) + n * (cellOf(p.y) + n * cellOf(p.z)));
+        if (b == previous) continue;
+        if (previous != SIZE_MAX) {
+          ++crossings;
+          ASSERT_LT(rank[previous], rank[b]) << "pixel " << x << "," << y << ": brick " << previous << " is met before "
+                                             << b;
+        }
+        previous = b;
+      }
+    }
+  EXPECT_GT(crossings, 64 * 20) << "the rays cross many bricks each";
 }
 
 // Three bricks that hide each other in a cycle seen from (-3, -3, -3): A is
