@@ -13,6 +13,7 @@
 
 #include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
+#include "kiln/formats/dump.h"
 #include "kiln/scenes/analytic_fields.h"
 #include "kiln/render/raycast.h"
 #include "kiln/render/renderer.h"
@@ -126,10 +127,17 @@ TEST(ErrorBudget, ABudgetBelowTheLatticeStepsOwnErrorIsReported) {
 TEST(ErrorBudget, TravelsInTheViewRecordAndIsValidated) {
   View v = starView(0.25, 1e-3);
   EXPECT_NO_THROW(validate(v));
+  formats::DumpContents c;
+  c.views = {v};
+  const formats::DumpContents back = formats::decodeDump(formats::encodeDump(c), "budget");
+  ASSERT_EQ(back.views.size(), 1u);
+  EXPECT_EQ(back.views[0].maxError, 1e-3);
+  EXPECT_EQ(back.views[0], v);
   v.maxError = -1;
-  EXPECT_THROW(validate(v), InvalidArgument);
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument,
+                         ::testing::HasSubstr("error budget -1; expected 0 (none) or a positive finite error"));
   v.maxError = std::numeric_limits<double>::infinity();
-  EXPECT_THROW(validate(v), InvalidArgument);
+  KILN_EXPECT_THROW_WITH(validate(v), InvalidArgument, ::testing::HasSubstr("error budget inf; expected 0 (none)"));
 }
 
 }  // namespace

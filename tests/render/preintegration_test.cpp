@@ -296,7 +296,10 @@ TEST(PreIntegration, RgbCellsAreRefusedByName) {
 TEST(PreIntegration, NeedsOpacityCorrection) {
   View view = alongX(0.1);
   view.opacityCorrection = false;
-  EXPECT_THROW(validate(view), InvalidArgument);
+  KILN_EXPECT_THROW_WITH(validate(view), InvalidArgument,
+                         HasSubstr("pre-integration with opacity correction off; expected opacity correction on"));
+  view.opacityCorrection = true;
+  EXPECT_NO_THROW(validate(view));
 }
 
 }  // namespace
