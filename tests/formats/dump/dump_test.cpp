@@ -229,7 +229,7 @@ TEST(Dump, EveryFlippedByteIsDetected) {
   for (std::size_t i = 0; i < whole.size(); ++i) {
     std::vector<std::byte> bad = whole;
     bad[i] ^= std::byte{0x10};
-    EXPECT_THROW(decodeDump(bad, "flipped.kiln"), FormatError) << "byte " << i;
+    KILN_EXPECT_THROW_WITH(decodeDump(bad, "flipped.kiln"), FormatError, HasSubstr("flipped.kiln: ")) << "byte " << i;
   }
   std::vector<std::byte> bad = whole;
   bad[200] ^= std::byte{1};  // inside the first view record

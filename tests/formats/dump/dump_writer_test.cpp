@@ -99,7 +99,7 @@ TEST(DumpWriter, FullDiskKeepsPublishedFilesValid) {
   EXPECT_THAT(big.error, HasSubstr("dump 2 writer 0: not written"));
   EXPECT_THAT(big.error, HasSubstr("write failed"));
   EXPECT_FALSE(std::filesystem::exists(dumpFilePath(tmp.path(), 2, 0)));
-  EXPECT_FALSE(overwrite.ok());
+  EXPECT_THAT(overwrite.error, HasSubstr("dump 1 writer 0: not written"));
   // The step published before the disk filled is still there and intact.
   EXPECT_EQ(readDumpFile(published).partials, stepOf(1, 16).partials);
   for (const auto& e : std::filesystem::recursive_directory_iterator(tmp.path()))
