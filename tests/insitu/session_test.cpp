@@ -13,6 +13,7 @@
 #include "kiln/formats/dump.h"
 #include "kiln/formats/dump_writer.h"
 #include "kiln/insitu/session.h"
+#include "kiln/render/renderer.h"
 #include "kiln/scenes/analytic_fields.h"
 
 namespace kiln::insitu {
@@ -64,6 +65,23 @@ TEST(Session, AStepsCallsLandInOneDumpWithEveryLayer) {
   EXPECT_EQ(d.partials[1].layer, 1u);
   EXPECT_FALSE(d.team) << "a file writer's complete step has no team record";
   EXPECT_GT(s.stats().samplesTaken, 0u);
+  // The pixels are the renderer's own, layer by layer, to the dump's f16.
+  const auto renderer = render::createRenderer("raycast");
+  std::vector<PartialPlane> direct = renderer->renderLayers(star.sampled.brick, shellView(), {.threads = 1});
+  direct.push_back(renderer->render(star.sampled.brick, plain, 0, {.threads = 1}));
+  ASSERT_EQ(direct.size(), d.partials.size());
+  float opaquest = 0;
+  for (std::size_t i = 0; i < direct.size(); ++i) {
+    EXPECT_EQ(d.partials[i].rect, direct[i].rect) << "partial " << i;
+    ASSERT_EQ(d.partials[i].pixels.size(), direct[i].pixels.size()) << "partial " << i;
+    for (std::size_t p = 0; p < direct[i].pixels.size(); ++p) {
+      const PremultipliedRgba a = d.partials[i].pixels[p], b = direct[i].pixels[p];
+      opaquest = std::max(opaquest, b.a);
+      ASSERT_NEAR(a.a, b.a, 1e-3f) << "partial " << i << " pixel " << p;
+      ASSERT_NEAR(a.r, b.r, 1e-3f) << "partial " << i << " pixel " << p;
+    }
+  }
+  EXPECT_GT(opaquest, 0.1f) << "the star shows";
 }
 
 TEST(Session, ARefusedCallGoesOnAndTheStepRecordsTheViewsLoss) {
