@@ -104,6 +104,17 @@ TEST(ImageIo, BandsOfRowsMakeTheWholeImage) {
       EXPECT_EQ(maxDifference(back, image), 0.0f);  // float, premultiplied
     } else if (std::string(ext) == "png") {
       EXPECT_LE(maxDifference(back, image), 1.0f / 255);
+    } else {  // PPM has no alpha: the premultiplied colour over black, opaque
+      ASSERT_EQ(back.width, 32);
+      ASSERT_EQ(back.height, 30);
+      for (int y = 0; y < 30; ++y)
+        for (int x = 0; x < 32; ++x) {
+          const PremultipliedRgba a = back.at(x, y), b = image.at(x, y);
+          ASSERT_NEAR(a.r, b.r, 0.5f / 255 + 1e-6f) << x << "," << y;
+          ASSERT_NEAR(a.g, b.g, 0.5f / 255 + 1e-6f) << x << "," << y;
+          ASSERT_NEAR(a.b, b.b, 0.5f / 255 + 1e-6f) << x << "," << y;
+          ASSERT_EQ(a.a, 1.0f);
+        }
     }
   }
 }
