@@ -32,13 +32,18 @@ inline int worldSize() {
 class SharedTempFolder {
  public:
   SharedTempFolder() {
-    char path[256] = {};
+    char path[4096] = {};
     if (worldRank() == 0) {
-      std::string pattern = "/tmp/kiln-mpi-XXXXXX";
-      if (mkdtemp(pattern.data())) std::snprintf(path, sizeof path, "%s", pattern.c_str());
+      std::error_code ec;  // $TMPDIR, as every other test's folder
+      std::string pattern = (std::filesystem::temp_directory_path(ec) / "kiln-mpi-XXXXXX").string();
+      if (!ec && mkdtemp(pattern.data())) std::snprintf(path, sizeof path, "%s", pattern.c_str());
     }
     MPI_Bcast(path, sizeof path, MPI_CHAR, 0, MPI_COMM_WORLD);
     path_ = path;
+    if (path_.empty()) {  // never write into the working folder instead
+      if (worldRank() == 0) std::fprintf(stderr, "SharedTempFolder: cannot make a folder in the temporary folder\n");
+      MPI_Abort(MPI_COMM_WORLD, 1);
+    }
   }
   ~SharedTempFolder() {
     MPI_Barrier(MPI_COMM_WORLD);
