@@ -45,8 +45,11 @@ int main(int argc, char** argv) {
     // Half-float partials (the default) round-trip within 2^-11.
     bool same = back.views == dump.views && back.partials.size() == 1 &&
                 back.partials[0].pixels.size() == dump.partials[0].pixels.size();
-    for (std::size_t i = 0; same && i < back.partials[0].pixels.size(); ++i)
-      same = std::abs(back.partials[0].pixels[i].a - dump.partials[0].pixels[i].a) <= 1.0f / 2048;
+    const auto near = [](float a, float b) { return std::abs(a - b) <= 1.0f / 2048; };
+    for (std::size_t i = 0; same && i < back.partials[0].pixels.size(); ++i) {
+      const auto &p = back.partials[0].pixels[i], &q = dump.partials[0].pixels[i];
+      same = near(p.r, q.r) && near(p.g, q.g) && near(p.b, q.b) && near(p.a, q.a);
+    }
     std::printf("solver_loop: wrote %s (%s)\n", path.c_str(), same ? "verified" : "MISMATCH");
     return same ? 0 : 1;
   } catch (const std::exception& e) {
