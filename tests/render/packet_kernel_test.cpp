@@ -87,6 +87,9 @@ TEST_F(PacketTargets, EveryCompiledTargetThisCpuHasMatchesTheScalarLoop) {
   // Every x86-64 machine kiln supports has SSE4; AVX2 and AVX-512 where present.
   ASSERT_FALSE(targets.empty()) << "no vector target compiled in";
   EXPECT_EQ(targets.back(), "SSE4");
+#else
+  // Elsewhere the kernels are x86's only: nothing to compare (said, not passed).
+  if (targets.empty()) GTEST_SKIP() << "no packet target is compiled for this architecture";
 #endif
   const Field field;
   const auto packets = createRaycastRenderer(), scalar = createRaycastRenderer({.packets = false});
