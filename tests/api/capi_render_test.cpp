@@ -213,7 +213,16 @@ TEST(CApi, GhostExchangeOfABrickBelowTheOriginOfAnUnknownDomain) {
   b.cell_origin[0] = -kCells / 2;  // cells -4..3: the agreed box does not start at 0
   b.grid_origin[0] = 0.5;          // the brick stays where the view looks
   EXPECT_EQ(kiln_render_f32(step.session(), &v, &b, owned.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
-  EXPECT_GT(maxAlpha(step.finish().at(0)), 0.2f);
+  // The same brick handed over with its ghosts (a lone brick's repeat its edge).
+  const std::vector<float> ghosted = cells<float>(1);
+  kiln_view w = baseView();
+  w.id = 1;
+  kiln_brick g = b;
+  g.ghost_exchange = 0;
+  EXPECT_EQ(kiln_render_f32(step.session(), &w, &g, ghosted.data(), 0, 1, 3, kPoints), KILN_OK) << kiln_last_error();
+  const auto pixels = step.finish();
+  EXPECT_GT(maxAlpha(pixels.at(0)), 0.2f);
+  EXPECT_EQ(difference(pixels.at(0), pixels.at(1)), 0.0f);
 }
 
 TEST(CApi, GhostExchangeAmongSeveralFileWritersNeedsATeam) {
