@@ -76,12 +76,20 @@ done
 
 set -e
 "$kiln" demo --out "$work/demo" --gallery --no-movie --dumps 2 --grid 24 --image 64x48 --bricks 2x1x1 >/dev/null 2>&1
-"$kiln" finish "$work/demo/dumps" --out "$work/one" -q >/dev/null
+one=$("$kiln" finish "$work/demo/dumps" --out "$work/one" 2>&1 | tail -1)
 "$kiln" jobs slurm "$work/demo/dumps" --out "$work/array" --tasks 3 --script "$work/finish.sbatch" >/dev/null
 sbatch --wait --quiet "$work/finish.sbatch" || { echo "the array job failed:"; cat "$work/array/logs/"*; exit 1; }
 logs=$(ls "$work/array/logs" | wc -l)
 [ "$logs" -eq 3 ] || { echo "expected 3 task logs, found $logs"; exit 1; }
-grep -l "share 1/3\|written" "$work/array/logs/"* >/dev/null
+# The tasks' shares partition the work: their items and images written add
+# up to the one process's, so none was done by two tasks or by none.
+total() { sed -n "s/$1/\\1/p" | paste -sd+ | bc; }
+for what in 'finished \([0-9][0-9]*\) of.*' '.* \([0-9][0-9]*\) images written.*'; do
+  tasks=$(cat "$work/array/logs/"* | total "$what")
+  alone=$(total "$what" <<<"$one")
+  [ -n "$alone" ] && [ "$tasks" = "$alone" ] || {
+    echo "the tasks did $tasks where one process did $alone ($what):"; echo "$one"; cat "$work/array/logs/"*; exit 1; }
+done
 diff <(cd "$work/one" && ls) <(cd "$work/array" && ls | grep -v '^logs$') || { echo "the array wrote other files"; exit 1; }
 for f in "$work/one"/*.png; do "$kiln" compare "$f" "$work/array/$(basename "$f")" --tolerance 0 >/dev/null; done
 # Every task did some of the work.
