@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   accuracyCmd->add_option("--repeats", accuracy.repeats, "Timed runs per point (the best counts)")->capture_default_str();
   accuracyCmd->add_option("--out", out, "Folder for accuracy.csv and accuracy.md")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
   return cli::runCommand("bench", [&] {
     accuracy.progress = cli::progressLine;
     const evaluation::AccuracyReport report = evaluation::runAccuracySweep(accuracy);

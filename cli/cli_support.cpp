@@ -5,15 +5,26 @@
 #include <malloc.h>
 #endif
 
+#include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <new>
+#include <optional>
+#include <string_view>
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
+#include "kiln/core/whole_numbers.h"
 
 namespace kiln::cli {
+namespace {
+
+constexpr int kMostInt = std::numeric_limits<int>::max();
+
+}  // namespace
 
 void progressLine(const std::string& line) { fmt::print(stderr, "kiln: {}\n", line); }
 
@@ -33,39 +44,52 @@ std::vector<std::string> splitList(const std::string& text, char separator) {
 std::vector<int> parsePositiveList(const std::string& text, const char* flag) {
   std::vector<int> values;
   for (const std::string& item : splitList(text)) {
-    int v = 0;
-    char rest = 0;
-    if (std::sscanf(item.c_str(), "%d%c", &v, &rest) != 1 || v < 1)
-      throw InvalidArgument(fmt::format("{} '{}': '{}' is not a count; expected whole numbers of at least 1, "
-                                        "comma-separated, e.g. 1,16,216", flag, text, item));
-    values.push_back(v);
+    const std::optional<int> v = wholeInt(item, 1);
+    if (!v)
+      throw InvalidArgument(fmt::format("{} '{}': '{}' is not a count; expected whole numbers from 1 to {}, "
+                                        "comma-separated, e.g. 1,16,216", flag, text, item, kMostInt));
+    values.push_back(*v);
   }
   if (values.empty()) throw InvalidArgument(fmt::format("{} '{}': expected at least one count, e.g. 1,16,216", flag, text));
   return values;
 }
 
-std::pair<int, int> parseSize(const std::string& text, const char* flag) {
-  int w = 0, h = 0;
-  char rest = 0;
-  if (std::sscanf(text.c_str(), "%dx%d%c", &w, &h, &rest) != 2 || w < 1 || h < 1)
-    throw InvalidArgument(fmt::format("{} '{}': expected WxH with W, H >= 1, e.g. 512x512", flag, text));
-  return {w, h};
+std::pair<int, int> parseSize(const std::string& text, const char* flag, int least) {
+  const std::vector<std::string_view> f = splitFields(text, 'x');
+  const std::optional<int> w = f.size() == 2 ? wholeInt(f[0], least) : std::nullopt;
+  const std::optional<int> h = f.size() == 2 ? wholeInt(f[1], least) : std::nullopt;
+  if (!w || !h)
+    throw InvalidArgument(fmt::format("{} '{}': expected WxH with W, H >= {} (whole numbers up to {}), e.g. 512x512",
+                                      flag, text, least, kMostInt));
+  return {*w, *h};
 }
 
 std::pair<double, double> parsePair(const std::string& text, const char* flag) {
-  double a = 0, b = 0;
-  char rest = 0;
-  if (std::sscanf(text.c_str(), "%lf:%lf%c", &a, &b, &rest) != 2)
-    throw InvalidArgument(fmt::format("{} '{}': expected LOW:HIGH", flag, text));
-  return {a, b};
+  const std::vector<std::string_view> f = splitFields(text, ':');
+  const std::optional<double> a = f.size() == 2 ? wholeFiniteNumber(f[0]) : std::nullopt;
+  const std::optional<double> b = f.size() == 2 ? wholeFiniteNumber(f[1]) : std::nullopt;
+  if (!a || !b) throw InvalidArgument(fmt::format("{} '{}': expected LOW:HIGH, two finite numbers", flag, text));
+  return {*a, *b};
 }
 
 std::pair<int, int> parseIntPair(const std::string& text, const char* flag) {
-  int a = 0, b = 0;
-  char rest = 0;
-  if (std::sscanf(text.c_str(), "%d:%d%c", &a, &b, &rest) != 2)
-    throw InvalidArgument(fmt::format("{} '{}': expected I:J", flag, text));
-  return {a, b};
+  const std::vector<std::string_view> f = splitFields(text, ':');
+  const std::optional<int> a = f.size() == 2 ? wholeInt(f[0]) : std::nullopt;
+  const std::optional<int> b = f.size() == 2 ? wholeInt(f[1]) : std::nullopt;
+  if (!a || !b) throw InvalidArgument(fmt::format("{} '{}': expected I:J, two whole numbers", flag, text));
+  return {*a, *b};
+}
+
+std::array<double, 3> parsePositiveTriple(const std::string& text, const char* flag, const char* shape) {
+  const std::vector<std::string_view> f = splitFields(text, ',');
+  std::array<double, 3> values{};
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const std::optional<double> v = f.size() == 3 ? wholeFiniteNumber(f[i]) : std::nullopt;
+    if (!v || !(*v > 0))
+      throw InvalidArgument(fmt::format("{} '{}': expected {}, three finite numbers > 0", flag, text, shape));
+    values[i] = *v;
+  }
+  return values;
 }
 
 PixelPrecision parsePrecision(const std::string& text, const char* flag) {
@@ -75,11 +99,22 @@ PixelPrecision parsePrecision(const std::string& text, const char* flag) {
 }
 
 std::pair<unsigned, unsigned> parseShare(const std::string& text, const char* flag) {
-  unsigned index = 0, count = 0;
-  char rest = 0;
-  if (std::sscanf(text.c_str(), "%u/%u%c", &index, &count, &rest) != 2 || count == 0 || index >= count)
-    throw InvalidArgument(fmt::format("{} '{}': expected I/N with 0 <= I < N", flag, text));
-  return {index, count};
+  constexpr std::int64_t most = std::numeric_limits<unsigned>::max();
+  const std::vector<std::string_view> f = splitFields(text, '/');
+  const std::optional<std::int64_t> count = f.size() == 2 ? wholeInteger(f[1], 1, most) : std::nullopt;
+  const std::optional<std::int64_t> index = count ? wholeInteger(f[0], 0, *count - 1) : std::nullopt;
+  if (!index)
+    throw InvalidArgument(fmt::format("{} '{}': expected I/N, whole numbers with 0 <= I < N <= {}", flag, text, most));
+  return {static_cast<unsigned>(*index), static_cast<unsigned>(*count)};
+}
+
+std::optional<int> parseCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+    return std::nullopt;
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // exit() prints the help, the version or the error
+  }
 }
 
 int runCommand(const char* name, const std::function<int()>& body) {

@@ -14,6 +14,10 @@
 
 #include "kiln/core/view.h"
 
+namespace CLI {
+class App;
+}
+
 namespace kiln::cli {
 
 // "kiln: LINE" on stderr.
@@ -23,16 +27,24 @@ void progressLine(const std::string& line);
 std::vector<std::string> splitList(const std::string& text, char separator = ',');
 // Comma-separated integers, each at least 1; `flag` names the option in errors.
 std::vector<int> parsePositiveList(const std::string& text, const char* flag);
-// "WxH" with both positive; `flag` names the option in errors.
-std::pair<int, int> parseSize(const std::string& text, const char* flag);
-// "LOW:HIGH".
+// "WxH" with both at least `least`; `flag` names the option in errors.
+std::pair<int, int> parseSize(const std::string& text, const char* flag, int least = 1);
+// "LOW:HIGH", finite numbers.
 std::pair<double, double> parsePair(const std::string& text, const char* flag);
 // "I:J" integers.
 std::pair<int, int> parseIntPair(const std::string& text, const char* flag);
+// "A,B,C", three finite numbers > 0; `shape` names them in errors, e.g. "DX,DY,DZ".
+std::array<double, 3> parsePositiveTriple(const std::string& text, const char* flag, const char* shape);
 // "u8", "u16", "f16" or "f32".
 PixelPrecision parsePrecision(const std::string& text, const char* flag = "--precision");
 // "I/N" with 0 <= I < N.
 std::pair<unsigned, unsigned> parseShare(const std::string& text, const char* flag = "--share");
+
+// Parses the command line into `app`; a status when the command ends here:
+// 0 after --help or --version, 2 after a usage error (CLI11's own codes,
+// 104-109, would tell scripts something other than every other refusal of
+// the tool). Either way CLI11 has printed what it says.
+std::optional<int> parseCommandLine(CLI::App& app, int argc, char** argv);
 
 // Runs a sub-command's body: kiln::Error -> "kiln NAME: message", exit 2;
 // any other exception -> "internal error", exit 3.

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   app.add_option("A", a, "Image")->required();
   app.add_option("B", b, "Image")->required();
   app.add_option("--tolerance", tolerance, "Largest allowed difference (0..1)")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = kiln::cli::parseCommandLine(app, argc, argv)) return *status;
   return kiln::cli::runCommand("compare", [&] {
     const kiln::RgbaImage x = kiln::formats::readImage(a), y = kiln::formats::readImage(b);
     if (x.width != y.width || x.height != y.height)

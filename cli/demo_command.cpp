@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   app.add_option("--dump-compression", compression,
                  "Dump pixels: lz4 (the default), zstd, zstd:LEVEL or none; unset: KILN_DUMP_COMPRESSION where set");
   app.add_flag("--gallery", demo.gallery, "Every view kind: lon/lat, polar caps, a cut hemisphere, a stereo pair");
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
 
   return cli::runCommand("demo", [&] {
     demo.encode = kiln::formats::chooseCompression(compression);

@@ -105,6 +105,6 @@ int main(int argc, char** argv) {
   infoCmd->add_option("FILE", files, "Dump files (*.kiln), or folders: every dump file in them")->required();
   auto* verifyCmd = app.add_subcommand("verify", "Check structure and every checksum; exit 1 if any file is bad");
   verifyCmd->add_option("FILE", files, "Dump files (*.kiln), or folders: every dump file in them")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
   return cli::runCommand("dump", [&] { return infoCmd->parsed() ? info(files) : verify(files); });
 }

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   std::string kind, out;
   app.add_option("KIND", kind, "wrf or cm1")->required();
   app.add_option("OUT", out, "netCDF file to write")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = kiln::cli::parseCommandLine(app, argc, argv)) return *status;
   return kiln::cli::runCommand("example", [&] {
     kiln::formats::SyntheticStorm storm;
     storm.nx = 96, storm.ny = 80, storm.nz = 40, storm.times = 3;

@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   exportCmd->add_option("--ranges", ranges, "I:J,I:J,... (default: every contiguous range)");
   exportCmd->add_option("--dumps", dumps, "Dump numbers A:B[:STEP]");
   exportCmd->add_option("--movie", movieExtension, "Also one movie per range over the dumps: mp4, webm or mkv");
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
 
   return cli::runCommand("explore", [&]() -> int {
     if (buildCmd->parsed()) {

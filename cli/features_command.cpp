@@ -90,7 +90,7 @@ std::vector<Feature> builtFeatures() {
 
 int main(int argc, char** argv) {
   CLI::App app{"Print what this build has in it, with library versions", "kiln features"};
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
   return cli::runCommand("features", [] {
     for (const Feature& f : builtFeatures()) fmt::print("{:<15} {:<4} {}\n", f.name, f.built ? "yes" : "no", f.detail);
     return 0;

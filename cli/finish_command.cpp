@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
   app.add_option("--movie", movie.output, "Also encode the frames, composited in memory, into this movie");
   cli::addMovieFlags(&app, movie);
 #endif
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
 
   return cli::runCommand("finish", [&]() -> int {
     const auto started = std::chrono::steady_clock::now();
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     finish.rank = mpi.rank();
     if (!flags.share.empty()) {
       const auto [index, count] = cli::parseShare(flags.share);
-      finish.share = {index * finish.share.count + finish.share.index, count * finish.share.count};
+      finish.share = jobs::shareOfShare({index, count}, finish.share);
     }
     const bool root = mpi.rank() == 0;
     jobs::ProgressBar bar(

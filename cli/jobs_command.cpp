@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // kiln jobs plan | slurm: predict finish jobs; write a Slurm job-array script.
-#include <cstdio>
 #include <filesystem>
+#include <limits>
+#include <optional>
 #include <span>
 
 #include <CLI/CLI.hpp>
@@ -10,6 +11,7 @@
 #include "cli_support.h"
 #include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
+#include "kiln/core/whole_numbers.h"
 #include "kiln/finish/finish_options.h"
 #include "kiln/jobs/job_plan.h"
 #include "kiln/jobs/slurm.h"
@@ -31,11 +33,18 @@ fs::path frontEnd() {
 }
 
 jobs::PlannedView parsePlannedView(const std::string& v) {
+  const std::vector<std::string_view> counted = splitFields(v, '*');
+  const std::vector<std::string_view> sizes = splitFields(counted.front(), 'x');
+  const auto field = [&](const std::vector<std::string_view>& fields, std::size_t i, int otherwise) {
+    return i < fields.size() ? wholeInt(fields[i], 1) : std::optional<int>(otherwise);
+  };
+  const std::optional<int> width = field(sizes, 0, 0), height = field(sizes, 1, 0), layers = field(sizes, 2, 1),
+                           count = field(counted, 1, 1);
+  if (counted.size() > 2 || sizes.size() < 2 || sizes.size() > 3 || !width || !height || !layers || !count)
+    throw InvalidArgument(fmt::format("--view '{}': expected WxH[xLAYERS][*COUNT], whole numbers from 1 to {}", v,
+                                      std::numeric_limits<int>::max()));
   jobs::PlannedView pv;
-  int n = std::sscanf(v.c_str(), "%dx%dx%d*%d", &pv.width, &pv.height, &pv.layers, &pv.count);
-  if (n == 2 && v.find('*') != std::string::npos) n = std::sscanf(v.c_str(), "%dx%d*%d", &pv.width, &pv.height, &pv.count);
-  if (n < 2 || pv.width < 1 || pv.height < 1 || pv.layers < 1 || pv.count < 1)
-    throw InvalidArgument(fmt::format("--view '{}': expected WxH[xLAYERS][*COUNT]", v));
+  pv.width = *width, pv.height = *height, pv.layers = *layers, pv.count = *count;
   return pv;
 }
 
@@ -74,7 +83,7 @@ int main(int argc, char** argv) {
   planCmd->add_option("--precision", precision, "Partial precision: u8, u16, f16, f32")->capture_default_str();
   planCmd->add_option("--finish-ranks", finishRanks, "Finish rank counts to predict, comma-separated");
   planCmd->add_flag("--measure", measure, "Measure this machine's rates again (they are kept in ~/.cache/kiln)");
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
 
   return cli::runCommand("jobs", [&] {
     if (slurmCmd->parsed()) {

@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   auto* concat = app.add_subcommand("concat", "Join segments in the given order without re-encoding");
   concat->add_option("SEGMENT", segments, "Movie segments, in dump order")->required();
   concat->add_option("-o,--output", concatOutput, "Joined movie")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
 
   return cli::runCommand("movie", [&] {
     if (concat->parsed()) {

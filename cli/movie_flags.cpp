@@ -1,12 +1,18 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "movie_flags.h"
 
+#include <cstdint>
 #include <cstdio>
+#include <optional>
+#include <string_view>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "cli_support.h"
 #include "kiln/core/error.h"
+#include "kiln/core/whole_numbers.h"
 
 namespace kiln::cli {
 
@@ -27,6 +33,22 @@ void addMovieFlags(CLI::App* cmd, MovieFlags& f) {
   cmd->add_option("--threads", f.threads, "Encoder threads (0: automatic)")->capture_default_str();
 }
 
+namespace {
+
+// "5M", "800k" or "2500000": bits per second, at most a terabit (an encoder
+// takes an int64; anything near it is a typo).
+std::int64_t parseBitRate(const std::string& text) {
+  const char unit = text.back();
+  const double scale = unit == 'k' || unit == 'K' ? 1e3 : unit == 'M' || unit == 'm' ? 1e6 : 1;
+  const std::optional<double> value =
+      wholeFiniteNumber(std::string_view(text).substr(0, text.size() - (scale > 1 ? 1 : 0)));
+  if (!value || !(*value > 0) || !(*value * scale <= 1e12))
+    throw InvalidArgument(fmt::format("--bitrate '{}': expected a rate > 0 with an optional k or M, e.g. 5M or 800k", text));
+  return static_cast<std::int64_t>(*value * scale);
+}
+
+}  // namespace
+
 formats::MovieOptions movieOptions(const MovieFlags& f) {
   formats::MovieOptions o;
   o.codec = f.codec;
@@ -39,19 +61,10 @@ formats::MovieOptions movieOptions(const MovieFlags& f) {
   else if (f.chroma == "444") o.chroma = formats::ChromaFormat::Yuv444;
   else if (f.chroma == "rgb") o.chroma = formats::ChromaFormat::Rgb;
   else throw InvalidArgument(fmt::format("--chroma '{}': expected 420, 444 or rgb", f.chroma));
-  char rest = 0;
-  if (!f.fit.empty() && (std::sscanf(f.fit.c_str(), "%dx%d%c", &o.fitWidth, &o.fitHeight, &rest) != 2 ||
-                         o.fitWidth < 2 || o.fitHeight < 2))
-    throw InvalidArgument(fmt::format("--fit '{}': expected WxH with W, H >= 2, e.g. 1920x1080", f.fit));
+  if (!f.fit.empty()) std::tie(o.fitWidth, o.fitHeight) = parseSize(f.fit, "--fit", 2);
   if (f.columns < 0) throw InvalidArgument(fmt::format("--columns {}: expected 1 or more (0: all in one row)", f.columns));
-  if (!f.bitRate.empty()) {
-    char unit = 0;
-    double value = 0;
-    const int n = std::sscanf(f.bitRate.c_str(), "%lf%c", &value, &unit);
-    const double scale = unit == 'k' || unit == 'K' ? 1e3 : unit == 'M' || unit == 'm' ? 1e6 : 1;
-    if (n < 1 || value <= 0) throw InvalidArgument(fmt::format("--bitrate '{}': expected e.g. 5M or 800k", f.bitRate));
-    o.bitRate = static_cast<std::int64_t>(value * scale);
-  }
+  if (!f.bitRate.empty()) o.bitRate = parseBitRate(f.bitRate);
+  char rest = 0;
   float r = 0, g = 0, b = 0;
   if (std::sscanf(f.background.c_str(), "%f,%f,%f%c", &r, &g, &b, &rest) != 3 || !(r >= 0 && r <= 1) ||
       !(g >= 0 && g <= 1) || !(b >= 0 && b <= 1))

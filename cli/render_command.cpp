@@ -6,6 +6,7 @@
 
 #include "cli_support.h"
 #include "kiln/core/error.h"
+#include "kiln/core/whole_numbers.h"
 #include "kiln/jobs/mpi_session.h"
 #include "kiln/pipelines/scene_render.h"
 #include "kiln/scenes/decomposition.h"
@@ -76,7 +77,7 @@ int main(int argc, char** argv) {
   app.add_option("--vertical-scale", render.verticalScale, "Stretch the vertical cell size")->capture_default_str();
   app.add_option("--order", order, "HDF5 dimension order: C (x last) or F (x first)")->capture_default_str();
 #endif
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = cli::parseCommandLine(app, argc, argv)) return *status;
 
   // An option of the other mode would be ignored without a word: refused.
   const auto refuseGiven = [&](std::initializer_list<const char*> flags, const char* why) {
@@ -124,21 +125,15 @@ int main(int argc, char** argv) {
     if (!symmetric.empty()) {
       sc.mode = pipelines::Scaling::Mode::Symmetric;
       if (symmetric != "auto") {
-        double m = 0;
-        char rest = 0;
-        if (std::sscanf(symmetric.c_str(), "%lf%c", &m, &rest) != 1 || !(m > 0))
+        const std::optional<double> m = wholeFiniteNumber(symmetric);
+        if (!m || !(*m > 0))
           throw InvalidArgument(fmt::format("--symmetric '{}': expected auto or a number M > 0 (the range -M:M)", symmetric));
-        sc.high = m;
+        sc.high = *m;
       }
     }
     if (!percentiles.empty()) std::tie(sc.lowPercentile, sc.highPercentile) = cli::parsePair(percentiles, "--percentiles");
     if (!bricks.empty()) render.bricks = scenes::parseBrickCounts(bricks);
-    if (!renderSpacing.empty()) {
-      std::array<double, 3> h{};
-      if (std::sscanf(renderSpacing.c_str(), "%lf,%lf,%lf", &h[0], &h[1], &h[2]) != 3 || !(h[0] > 0 && h[1] > 0 && h[2] > 0))
-        throw InvalidArgument(fmt::format("--spacing '{}': expected DX,DY,DZ > 0", renderSpacing));
-      render.spacing = h;
-    }
+    if (!renderSpacing.empty()) render.spacing = cli::parsePositiveTriple(renderSpacing, "--spacing", "DX,DY,DZ");
     if (!imageSize.empty()) std::tie(render.width, render.height) = cli::parseSize(imageSize, "--size");
     if (order == "C" || order == "c") render.order = formats::ArrayOrder::C;
     else if (order == "F" || order == "f") render.order = formats::ArrayOrder::Fortran;

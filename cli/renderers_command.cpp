@@ -8,7 +8,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"List the registered renderer plugins", "kiln renderers"};
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> status = kiln::cli::parseCommandLine(app, argc, argv)) return *status;
   return kiln::cli::runCommand("renderers", [] {
     for (const std::string& name : kiln::render::rendererNames()) fmt::print("{}\n", name);
     return 0;

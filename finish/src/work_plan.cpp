@@ -155,7 +155,10 @@ std::vector<std::size_t> itemsOfShare(const std::vector<WorkItem>& items, WorkSh
   std::vector<std::size_t> byCost(items.size());
   for (std::size_t i = 0; i < items.size(); ++i) byCost[i] = i;
   std::stable_sort(byCost.begin(), byCost.end(), [&](std::size_t a, std::size_t b) { return items[a].cost > items[b].cost; });
-  std::vector<double> load(share.count, 0.0);
+  // Each item lands in the least loaded share, the first of equals: with more
+  // shares than items, the k-th costliest lands in share k, so bins past the items'
+  // count stay empty and need no memory (a count of 4e9 would need 32 GB).
+  std::vector<double> load(std::min<std::size_t>(share.count, items.size()), 0.0);
   std::vector<std::size_t> mine;
   for (std::size_t i : byCost) {
     const auto bin = static_cast<unsigned>(std::min_element(load.begin(), load.end()) - load.begin());

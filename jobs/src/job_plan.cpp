@@ -149,9 +149,13 @@ std::optional<MeasuredRates> readRates(const std::filesystem::path& file, const 
     r.pngPixelsPerSecond = t["png_pixels_per_second"].value_or(0.0);
     r.pngSecondsPerImage = t["png_seconds_per_image"].value_or(-1.0);
     r.storedOverRaw = t["stored_over_raw"].value_or(0.0);
-    const bool valid = r.encodeBytesPerSecond > 0 && r.decodeBytesPerSecond > 0 && r.compositeBytesPerSecond > 0 &&
-                       r.decodeCompositeBytesPerSecond > 0 &&
-                       r.pngPixelsPerSecond > 0 && r.pngSecondsPerImage >= 0 && r.storedOverRaw > 0;
+    // TOML spells inf and nan, and an infinite rate would plan work of no
+    // time: such a file is measured again, as a damaged one is.
+    const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+    const bool valid = positive(r.encodeBytesPerSecond) && positive(r.decodeBytesPerSecond) &&
+                       positive(r.compositeBytesPerSecond) && positive(r.decodeCompositeBytesPerSecond) &&
+                       positive(r.pngPixelsPerSecond) && std::isfinite(r.pngSecondsPerImage) &&
+                       r.pngSecondsPerImage >= 0 && positive(r.storedOverRaw);
     return valid ? std::optional(r) : std::nullopt;
   } catch (const toml::parse_error&) {
     return std::nullopt;  // damaged: measured again and rewritten
@@ -223,7 +227,7 @@ PlanResult planRun(const RunShape& shape, const MeasuredRates& rates) {
     const double layerViews = static_cast<double>(v.layers) * v.count;
     plan.partialPixels += stored * layerViews;
     plan.dumpBytes += stored * layerViews * perPixel * rates.storedOverRaw + 120.0 * shape.ranks * layerViews;
-    plan.images += v.layers * v.count;
+    plan.images += static_cast<long long>(v.layers) * v.count;  // two ints: their product may not fit one
     largestTarget = std::max(largestTarget, pixels * 16);
     largestPartial = std::max(largestPartial, std::min(pixels, (side + 16) * (side + 16)) * 16);
     plan.srendBufferBytes = std::max(plan.srendBufferBytes, static_cast<double>(shape.teams) * pixels * 4);

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/jobs/slurm.h"
 
+#include <cctype>
+
 #include <fmt/format.h>
 
 #include "kiln/core/error.h"
@@ -21,6 +23,17 @@ std::string shellQuoted(const std::string& word) {
   return out;
 }
 
+// sbatch ends an #SBATCH option's value at whitespace, a newline would start
+// a line (a command, or another #SBATCH), and '%' is a pattern in file
+// names: any of them asks Slurm for something other than what was given.
+void checkSbatchValue(const char* subject, const std::string& value) {
+  for (char c : value)
+    if (std::isspace(static_cast<unsigned char>(c)) || std::iscntrl(static_cast<unsigned char>(c)) || c == '%')
+      throw InvalidArgument(fmt::format("{} {:?}: expected no whitespace, control character or '%' (it goes into an "
+                                        "#SBATCH line)",
+                                        subject, value));
+}
+
 }  // namespace
 
 std::string slurmScript(const SlurmJob& job) {
@@ -29,6 +42,10 @@ std::string slurmScript(const SlurmJob& job) {
                                       job.arrayTasks, job.ranksPerTask, job.cpusPerRank));
   if (!job.kiln.is_absolute())
     throw InvalidArgument(fmt::format("Slurm job: kiln binary '{}'; expected an absolute path", job.kiln.string()));
+  checkSbatchValue("Slurm job name", job.jobName);
+  checkSbatchValue("--partition", job.partition);
+  checkSbatchValue("--time", job.timeLimit);
+  checkSbatchValue("--log-folder", job.logFolder.string());
   std::string s = "#!/bin/bash\n";
   s += fmt::format("# Written by `kiln jobs slurm`: {} array tasks x {} ranks, each finishing its share of the span\n",
                    job.arrayTasks, job.ranksPerTask);

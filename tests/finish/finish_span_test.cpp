@@ -251,6 +251,10 @@ TEST(FinishSpan, SharesSplitTheItemsDisjointlyAndCompletely) {
       for (std::size_t k : itemsOfShare(items, {i, count})) seen[k]++;
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; })) << count << " shares";
   }
+  // The most shares a count holds: one item each to the first, no memory
+  // for the rest (a load per share was 32 GB here).
+  EXPECT_EQ(itemsOfShare(items, {5, 4294967295u}).size(), 1u);
+  EXPECT_TRUE(itemsOfShare(items, {4294967294u, 4294967295u}).empty());
   // Share images together equal the single job's.
   FinishOptions o = f.options();
   o.share = {0, 2};

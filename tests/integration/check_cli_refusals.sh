@@ -23,15 +23,41 @@ refuse "--ranks 64 --teams 0: expected" jobs plan --teams 0
 refuse "--ranks -3 --teams 8: expected" jobs plan --ranks -3
 refuse "--ranks 10 --teams 100: expected" jobs plan --ranks 10 --teams 100
 refuse "--view '100x50x0': expected" jobs plan --view 100x50x0
+# Numbers are the whole text and fit: sscanf and strtol stopped at junk and wrapped around.
+refuse "--view '1024x512garbage': expected WxH[xLAYERS][*COUNT]" jobs plan --view 1024x512garbage
+refuse "--view '1024x512*4294967297': expected WxH[xLAYERS][*COUNT]" jobs plan --view '1024x512*4294967297'
+refuse "'4294967297' is not a count" jobs plan --finish-ranks 4294967297
+refuse "--tiles '4294967297x1': expected WxH" finish /nonexistent/dumps --out /nonexistent/images --tiles 4294967297x1
+refuse "--share '4294967297/4294967298': expected I/N" finish /nonexistent/dumps --out /nonexistent/images \
+  --share 4294967297/4294967298
+refuse "--share '1/2x': expected I/N" finish /nonexistent/dumps --out /nonexistent/images --share 1/2x
+SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_STEP=-5 refuse "\$SLURM_ARRAY_TASK_STEP='-5': expected a step, a whole number from 1" \
+  finish /nonexistent/dumps --out /nonexistent/images
+refuse "--symmetric '1e999': expected auto or a number" render /nonexistent/solver.nc --var T --symmetric 1e999
+# #SBATCH values: a newline would be a line of the script, a space the end of the option.
+refuse "--partition \"batch\\nrm -rf /\": expected no whitespace" jobs slurm /nonexistent/dumps \
+  --out /nonexistent/images --partition "$(printf 'batch\nrm -rf /')"
+refuse "--time \"1:00 --qos=high\": expected no whitespace" jobs slurm /nonexistent/dumps --out /nonexistent/images \
+  --time "1:00 --qos=high"
+# Usage errors exit 2 as every other refusal does (CLI11's own codes were 105-109).
+refuse "--no-such-flag" jobs plan --no-such-flag
+refuse "DUMPDIR is required" finish
+refuse "Could not convert: --threads = abc" render --threads abc
+refuse "A is required" compare
 refuse "--bricks '0x1x1': expected" demo --bricks 0x1x1 --out /nonexistent/never-written
 refuse "--symmetric 'abc': expected auto or a number" render /nonexistent/solver.nc --var T --symmetric abc
 refuse "--step-cells: applies to --scene only" render /nonexistent/solver.nc --var T --image /nonexistent/x.png --step-cells 2
 if "$kiln" features 2>/dev/null | grep -Eq "^(HDF5|netCDF) +yes"; then  # the solver-file options exist
   refuse "--views: applies to solver files, not to --scene" render --scene builtin:reference --volume star \
     --views /nonexistent/views.toml --image /nonexistent/x.png
+  refuse "--spacing '1,2,3junk': expected DX,DY,DZ" render /nonexistent/solver.nc --var T --image /nonexistent/x.png \
+    --spacing 1,2,3junk
 fi
 if "$kiln" features 2>/dev/null | grep -Eq "^movies +yes"; then
   refuse "--fit '0x0': expected WxH with W, H >= 2" movie /nonexistent/images -o /nonexistent/m.webm --fit 0x0
+  refuse "--fit '4294967298x1080': expected WxH with W, H >= 2" movie /nonexistent/images -o /nonexistent/m.webm \
+    --fit 4294967298x1080
+  refuse "--bitrate '5x': expected a rate > 0" movie /nonexistent/images -o /nonexistent/m.webm --bitrate 5x
   refuse "--background '2,0,0': expected R,G,B in 0..1" movie /nonexistent/images -o /nonexistent/m.webm --background 2,0,0
 fi
 # A folder with nothing to finish is said so, not counted as a failed item.

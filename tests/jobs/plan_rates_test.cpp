@@ -66,6 +66,19 @@ TEST(PlanRates, MeasuredOnceThenReadBackUntilTheKeyChanges) {
   (void)cachedRates(PixelPrecision::F16, true, &note);
   EXPECT_THAT(note, HasSubstr("measured now"));
 
+  // A rate TOML spells as inf (or nan) is no measurement: measured again.
+  for (const char* bad : {"inf", "nan", "-inf"}) {
+    text = slurp(file);
+    const auto rate = text.find("decode_bytes_per_second = ");
+    ASSERT_NE(rate, std::string::npos);
+    const auto end = text.find('\n', rate);
+    text.replace(rate, end - rate, std::string("decode_bytes_per_second = ") + bad);
+    std::ofstream(file) << text;
+    const MeasuredRates reread = cachedRates(PixelPrecision::F16, false, &note);
+    EXPECT_THAT(note, HasSubstr("measured now")) << bad;
+    EXPECT_TRUE(std::isfinite(reread.decodeBytesPerSecond)) << bad;
+  }
+
   // A cache folder that cannot be made costs only the measurement.
   std::ofstream(tmp.path() / "file") << "x";
   ::setenv("KILN_CACHE_DIR", (tmp.path() / "file" / "cache").c_str(), 1);
@@ -100,6 +113,10 @@ TEST(PlanRates, APlanAddsDecodeCompositeAndEachImagesPixelsAndFile) {
   EXPECT_NEAR(plan.cpuSecondsPerDump, seconds, 1e-9 * seconds);
   ASSERT_EQ(plan.secondsPerDump.size(), 2u);
   EXPECT_NEAR(plan.secondsPerDump[1].second, seconds / 4, 1e-9 * seconds);
+  // Layers times views past an int: counted, not wrapped around.
+  RunShape many = shape;
+  many.views = {{16, 16, 100000, 2.0, 100000}};
+  EXPECT_EQ(planRun(many, rates).images, 10000000000LL);
   // A shape no run has is refused, not planned as infinities or negatives.
   for (const auto& [ranks, teams, finish] : {std::tuple{0LL, 1LL, 1}, {-3LL, 8LL, 1}, {10LL, 100LL, 1}, {8LL, 0LL, 1},
                                              {8LL, 8LL, 0}}) {

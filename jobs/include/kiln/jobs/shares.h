@@ -14,8 +14,15 @@ namespace kiln::jobs {
 
 // Slurm array task (SLURM_ARRAY_TASK_ID relative to _MIN, in steps of _STEP,
 // of SLURM_ARRAY_TASK_COUNT) times MPI rank of size: every (task, rank)
-// pair gets its own share. Outside Slurm and MPI: the whole span.
+// pair gets its own share. Outside Slurm and MPI: the whole span. Throws
+// InvalidArgument naming the variable for a value Slurm would not set, or an
+// id that is not a task of the array.
 finish::WorkShare shareFromEnvironment(const MpiSession& mpi);
+
+// Share `part` (kiln finish --share I/N) split again into the shares of
+// `whole` (shareFromEnvironment). Throws InvalidArgument, naming --share,
+// when the shares would not fit a share count.
+finish::WorkShare shareOfShare(finish::WorkShare part, finish::WorkShare whole);
 
 // Sums the counts and gathers the failures of every rank onto rank 0.
 finish::FinishSummary reduceSummary(const finish::FinishSummary& mine, const MpiSession& mpi);

@@ -21,7 +21,10 @@ struct SlurmJob {
   std::filesystem::path logFolder;        // one log per task: NAME.JOBID_TASK.log
 };
 
-// A ready sbatch script; arguments are shell-quoted.
+// A ready sbatch script; arguments are shell-quoted. Throws InvalidArgument,
+// naming the `kiln jobs slurm` option, for a value of an #SBATCH line
+// (partition, time, log folder, job name) holding whitespace, a control
+// character or '%'.
 std::string slurmScript(const SlurmJob& job);
 
 }  // namespace kiln::jobs
