@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <numeric>
+#include <string>
 
 #if KILN_HAVE_MPI
 #include <mpi.h>
@@ -48,8 +49,10 @@ void MpiSession::sumToRoot(std::vector<long long>& values) const {
 std::vector<std::string> MpiSession::gatherLinesToRoot(const std::vector<std::string>& lines) const {
 #if KILN_HAVE_MPI
   if (!active_) return lines;
+  // Each line as its length, ':' and its bytes: a message may hold newlines
+  // (a file's own text), which a separator would cut into several lines.
   std::string packed;
-  for (const std::string& l : lines) packed += l + '\n';
+  for (const std::string& l : lines) packed += std::to_string(l.size()) + ':' + l;
   int length = static_cast<int>(packed.size());
   std::vector<int> lengths(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
   MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -61,9 +64,10 @@ std::vector<std::string> MpiSession::gatherLinesToRoot(const std::vector<std::st
   MPI_Gatherv(packed.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
   std::vector<std::string> out;
   for (std::size_t start = 0; start < all.size();) {
-    const std::size_t end = all.find('\n', start);
-    out.push_back(all.substr(start, end - start));
-    start = end + 1;
+    const std::size_t colon = all.find(':', start);
+    const std::size_t bytes = std::stoull(all.substr(start, colon - start));
+    out.push_back(all.substr(colon + 1, bytes));
+    start = colon + 1 + bytes;
   }
   return out;
 #else

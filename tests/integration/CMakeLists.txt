@@ -69,6 +69,11 @@ if(KILN_WITH_MPI)
   add_executable(ghost_exchange_test ghost_exchange_test.cpp)
   target_link_libraries(ghost_exchange_test PRIVATE kiln::insitu_mpi kiln_warnings fmt::fmt GTest::gtest GTest::gmock)
   kiln_add_mpi_test(GhostExchange ghost_exchange_test 1 2 3 4)
+  # The tool's MPI session: lines gathered whole, summaries reduced.
+  add_executable(mpi_session_test mpi_session_test.cpp)
+  target_link_libraries(mpi_session_test PRIVATE kiln::jobs MPI::MPI_C kiln_warnings fmt::fmt GTest::gtest GTest::gmock)
+  target_compile_definitions(mpi_session_test PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  kiln_add_mpi_test(MpiSession mpi_session_test 1 3)
   # Team sessions through the C API: refusals agreed on, and a refused render in the exchange.
   add_executable(capi_team_test capi_team_test.cpp)
   target_link_libraries(capi_team_test PRIVATE kiln::capi_mpi kiln::dump kiln_warnings GTest::gtest GTest::gmock)
