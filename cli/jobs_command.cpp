@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // kiln jobs plan | slurm: predict finish jobs; write a Slurm job-array script.
+#include <cerrno>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -7,12 +8,14 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include "cli_support.h"
 #include "kiln/core/atomic_file.h"
 #include "kiln/core/error.h"
 #include "kiln/core/whole_numbers.h"
-#include "kiln/finish/finish_options.h"
+#include "kiln/finish/finish_span.h"
+#include "kiln/formats/dump_folder.h"
 #include "kiln/jobs/job_plan.h"
 #include "kiln/jobs/slurm.h"
 
@@ -48,6 +51,63 @@ jobs::PlannedView parsePlannedView(const std::string& v) {
   return pv;
 }
 
+// What every finish task would refuse, refused once now rather than in each
+// of thousands of tasks: the image formats, by the finish's own check, and
+// views that the span's first step already written lacks (steps yet to come,
+// or damaged, are left to the tasks to check and report).
+void checkFinishFlags(const fs::path& root, const std::string& dumps, const std::string& formats,
+                      const std::string& views) {
+  finish::FinishOptions asked;
+  asked.extensions = cli::splitList(formats);  // as kiln finish reads them
+  asked.views = cli::splitList(views);
+  finish::checkFinishOptions(asked);
+  const finish::DumpSpan span = finish::parseDumpSpan(dumps);
+  std::error_code ec;
+  if (asked.views.empty() || !fs::is_directory(root, ec)) return;
+  for (std::uint64_t dump : formats::listDumpSteps(root)) {
+    if (!span.contains(dump)) continue;
+    std::optional<finish::OpenStep> step;
+    try {
+      step.emplace(dump, formats::listDumpFiles(root, dump));
+    } catch (const Error&) {
+      return;
+    }
+    try {
+      finish::checkViewsNamed(*step, asked.views);
+    } catch (const Error& e) {
+      throw InvalidArgument(fmt::format("--views '{}': {}", views, e.what()));
+    }
+    return;
+  }
+}
+
+// sbatch opens each task's --output file before the script runs, so a
+// `mkdir -p` in the script would come too late: a missing folder fails every
+// task with no log at all. The folder is made here, whether the script is
+// written or printed (to be piped into sbatch), and made first, so a folder
+// that cannot be made leaves no script behind.
+void makeLogFolder(const fs::path& folder) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (!ec && ::access(folder.c_str(), W_OK) != 0) ec.assign(errno, std::generic_category());
+  if (ec)
+    throw IoError(fmt::format("log folder {}: cannot be made or written ({}); expected a folder the array tasks can "
+                              "write their logs in (--log-folder)",
+                              folder.string(), ec.message()));
+}
+
+// --paper is a preset: --ranks and --teams given with it win, as --view and
+// --finish-ranks do. Returns what replaced the paper's, for the plan to say:
+// the paper's figures printed after it are then of another run.
+std::string applyPaperShape(jobs::RunShape& shape, bool ranksGiven, bool teamsGiven) {
+  jobs::RunShape paper = jobs::srendPaperShape();
+  std::string given;
+  if (ranksGiven) given += fmt::format(" --ranks {} (not {})", shape.ranks, paper.ranks), paper.ranks = shape.ranks;
+  if (teamsGiven) given += fmt::format(" --teams {} (not {})", shape.teams, paper.teams), paper.teams = shape.teams;
+  shape = paper;
+  return given;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -76,9 +136,13 @@ int main(int argc, char** argv) {
   std::string precision = "f16", finishRanks;
   bool measure = false;
   auto* planCmd = app.add_subcommand("plan", "Predict dump bytes, files, finish memory and time from measured rates");
-  planCmd->add_flag("--paper", paper, "The Srend paper's 110,592-rank, 216-team PPMstar run");
-  planCmd->add_option("--ranks", shape.ranks, "Solver ranks (bricks)")->capture_default_str();
-  planCmd->add_option("--teams", shape.teams, "Team writers (dump files per step)")->capture_default_str();
+  planCmd->add_flag("--paper", paper,
+                    "The Srend paper's 110,592-rank, 216-team PPMstar run; --ranks, --teams, --view and "
+                    "--finish-ranks given with it replace the paper's");
+  const CLI::Option* ranksFlag =
+      planCmd->add_option("--ranks", shape.ranks, "Solver ranks (bricks)")->capture_default_str();
+  const CLI::Option* teamsFlag =
+      planCmd->add_option("--teams", shape.teams, "Team writers (dump files per step)")->capture_default_str();
   planCmd->add_option("--view", planViews, "WxH[xLAYERS][*COUNT], repeatable (default 1024x512)");
   planCmd->add_option("--precision", precision, "Partial precision: u8, u16, f16, f32")->capture_default_str();
   planCmd->add_option("--finish-ranks", finishRanks, "Finish rank counts to predict, comma-separated");
@@ -89,25 +153,24 @@ int main(int argc, char** argv) {
     if (slurmCmd->parsed()) {
       slurm.kiln = frontEnd();
       slurm.finishArguments = {fs::absolute(root).string(), "--out", fs::absolute(out).string(), "--format", formats, "-q"};
-      if (!dumps.empty()) {
-        finish::parseDumpSpan(dumps);  // fail now, not in every task
-        slurm.finishArguments.insert(slurm.finishArguments.end(), {"--dumps", dumps});
-      }
+      checkFinishFlags(root, dumps, formats, views);
+      if (!dumps.empty()) slurm.finishArguments.insert(slurm.finishArguments.end(), {"--dumps", dumps});
       if (!views.empty()) slurm.finishArguments.insert(slurm.finishArguments.end(), {"--views", views});
       slurm.finishArguments.insert(slurm.finishArguments.end(), extra.begin(), extra.end());
       if (slurm.logFolder.empty()) slurm.logFolder = fs::absolute(out) / "logs";
       const std::string script = jobs::slurmScript(slurm);
+      makeLogFolder(slurm.logFolder);
       if (scriptPath.empty()) {
         fmt::print("{}", script);
       } else {
         writeFileAtomically(scriptPath, std::as_bytes(std::span(script.data(), script.size())));
-        fs::create_directories(slurm.logFolder);
         fmt::print("wrote {}: sbatch {} ({} array tasks x {} ranks; logs in {})\n", scriptPath, scriptPath,
                    slurm.arrayTasks, slurm.ranksPerTask, slurm.logFolder.string());
       }
       return 0;
     }
-    if (paper) shape = jobs::srendPaperShape();
+    const std::string paperReplaced = paper ? applyPaperShape(shape, ranksFlag->count() > 0, teamsFlag->count() > 0) : "";
+    if (!paperReplaced.empty()) fmt::print("--paper: the paper's run with{}, as given\n", paperReplaced);
     if (!planViews.empty()) shape.views.clear();
     for (const std::string& v : planViews) shape.views.push_back(parsePlannedView(v));
     if (shape.views.empty()) shape.views.push_back({});
@@ -119,8 +182,9 @@ int main(int argc, char** argv) {
     fmt::print("{}", jobs::formatPlan(shape, rates, jobs::planRun(shape, rates)));
     fmt::print("({})\n", note);
     if (paper)
-      fmt::print("paper (section 7): 36 GB per dump from 216 teams; 8 GB of incoming buffers + 2.2 GB target for 16 "
-                 "shells at 4096x2048 RGBA; about 7 minutes on one thread per dump; 82 images\n");
+      fmt::print("paper (section 7{}): 36 GB per dump from 216 teams; 8 GB of incoming buffers + 2.2 GB target for 16 "
+                 "shells at 4096x2048 RGBA; about 7 minutes on one thread per dump; 82 images\n",
+                 paperReplaced.empty() ? "" : ", its 110,592 ranks in 216 teams");
     return 0;
   });
 }

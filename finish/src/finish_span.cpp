@@ -18,7 +18,14 @@ namespace kiln::finish {
 namespace fs = std::filesystem;
 namespace {
 
-void checkOptions(const FinishOptions& o) {
+void injectFaults(int rank) {
+  if (faultRequested("finish-item", rank)) throw Error(fmt::format("injected fault (KILN_FAULT=finish-item@{})", rank));
+  if (faultRequested("finish-alloc", rank)) throw std::bad_alloc();
+}
+
+}  // namespace
+
+void checkFinishOptions(const FinishOptions& o) {
   if (o.extensions.empty()) throw InvalidArgument("finish: no image format; expected png, ppm or exr");
   for (const std::string& ext : o.extensions)
     if (std::find(formats::imageExtensions().begin(), formats::imageExtensions().end(), ext) ==
@@ -42,15 +49,8 @@ void checkOptions(const FinishOptions& o) {
     throw InvalidArgument("finish: a movie needs the whole span in one job; expected one share, not several");
 }
 
-void injectFaults(int rank) {
-  if (faultRequested("finish-item", rank)) throw Error(fmt::format("injected fault (KILN_FAULT=finish-item@{})", rank));
-  if (faultRequested("finish-alloc", rank)) throw std::bad_alloc();
-}
-
-}  // namespace
-
 FinishSummary finishSpan(const FinishOptions& options) {
-  checkOptions(options);
+  checkFinishOptions(options);
   const auto started = std::chrono::steady_clock::now();
   const std::vector<WorkItem> items = planSpan(options);
   FinishSummary summary;

@@ -30,15 +30,9 @@ double estimatedCost(std::uint64_t storedBytes, std::uint64_t targetPixels) {
 
 // The items of one opened, checked step.
 std::vector<WorkItem> itemsOfStep(const FinishOptions& options, const OpenStep& step) {
-  const std::map<std::uint32_t, View>& all = step.views();
-  for (const std::string& w : options.views)
-    if (std::none_of(all.begin(), all.end(), [&](const auto& kv) { return selected(kv.second, {w}); })) {
-      std::vector<std::string> names;
-      for (const auto& [id, v] : all) names.push_back(v.name);
-      throw Error(fmt::format("dump {}: no view '{}'; it has {}", step.dump(), w, fmt::join(names, ", ")));
-    }
+  checkViewsNamed(step, options.views);
   std::map<std::uint32_t, View> views;
-  for (const auto& [id, v] : all)
+  for (const auto& [id, v] : step.views())
     if (selected(v, options.views)) views.emplace(id, v);
   // Per view: the bricks each layer has partials of, and their bytes on disk.
   std::map<std::uint32_t, std::map<std::uint32_t, std::set<std::uint32_t>>> bricks;
@@ -104,6 +98,16 @@ std::vector<WorkItem> itemsOfStep(const FinishOptions& options, const OpenStep& 
 }
 
 }  // namespace
+
+void checkViewsNamed(const OpenStep& step, const std::vector<std::string>& wanted) {
+  const std::map<std::uint32_t, View>& all = step.views();
+  for (const std::string& w : wanted)
+    if (std::none_of(all.begin(), all.end(), [&](const auto& kv) { return selected(kv.second, {w}); })) {
+      std::vector<std::string> names;
+      for (const auto& [id, v] : all) names.push_back(v.name);
+      throw Error(fmt::format("dump {}: no view '{}'; it has {}", step.dump(), w, fmt::join(names, ", ")));
+    }
+}
 
 std::vector<WorkItem> planSpan(const FinishOptions& options) {
   std::vector<std::uint64_t> steps = formats::listDumpSteps(options.dumpRoot);

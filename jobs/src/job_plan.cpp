@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -52,9 +53,25 @@ double bestSeconds(F&& run, int repeats) {
   return best;
 }
 
+// The measurement writes its PNG files in $TMPDIR (else /tmp): a folder
+// missing or not writable is named, not left to end the plan as an
+// unexpected filesystem_error.
+std::filesystem::path measurementFolder() {
+  std::error_code ec;
+  std::filesystem::path folder = std::filesystem::temp_directory_path(ec);
+  if (!ec && ::access(folder.c_str(), W_OK | X_OK) != 0) ec.assign(errno, std::generic_category());
+  if (!ec) return folder;
+  const char* tmpdir = std::getenv("TMPDIR");
+  const std::string path = tmpdir ? tmpdir : folder.string();
+  throw IoError(fmt::format("{} {}: {}; expected a writable folder for the rate measurement's temporary PNG files",
+                            tmpdir ? "$TMPDIR" : "temporary folder", path, ec.message()));
+}
+
 }  // namespace
 
 MeasuredRates measureRates(PixelPrecision precision) {
+  // Where the PNG rates are measured, asked first: a bad $TMPDIR fails at once.
+  const std::filesystem::path png = measurementFolder() / fmt::format("kiln-plan-{}.png", ::getpid());
   MeasuredRates r;
   View view;
   view.width = view.height = 512;
@@ -95,7 +112,6 @@ MeasuredRates measureRates(PixelPrecision precision) {
   // PNG files at two sizes: what each file costs (create, fsync, rename)
   // apart from what each pixel costs, so a plan of 4096x2048 images is not
   // charged a 512x512 file's overhead per quarter-megapixel.
-  const std::filesystem::path png = std::filesystem::temp_directory_path() / fmt::format("kiln-plan-{}.png", ::getpid());
   const auto pngSeconds = [&](int side) {
     const PartialPlane blob = side == 512 ? partial : samplePartial(side);
     RgbaImage image(side, side);

@@ -57,6 +57,12 @@ std::string slurmScript(const SlurmJob& job) {
   if (!job.logFolder.empty()) s += fmt::format("#SBATCH --output={}/%x.%A_%a.log\n", job.logFolder.string());
   if (!job.partition.empty()) s += fmt::format("#SBATCH --partition={}\n", job.partition);
   if (!job.timeLimit.empty()) s += fmt::format("#SBATCH --time={}\n", job.timeLimit);
+  // Slurm opens --output before the script's first line runs: a `mkdir -p`
+  // here would be too late, so the script says where the folder must be.
+  if (!job.logFolder.empty())
+    s += fmt::format("# Slurm opens the logs before this script runs: {} must exist when sbatch is run "
+                     "(kiln jobs slurm made it; mkdir -p it where it did not)\n",
+                     job.logFolder.string());
   s += "set -euo pipefail\n";
   s += fmt::format("export OMP_NUM_THREADS={}\n", job.cpusPerRank);
   std::string command = shellQuoted(job.kiln.string()) + " finish";

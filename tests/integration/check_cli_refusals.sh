@@ -69,6 +69,37 @@ if [ "$status" -ne 1 ] || [[ "$err" != *"$empty: no dump steps to finish"* ]] ||
   failed=1
 fi
 refuse "--poll -1: expected seconds between looks" finish "$empty" --out "$empty/images" --follow --poll -1
+# kiln jobs slurm refuses at submission what every finish task would refuse:
+# the finish's own format check, and a view the dumps written so far lack.
+refuse "image format 'jpg' is unknown; expected one of png, ppm, exr" jobs slurm /nonexistent/dumps \
+  --out /nonexistent/images --format png,jpg
+if "$kiln" demo --out "$empty/demo" --grid 16 --image 32x32 --dumps 1 --bricks 1x1x1 --format ppm --no-movie \
+  >/dev/null 2>&1; then
+  refuse "--views 'star,nosuch': dump 0: no view 'nosuch'; it has star" jobs slurm "$empty/demo/dumps" \
+    --out "$empty/images" --views star,nosuch
+else
+  echo "kiln demo did not write the dumps the --views check needs"
+  failed=1
+fi
+# sbatch opens each task's log before the script runs: the log folder is made
+# when the script is printed (to be piped into sbatch), not by the script.
+if ! "$kiln" jobs slurm /nonexistent/dumps --out "$empty/printed" >/dev/null || [ ! -d "$empty/printed/logs" ]; then
+  echo "kiln jobs slurm printed a script without making its log folder $empty/printed/logs"
+  failed=1
+fi
+touch "$empty/afile"
+refuse "log folder $empty/afile/logs: cannot be made or written (Not a directory); expected a folder" jobs slurm \
+  /nonexistent/dumps --out "$empty/images" --log-folder "$empty/afile/logs" --script "$empty/job.sh"
+[ -e "$empty/job.sh" ] && echo "kiln jobs slurm wrote $empty/job.sh though its log folder cannot be made" && failed=1
+TMPDIR="$empty/missing" KILN_CACHE_DIR="$empty/cache" refuse \
+  "\$TMPDIR $empty/missing: No such file or directory; expected a writable folder" jobs plan --measure
+# --paper is a preset: --ranks and --teams given with it win, and are said to.
+out=$(KILN_CACHE_DIR="$empty/cache" "$kiln" jobs plan --paper --ranks 1000 2>&1)
+if [[ "$out" != *"--paper: the paper's run with --ranks 1000 (not 110592), as given"* ]] ||
+  [[ "$out" != *"run: 1000 ranks in 216 teams"* ]]; then
+  echo "kiln jobs plan --paper --ranks 1000 did not plan 1000 ranks and say so: $out"
+  failed=1
+fi
 rm -rf "$empty"
 [ "$failed" -eq 0 ] && echo "every refusal names its flag and value"
 exit "$failed"

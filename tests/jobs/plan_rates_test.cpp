@@ -87,6 +87,22 @@ TEST(PlanRates, MeasuredOnceThenReadBackUntilTheKeyChanges) {
   ::unsetenv("KILN_CACHE_DIR");
 }
 
+// The measurement's PNG files go to $TMPDIR: one missing, or a file, is named
+// (it was a std::filesystem_error, "internal error" at the command line).
+TEST(PlanRates, ATemporaryFolderThatCannotHoldTheMeasurementIsNamed) {
+  kiln::testing::TempFolder tmp;
+  std::ofstream(tmp.path() / "file") << "x";
+  const char* was = std::getenv("TMPDIR");
+  const std::string saved = was ? was : "";
+  for (const std::filesystem::path& bad : {tmp.path() / "missing", tmp.path() / "file"}) {
+    ::setenv("TMPDIR", bad.c_str(), 1);
+    KILN_EXPECT_THROW_WITH(measureRates(PixelPrecision::F16), IoError, HasSubstr("$TMPDIR " + bad.string() + ": "),
+                           HasSubstr("expected a writable folder for the rate measurement's temporary PNG files"));
+  }
+  if (was) ::setenv("TMPDIR", saved.c_str(), 1);
+  else ::unsetenv("TMPDIR");
+}
+
 TEST(PlanRates, APlanAddsDecodeCompositeAndEachImagesPixelsAndFile) {
   RunShape shape;
   shape.ranks = 8;

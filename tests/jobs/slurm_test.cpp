@@ -28,6 +28,16 @@ TEST(SlurmScript, SbatchLinesHoldTheValuesGiven) {
   EXPECT_THAT(script, HasSubstr("#SBATCH --output=/data/images/logs/%x.%A_%a.log\n"));
 }
 
+// sbatch opens the --output files before the script runs: a `mkdir -p` in
+// it would come too late, so the script says the folder must exist first.
+TEST(SlurmScript, SaysTheLogFolderMustExistWhenSbatchIsRun) {
+  const std::string script = slurmScript(job());
+  EXPECT_THAT(script, HasSubstr("# Slurm opens the logs before this script runs: /data/images/logs must exist when "
+                                "sbatch is run"));
+  EXPECT_LT(script.find("#SBATCH --output="), script.find("# Slurm opens the logs"));
+  EXPECT_LT(script.find("# Slurm opens the logs"), script.find("set -euo pipefail"));
+}
+
 TEST(SlurmScript, WhitespaceOrPercentInAnSbatchValueIsRefusedByName) {
   const auto refused = [](auto change, const char* message) {
     SlurmJob bad = job();

@@ -16,4 +16,9 @@ namespace kiln::finish {
 // the dump root cannot be listed.
 FinishSummary finishSpan(const FinishOptions& options);
 
+// Throws InvalidArgument for options no finish can act on (an unknown image
+// format, a PNG depth, tiles, bands...): finishSpan's first check, and what
+// `kiln jobs slurm` checks before a job array would meet it in every task.
+void checkFinishOptions(const FinishOptions& options);
+
 }  // namespace kiln::finish

@@ -14,6 +14,7 @@
 #include "kiln/core/view.h"
 #include "kiln/finish/finish_options.h"
 #include "kiln/finish/sphere.h"
+#include "kiln/finish/step_check.h"
 
 namespace kiln::finish {
 
@@ -31,6 +32,10 @@ struct WorkItem {
 
   bool layered() const { return layers.size() > 1; }
 };
+
+// Throws Error ("dump N: no view 'W'; it has ...") for a wanted view, a name
+// or an id, the step does not have: each of the step's items fails with it.
+void checkViewsNamed(const OpenStep& step, const std::vector<std::string>& wanted);
 
 // Reads every step's files (no pixels) and lists the items of the span;
 // a step that cannot be finished becomes an item carrying the problem.

@@ -24,7 +24,8 @@ struct SlurmJob {
 // A ready sbatch script; arguments are shell-quoted. Throws InvalidArgument,
 // naming the `kiln jobs slurm` option, for a value of an #SBATCH line
 // (partition, time, log folder, job name) holding whitespace, a control
-// character or '%'.
+// character or '%'. The script does not make the log folder: sbatch opens
+// the logs before it runs (its caller makes it; the script says so).
 std::string slurmScript(const SlurmJob& job);
 
 }  // namespace kiln::jobs
