@@ -158,9 +158,6 @@ int main(int argc, char** argv) {
         jobs::FollowOptions f;
         f.finish = finish;
         f.finish.progress = {};
-        if (!(flags.pollSeconds > 0 && flags.pollSeconds <= 3600))
-          throw InvalidArgument(fmt::format("--poll {}: expected seconds between looks, > 0 and at most 3600",
-                                            flags.pollSeconds));
         f.pollSeconds = flags.pollSeconds;
         f.stop = &stopRequested;
         f.log = cli::progressLine;

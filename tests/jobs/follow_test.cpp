@@ -4,8 +4,10 @@
 // and stops at the end marker; a stop flag ends it early.
 #include "kiln_test.h"
 
+#include <algorithm>
 #include <thread>
 
+#include "kiln/core/error.h"
 #include "kiln/jobs/follow.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
@@ -68,7 +70,81 @@ TEST(Follow, ReportsStepsIncompleteAtTheEndAndStopsOnRequest) {
   fs::remove(formats::endMarkerPath(dumps));
   std::atomic<bool> stop{true};
   o.stop = &stop;
-  EXPECT_TRUE(followDumps(o).ok());  // returns at once
+  const FinishSummary stopped = followDumps(o);  // returns at once, having finished nothing
+  EXPECT_TRUE(stopped.ok());
+  EXPECT_EQ(stopped.imagesWritten, 0);
+  EXPECT_FALSE(fs::exists(o.finish.outputFolder / "star.000000.png"));
+}
+
+// Options no step could be finished with are refused before the first
+// step arrives, not minutes later when it does; a root not there yet is
+// said once, and a step folder without files is reported as such.
+TEST(Follow, BadOptionsFailAtOnceAndAMissingRootIsSaid) {
+  TempFolder tmp;
+  FollowOptions o;
+  o.finish.dumpRoot = tmp.path() / "not-yet";
+  o.finish.outputFolder = tmp.path() / "images";
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  {
+    std::atomic<bool> refused{false};
+    std::thread guard([&] {  // a follow that waits instead of refusing fails the test instead of hanging it
+      for (int i = 0; i < 200 && !refused; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      stop = true;
+    });
+    o.finish.extensions = {"gif"};
+    KILN_EXPECT_THROW_WITH(followDumps(o), InvalidArgument, ::testing::HasSubstr("image format 'gif' is unknown"));
+    o.finish.extensions = {"png"};
+    o.pollSeconds = 0;
+    KILN_EXPECT_THROW_WITH(followDumps(o), InvalidArgument, ::testing::HasSubstr("--poll 0: expected seconds"));
+    refused = true;
+    guard.join();
+    stop = false;
+  }
+  o.pollSeconds = 0.01;
+  std::vector<std::string> lines;
+  o.log = [&](const std::string& line) { lines.push_back(line); };
+  std::thread later([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    fs::create_directories(formats::dumpStepFolder(o.finish.dumpRoot, 4));  // a step begun, no file yet
+    formats::writeEndMarker(o.finish.dumpRoot, 4);
+  });
+  const FinishSummary s = followDumps(o);
+  later.join();
+  EXPECT_EQ(std::count_if(lines.begin(), lines.end(),
+                          [](const std::string& l) { return l.find("is not there yet") != std::string::npos; }),
+            1);
+  ASSERT_EQ(s.failures.size(), 1u);
+  EXPECT_THAT(s.failures[0], ::testing::HasSubstr("dump 4: incomplete when the run ended (no files yet in"));
+}
+
+// A span with a last dump ends there, whether or not the run writes an end marker.
+TEST(Follow, ABoundedSpanStopsAtItsLastDump) {
+  TempFolder tmp;
+  const fs::path dumps = tmp.path() / "dumps";
+  for (std::uint64_t d = 0; d < 3; ++d)
+    scenes::renderStarStep(dumps, d, 16, {{{0, 16}, {0, 16}, {0, 16}}}, scenes::starViews(16, 16, 16), 1);
+  FollowOptions o;
+  o.finish.dumpRoot = dumps;
+  o.finish.outputFolder = tmp.path() / "images";
+  o.finish.dumps = parseDumpSpan("0:1");
+  o.pollSeconds = 0.01;
+  std::vector<std::string> lines;
+  o.log = [&](const std::string& line) { lines.push_back(line); };
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  std::thread guard([&] {  // a follow that does not stop fails the test instead of hanging it
+    for (int i = 0; i < 500 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    stop = true;
+  });
+  const FinishSummary s = followDumps(o);
+  const bool stoppedByGuard = stop.exchange(true);
+  guard.join();
+  EXPECT_FALSE(stoppedByGuard) << "the follow did not stop at the span's last dump";
+  EXPECT_TRUE(s.ok());
+  EXPECT_EQ(s.imagesWritten, 2 * 2);
+  EXPECT_FALSE(fs::exists(o.finish.outputFolder / "star.000002.png"));
+  EXPECT_THAT(lines.back(), ::testing::HasSubstr("every dump of the span up to 1 is done"));
 }
 
 }  // namespace
