@@ -11,6 +11,7 @@
 
 #include "kiln/core/error.h"
 #include "kiln/core/output_names.h"
+#include "kiln/finish/composite.h"
 #include "kiln/finish/finish_span.h"
 #include "kiln/formats/dump.h"
 #include "kiln/formats/image_io.h"
@@ -171,11 +172,43 @@ TEST(FinishSpan, LayeredViewsAreFinishedPerLayer) {
     }
     formats::writeDumpFile(path, c);
   }
-  FinishOptions o = f.options();
+  FinishOptions o = f.options({"png", "exr"});
   o.dumps = parseDumpSpan("4");
   ASSERT_TRUE(finishSpan(o).ok());
-  EXPECT_EQ(filesIn(f.images), (std::vector<std::string>{"star-top.layer00.000004.png", "star-top.layer01.000004.png",
-                                                         "star.layer00.000004.png", "star.layer01.000004.png"}));
+  EXPECT_EQ(filesIn(f.images),
+            (std::vector<std::string>{"star-top.layer00.000004.exr", "star-top.layer00.000004.png",
+                                      "star-top.layer01.000004.exr", "star-top.layer01.000004.png",
+                                      "star.layer00.000004.exr", "star.layer00.000004.png", "star.layer01.000004.exr",
+                                      "star.layer01.000004.png"}));
+
+  // Each layer's image is the composite of that layer's partials alone, read
+  // back from the dumps here: shell layers keep their alpha (no background).
+  std::vector<DumpFile> files;
+  for (const fs::path& p : formats::listDumpFiles(f.dumps, 4)) files.push_back({p, formats::readDumpFile(p)});
+  const AssembledStep step = assembleStep(4, files);
+  ASSERT_EQ(step.views.size(), 2u);
+  for (const auto& [id, view] : step.views) {
+    std::vector<RgbaImage> layers;
+    for (std::uint32_t layer : {0u, 1u}) {
+      std::vector<PartialPlane> own;
+      for (const PartialPlane& p : step.partials.at(id))
+        if (p.layer == layer) own.push_back(p);
+      ASSERT_EQ(own.size(), 4u) << view.name << " layer " << layer;  // one per brick
+      RgbaImage expected = compositeView(view, MemoryFeed(own));
+      scrubForAlpha(expected);
+      const std::string stem = outputStem(view, "000004", layer);
+      const RgbaImage png = formats::readImage(f.images / (stem + ".png"));
+      const RgbaImage exr = formats::readImage(f.images / (stem + ".exr"));
+      // 8-bit straight alpha: half a step in colour and half in alpha.
+      EXPECT_LE(kiln::testing::maxDifference(png, expected), 1.0f / 255 + 1e-6f) << stem;
+      EXPECT_LE(kiln::testing::maxDifference(exr, expected), 1e-3f) << stem;
+      // No background: the corner is transparent in every layer.
+      EXPECT_EQ(exr.at(0, 0), (PremultipliedRgba{0, 0, 0, 0})) << stem;
+      layers.push_back(expected);
+    }
+    // The layers differ (layer 1 is dimmed), so each file holds its own layer.
+    EXPECT_GT(kiln::testing::maxDifference(layers[0], layers[1]), 0.1f) << view.name;
+  }
 }
 
 TEST(FinishSpan, UnknownFormatIsRejectedBeforeAnyWork) {

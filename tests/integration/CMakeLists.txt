@@ -3,10 +3,19 @@
 set(_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 set(_kiln $<TARGET_FILE:kiln>)
 
-# `kiln bench accuracy` end to end on a tiny grid, on the built-in reference scene.
-add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
-         COMMAND sh -c "d=$(mktemp -d) && \"$0\" bench accuracy --cells 8 --size 12 --repeats 1 --out \"$d\" >/dev/null 2>&1 && n=$(wc -l < \"$d/accuracy.csv\") && rm -rf \"$d\" && [ \"$n\" -eq 135 ]"
-                 ${_kiln})
+find_package(Python3 COMPONENTS Interpreter)
+
+# `kiln bench accuracy` end to end on a tiny grid, on the built-in reference
+# scene: every column present, every number finite and in range (PSNR the
+# RMSE's, errors falling with the step), accuracy.md matching the CSV.
+if(Python3_Interpreter_FOUND)
+  add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_accuracy_bench.py ${_kiln})
+else()
+  add_test(NAME AccuracyBench.WritesItsTableOnATinyGrid
+           COMMAND sh -c "d=$(mktemp -d) && \"$0\" bench accuracy --cells 8 --size 12 --repeats 1 --out \"$d\" >/dev/null 2>&1 && n=$(wc -l < \"$d/accuracy.csv\") && rm -rf \"$d\" && [ \"$n\" -eq 135 ]"
+                   ${_kiln})
+endif()
 set_tests_properties(AccuracyBench.WritesItsTableOnATinyGrid PROPERTIES LABELS "unit")
 
 # Arguments no command can act on: refused by name, exit status 2.
@@ -21,7 +30,6 @@ set_tests_properties(Reliability.ADamagedPartialFailsItsItemByName PROPERTIES LA
 
 # Crash safety: kiln finish and the dump writers killed (SIGKILL) at many
 # points leave only complete files; the rerun finishes the rest.
-find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME Reliability.KilledRunsLeaveOnlyCompleteFiles
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_test.py ${_kiln})
@@ -83,8 +91,12 @@ if(KILN_WITH_MPI)
   add_test(NAME TeamDumpWriter.InjectedMemberFailure
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 --oversubscribe -x KILN_FAULT ${MPIEXEC_PREFLAGS}
                    $<TARGET_FILE:team_writer_test> --gtest_filter=*Injected* ${MPIEXEC_POSTFLAGS})
+  # The exit code decides (every rank's failures reach it), and a run where
+  # the case was skipped (KILN_FAULT unset, one rank) or filtered away fails
+  # too: PASS_REGULAR_EXPRESSION would ignore the exit code, so FAIL_ is used.
   set_tests_properties(TeamDumpWriter.InjectedMemberFailure PROPERTIES LABELS "mpi" PROCESSORS 3 TIMEOUT 60
-    ENVIRONMENT "${_root_env};KILN_FAULT=team-encode@1")
+    ENVIRONMENT "${_root_env};KILN_FAULT=team-encode@1"
+    FAIL_REGULAR_EXPRESSION "\\[  SKIPPED \\]|Running 0 tests")
   add_test(NAME FinishJobs.UnderMpirunMatchOneProcess
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_finish.sh ${_kiln} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(FinishJobs.UnderMpirunMatchOneProcess PROPERTIES LABELS "mpi" PROCESSORS 2)

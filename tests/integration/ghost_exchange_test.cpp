@@ -172,9 +172,23 @@ TEST(GhostExchangeUnderMpiRefusals, ARefusedMemberTakesPartAndTheOthersGoOn) {
   const bool refused = rank() == 0;
   const std::optional<GhostedBrick> g = exchange->exchange(refused ? nullptr : &owned, 1);
   EXPECT_EQ(g.has_value(), !refused);
-  // Mismatched widths are refused on every rank alike (nobody waits).
+  // Mismatched widths are refused on every rank alike (nobody waits), each
+  // naming the rank that differs and both widths.
   if (ranks() > 1) {
-    EXPECT_THROW(exchange->exchange(&owned, rank() == 1 ? 2 : 1), InvalidArgument);
+    EXPECT_THAT([&] { exchange->exchange(&owned, rank() == 1 ? 2 : 1); },
+                ::testing::ThrowsMessage<InvalidArgument>(::testing::StrEq(
+                    "ghost exchange: rank 1 has ghost width 2, an earlier rank 1; expected the same on every rank")));
+  }
+  // A member's own bad width is refused on that member only, saying why; the
+  // others take part without it.
+  {
+    const auto attempt = [&] { return exchange->exchange(&owned, rank() == 0 ? 0 : 1); };
+    if (rank() == 0)
+      EXPECT_THAT(attempt, ::testing::ThrowsMessage<InvalidArgument>(
+                               ::testing::HasSubstr(fmt::format("ghost exchange of width 0; expected 1..{}",
+                                                                render::kMaxGhostWidth))));
+    else
+      EXPECT_TRUE(attempt().has_value());
   }
   // And the exchange still works afterwards.
   EXPECT_TRUE(exchange->exchange(&owned, 1).has_value());

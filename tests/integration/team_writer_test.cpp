@@ -131,9 +131,12 @@ TEST(TeamDumpWriter, AMemberThatFailsIsNamedInTheFileAndReachesEveryMember) {
 }
 
 // KILN_FAULT=team-encode@1 (set by ctest for this run) makes rank 1's encode
-// throw: it still takes part, and the file names it.
+// throw: it still takes part, and the file names it. The ctest run fails on
+// a skip, so a run where the fault is not set cannot pass.
 TEST(TeamDumpWriter, InjectedEncodeFailureIsNamedAndNeverHangs) {
-  if (!std::getenv("KILN_FAULT")) GTEST_SKIP() << "run with KILN_FAULT=team-encode@1";
+  const char* fault = std::getenv("KILN_FAULT");
+  if (!fault) GTEST_SKIP() << "run with KILN_FAULT=team-encode@1";
+  ASSERT_STREQ(fault, "team-encode@1") << "this case expects exactly rank 1's encode to fail";
   if (worldSize() < 2) GTEST_SKIP() << "needs a team of two";
   const SharedTempFolder folder;
   const std::filesystem::path& root = folder.path();
@@ -149,8 +152,23 @@ TEST(TeamDumpWriter, InjectedEncodeFailureIsNamedAndNeverHangs) {
   if (worldRank() == 0) {
     const DumpContents c = readDumpFile(dumpFilePath(root, 9, 0));
     ASSERT_TRUE(c.team);
+    EXPECT_EQ(c.team->members, 2u);
     ASSERT_EQ(c.team->missing.size(), 1u);
     EXPECT_EQ(c.team->missing[0].member, 1u);
+    EXPECT_FALSE(c.team->missing[0].view) << "every view of the member is missing";
+    EXPECT_EQ(c.team->missing[0].reason, "injected fault (KILN_FAULT=team-encode@1)");
+    // Member 0's partial is kept; member 1 (rank 1) has none in the file.
+    ASSERT_EQ(c.partials.size(), 1u);
+    EXPECT_EQ(c.partials[0].brickId, 0u);
+    EXPECT_EQ(c.partials[0].pixels[0].a, 1.0f / 64.0f);
+    // The other teams met no fault: their files are complete.
+    const int teams = (worldSize() + 1) / 2;
+    ASSERT_EQ(static_cast<int>(listDumpFiles(root, 9).size()), teams);
+    for (int t = 1; t < teams; ++t) {
+      const DumpContents other = readDumpFile(dumpFilePath(root, 9, static_cast<std::uint32_t>(t)));
+      ASSERT_TRUE(other.team) << "team " << t;
+      EXPECT_TRUE(other.team->complete()) << "team " << t;
+    }
   }
 }
 
