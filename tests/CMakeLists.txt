@@ -38,7 +38,8 @@ kiln_add_test(scenes_test SOURCES scenes/decomposition_test.cpp scenes/reference
 kiln_add_test(image_io_test SOURCES formats/image/image_io_test.cpp LIBS kiln::image_io fmt::fmt)
 # The row packing test reaches the private codecs header.
 target_include_directories(image_io_test PRIVATE ${PROJECT_SOURCE_DIR}/formats/image/src)
-kiln_add_test(jobs_test SOURCES jobs/follow_test.cpp jobs/plan_rates_test.cpp jobs/shares_test.cpp jobs/slurm_test.cpp LIBS kiln::jobs kiln::finish kiln::scenes kiln::dump kiln::image_io)
+kiln_add_test(jobs_test SOURCES jobs/follow_test.cpp jobs/plan_rates_test.cpp jobs/shares_test.cpp jobs/slurm_test.cpp
+  jobs/progress_test.cpp LIBS kiln::jobs kiln::finish kiln::scenes kiln::dump kiln::image_io)
 kiln_add_test(views_file_test SOURCES formats/views/views_file_test.cpp LIBS kiln::view_files)
 if(KILN_WITH_FFMPEG)
   kiln_add_test(movie_test SOURCES formats/movie/movie_test.cpp LIBS kiln::movie)

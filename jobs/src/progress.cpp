@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "kiln/jobs/progress.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <fmt/format.h>
@@ -19,6 +20,9 @@ ProgressBar::~ProgressBar() { close(); }
 
 void ProgressBar::update(std::size_t done, std::size_t total, std::string_view detail) {
   if (!enabled_ || total == 0) return;
+  // A caller that counts past the total (an item retried, a total
+  // estimated low) is complete, not a negative bar or a wrapped eta.
+  done = std::min(done, total);
   const auto now = std::chrono::steady_clock::now();
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0;
