@@ -75,13 +75,15 @@ if(KILN_WITH_MPI)
   target_compile_definitions(capi_test PRIVATE KILN_TEST_HAVE_MPI=1)
 endif()
 kiln_add_test(capi_render_test SOURCES api/capi_render_test.cpp LIBS kiln::capi kiln::dump)
-add_test(NAME CApi.FromC COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:capi_test>)
+# Then the dump each wrote is read back by the tool: every record's checksum,
+# and the views and partials its calls made (a file that only exists passed).
+add_test(NAME CApi.FromC COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\" && \"$1\" dump verify \"$d\" && \"$1\" dump info \"$d\"/dump.000005/rank.000000.kiln | grep -q 'dump 5, writer 0 of 1, 3 views, 3 partials'; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:capi_test> $<TARGET_FILE:kiln>)
 set_tests_properties(CApi.FromC PROPERTIES LABELS "unit")
 if(KILN_BUILD_FORTRAN)
   add_executable(fortran_api_test api/fortran_api_test.f90)
   target_link_libraries(fortran_api_test PRIVATE kiln::fortran)
   add_test(NAME FortranApi.FromFortran
-           COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\"; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:fortran_api_test>)
+           COMMAND sh -c "d=$(mktemp -d) && \"$0\" \"$d\" && \"$1\" dump verify \"$d\" && \"$1\" dump info \"$d\"/dump.000003/rank.000000.kiln | grep -q 'dump 3, writer 0 of 1, 7 views, 7 partials'; rc=$?; rm -rf \"$d\"; exit $rc" $<TARGET_FILE:fortran_api_test> $<TARGET_FILE:kiln>)
   set_tests_properties(FortranApi.FromFortran PROPERTIES LABELS "unit")
 endif()
 
