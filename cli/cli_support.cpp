@@ -80,13 +80,16 @@ std::pair<int, int> parseIntPair(const std::string& text, const char* flag) {
   return {*a, *b};
 }
 
-std::array<double, 3> parsePositiveTriple(const std::string& text, const char* flag, const char* shape) {
+std::array<double, 3> parseTriple(const std::string& text, const char* flag, const char* shape, double low, double high,
+                                  bool aboveLow) {
   const std::vector<std::string_view> f = splitFields(text, ',');
   std::array<double, 3> values{};
   for (std::size_t i = 0; i < values.size(); ++i) {
     const std::optional<double> v = f.size() == 3 ? wholeFiniteNumber(f[i]) : std::nullopt;
-    if (!v || !(*v > 0))
-      throw InvalidArgument(fmt::format("{} '{}': expected {}, three finite numbers > 0", flag, text, shape));
+    if (!v || !(aboveLow ? *v > low : *v >= low) || !(*v <= high))
+      throw InvalidArgument(aboveLow && high == std::numeric_limits<double>::max()
+                                ? fmt::format("{} '{}': expected {}, three finite numbers > {:g}", flag, text, shape, low)
+                                : fmt::format("{} '{}': expected {} in {:g}..{:g}", flag, text, shape, low, high));
     values[i] = *v;
   }
   return values;

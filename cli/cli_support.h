@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <functional>
 #include <optional>
 #include <string>
@@ -33,8 +34,14 @@ std::pair<int, int> parseSize(const std::string& text, const char* flag, int lea
 std::pair<double, double> parsePair(const std::string& text, const char* flag);
 // "I:J" integers.
 std::pair<int, int> parseIntPair(const std::string& text, const char* flag);
-// "A,B,C", three finite numbers > 0; `shape` names them in errors, e.g. "DX,DY,DZ".
-std::array<double, 3> parsePositiveTriple(const std::string& text, const char* flag, const char* shape);
+// "A,B,C", three finite numbers in [low, high] (low itself excluded when
+// `aboveLow`); `shape` names them in errors, e.g. "DX,DY,DZ".
+std::array<double, 3> parseTriple(const std::string& text, const char* flag, const char* shape, double low, double high,
+                                  bool aboveLow = false);
+// "A,B,C", three finite numbers > 0.
+inline std::array<double, 3> parsePositiveTriple(const std::string& text, const char* flag, const char* shape) {
+  return parseTriple(text, flag, shape, 0, std::numeric_limits<double>::max(), true);
+}
 // "u8", "u16", "f16" or "f32".
 PixelPrecision parsePrecision(const std::string& text, const char* flag = "--precision");
 // "I/N" with 0 <= I < N.

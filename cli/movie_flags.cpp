@@ -64,12 +64,8 @@ formats::MovieOptions movieOptions(const MovieFlags& f) {
   if (!f.fit.empty()) std::tie(o.fitWidth, o.fitHeight) = parseSize(f.fit, "--fit", 2);
   if (f.columns < 0) throw InvalidArgument(fmt::format("--columns {}: expected 1 or more (0: all in one row)", f.columns));
   if (!f.bitRate.empty()) o.bitRate = parseBitRate(f.bitRate);
-  char rest = 0;
-  float r = 0, g = 0, b = 0;
-  if (std::sscanf(f.background.c_str(), "%f,%f,%f%c", &r, &g, &b, &rest) != 3 || !(r >= 0 && r <= 1) ||
-      !(g >= 0 && g <= 1) || !(b >= 0 && b <= 1))
-    throw InvalidArgument(fmt::format("--background '{}': expected R,G,B in 0..1", f.background));
-  o.background = {r, g, b, 1.0f};
+  const std::array<double, 3> rgb = parseTriple(f.background, "--background", "R,G,B", 0, 1);
+  o.background = {static_cast<float>(rgb[0]), static_cast<float>(rgb[1]), static_cast<float>(rgb[2]), 1.0f};
   return o;
 }
 

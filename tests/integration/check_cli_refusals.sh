@@ -59,6 +59,8 @@ if "$kiln" features 2>/dev/null | grep -Eq "^movies +yes"; then
     --fit 4294967298x1080
   refuse "--bitrate '5x': expected a rate > 0" movie /nonexistent/images -o /nonexistent/m.webm --bitrate 5x
   refuse "--background '2,0,0': expected R,G,B in 0..1" movie /nonexistent/images -o /nonexistent/m.webm --background 2,0,0
+  refuse "--background '0,0,0.5x': expected R,G,B in 0..1" movie /nonexistent/images -o /nonexistent/m.webm --background 0,0,0.5x
+  refuse "--background '0,0,0,1': expected R,G,B in 0..1" movie /nonexistent/images -o /nonexistent/m.webm --background 0,0,0,1
 fi
 # A folder with nothing to finish is said so, not counted as a failed item.
 empty=$(mktemp -d)
