@@ -109,6 +109,20 @@ void checkScaling(const SolverRenderOptions& o) {
 
 }  // namespace
 
+std::array<int, 3> bricksForOneProcess(const std::array<std::int64_t, 3>& cells, std::array<int, 3> given,
+                                       std::int64_t most) {
+  const std::int64_t longest = std::max({cells[0], cells[1], cells[2]});
+  for (std::int64_t side = 96;; side *= 2) {
+    std::array<int, 3> parts = given;
+    std::int64_t bricks = 1;
+    for (int a = 0; a < 3; ++a) {
+      if (parts[a] <= 0) parts[a] = static_cast<int>((cells[a] + side - 1) / side);
+      bricks *= parts[a];
+    }
+    if (bricks <= most || side >= longest) return parts;
+  }
+}
+
 SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const auto say = [&](const std::string& line) {
@@ -151,27 +165,28 @@ SolverRenderSummary renderSolverOutput(const SolverRenderOptions& o) {
   const bool distributed = ranks.size() > 1;
   std::array<int, 3> parts = o.bricks;
   if (distributed) {
-    if (parts[0] > 0 && parts[0] * parts[1] * parts[2] != ranks.size())
+    const std::int64_t bricks = std::int64_t{parts[0]} * parts[1] * parts[2];
+    if (parts[0] > 0 && bricks != ranks.size())
       throw InvalidArgument(fmt::format("--bricks {}x{}x{} makes {} bricks; under mpirun it must make one per rank ({})",
-                                        parts[0], parts[1], parts[2], parts[0] * parts[1] * parts[2], ranks.size()));
+                                        parts[0], parts[1], parts[2], bricks, ranks.size()));
     if (parts[0] == 0) parts = bricksForRanks(ranks.size(), s.grid.cells);
   }
+  parts = bricksForOneProcess(s.grid.cells, parts, static_cast<std::int64_t>(kMostBricksPerProcess));
+  // Each brick is written as its solver rank would, by a writer with its own
+  // thread: beyond a few thousand a process runs out of threads mid-render.
+  // Counted before the bricks are listed (a split of 10^9 would not fit).
+  const std::int64_t inProcess = distributed ? 1 : std::int64_t{parts[0]} * parts[1] * parts[2];
+  if (inProcess > static_cast<std::int64_t>(kMostBricksPerProcess))
+    throw InvalidArgument(fmt::format("--bricks {}x{}x{} makes {} bricks in one process; expected at most {} (each has "
+                                      "its own dump writer, as a solver rank would): use fewer, or run under mpirun",
+                                      parts[0], parts[1], parts[2], inProcess, kMostBricksPerProcess));
   AxisCuts cuts;
-  for (int a = 0; a < 3; ++a) {
-    if (parts[a] <= 0) parts[a] = static_cast<int>((s.grid.cells[a] + 95) / 96);
-    cuts[a] = evenCuts(s.grid.cells[a], parts[a]);
-  }
+  for (int a = 0; a < 3; ++a) cuts[a] = evenCuts(s.grid.cells[a], parts[a]);
   s.bricks = parts;
   const std::vector<BrickExtent> extents = decompose(cuts);
   std::vector<std::size_t> mine;
   for (std::size_t b = 0; b < extents.size(); ++b)
     if (!distributed || static_cast<int>(b) == ranks.rank()) mine.push_back(b);
-  // Each brick is written as its solver rank would, by a writer with its own
-  // thread: beyond a few thousand a process runs out of threads mid-render.
-  if (mine.size() > kMostBricksPerProcess)
-    throw InvalidArgument(fmt::format("--bricks {}x{}x{} makes {} bricks in one process; expected at most {} (each has "
-                                      "its own dump writer, as a solver rank would): use fewer, or run under mpirun",
-                                      parts[0], parts[1], parts[2], mine.size(), kMostBricksPerProcess));
 
   const bool logScale = o.scaling.mode == Scaling::Mode::Log;
   const auto transform = [&](std::vector<float>& cells) {

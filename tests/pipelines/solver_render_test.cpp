@@ -186,6 +186,17 @@ TEST(SolverRender, BadInputIsNamed) {
                          HasSubstr("--bricks 40x32x4 makes 5120 bricks in one process; expected at most 4096"));
 }
 
+// A grid split without --bricks gets bricks of about 96 cells, larger when
+// that would make more than one process can write; a given split is kept.
+TEST(SolverRender, TheDefaultSplitFitsOneProcess) {
+  EXPECT_EQ(bricksForOneProcess({40, 32, 16}, {0, 0, 0}, 4096), (std::array<int, 3>{1, 1, 1}));
+  EXPECT_EQ(bricksForOneProcess({400, 200, 100}, {0, 0, 0}, 4096), (std::array<int, 3>{5, 3, 2}));
+  // 10^12 cells: 105^3 bricks of 96, 14^3 = 2744 of 768.
+  EXPECT_EQ(bricksForOneProcess({10000, 10000, 10000}, {0, 0, 0}, 4096), (std::array<int, 3>{14, 14, 14}));
+  EXPECT_EQ(bricksForOneProcess({10000, 10000, 10000}, {2, 0, 0}, 4096), (std::array<int, 3>{2, 27, 27}));
+  EXPECT_EQ(bricksForOneProcess({40, 32, 16}, {40, 32, 4}, 4096), (std::array<int, 3>{40, 32, 4}));  // refused later
+}
+
 TEST(SolverRender, ColormapFileAndLogScaling) {
   TempFolder tmp;
   const fs::path table = tmp.path() / "red.txt";

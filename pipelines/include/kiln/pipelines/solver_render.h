@@ -65,4 +65,10 @@ struct SolverRenderSummary {
 
 SolverRenderSummary renderSolverOutput(const SolverRenderOptions& options);
 
+// Bricks per axis for one process: `given` where above 0, else bricks of
+// about 96 cells, doubled in side until the split makes at most `most`
+// bricks (or one brick along every such axis).
+std::array<int, 3> bricksForOneProcess(const std::array<std::int64_t, 3>& cells, std::array<int, 3> given,
+                                       std::int64_t most);
+
 }  // namespace kiln::pipelines
