@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -190,31 +191,37 @@ class NetcdfFile final : public SolverFile {
     return value.substr(0, value.find('\0'));
   }
 
+  // The fill netCDF gives unwritten cells of a variable without _FillValue,
+  // unless it was defined without fill; none for bytes (CF honours no
+  // default there) and 64-bit integers (no float stands for theirs).
+  std::optional<double> defaultFill(int var, nc_type type) const {
+    const auto read = [&]<class T>(T) -> std::optional<double> {
+      int noFill = 1;
+      T value{};
+      if (nc_inq_var_fill(id_, var, &noFill, &value) != NC_NOERR || noFill) return std::nullopt;
+      return static_cast<double>(value);
+    };
+    switch (type) {
+      case NC_SHORT: return read(short{});
+      case NC_USHORT: return read(static_cast<unsigned short>(0));
+      case NC_INT: return read(int{});
+      case NC_UINT: return read(0u);
+      case NC_FLOAT: return read(0.0f);
+      case NC_DOUBLE: return read(0.0);
+      default: return std::nullopt;
+    }
+  }
+
   // The values a variable's cells hold where nothing was written, and the
   // CF packing and valid range (compared with the stored values, as CF says).
   void readConventions(Layout& l, const std::string& variable) const {
     if (const std::vector<double> fill = numbers(l.id, "_FillValue", 1); !fill.empty()) {
       l.missing.push_back(static_cast<float>(fill[0]));
     } else {
-      // Unwritten cells hold the type's default fill unless the variable
-      // says it has none; bytes have no default CF honours.
       nc_type type = NC_NAT;
       nc_inq_vartype(id_, l.id, &type);
-      int noFill = 1;
-      alignas(8) unsigned char value[8] = {};
-      if (type != NC_BYTE && type != NC_UBYTE && type != NC_CHAR && nc_inq_var_fill(id_, l.id, &noFill, value) == NC_NOERR && !noFill) {
-        double v = 0;
-        switch (type) {
-          case NC_SHORT: v = *reinterpret_cast<const short*>(value); break;
-          case NC_USHORT: v = *reinterpret_cast<const unsigned short*>(value); break;
-          case NC_INT: v = *reinterpret_cast<const int*>(value); break;
-          case NC_UINT: v = *reinterpret_cast<const unsigned int*>(value); break;
-          case NC_FLOAT: v = *reinterpret_cast<const float*>(value); break;
-          case NC_DOUBLE: v = *reinterpret_cast<const double*>(value); break;
-          default: noFill = 1;  // 64-bit integers: no float stands for their fill
-        }
-        if (!noFill) l.missing.push_back(static_cast<float>(v));
-      }
+      if (const std::optional<double> unwritten = defaultFill(l.id, type))
+        l.missing.push_back(static_cast<float>(*unwritten));
     }
     for (double m : numbers(l.id, "missing_value", 16)) l.missing.push_back(static_cast<float>(m));
     if (const std::vector<double> range = numbers(l.id, "valid_range", 2); !range.empty()) {
