@@ -30,14 +30,8 @@ void progressLine(const std::string& line) { fmt::print(stderr, "kiln: {}\n", li
 
 std::vector<std::string> splitList(const std::string& text, char separator) {
   std::vector<std::string> items;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t at = text.find(separator, start);
-    const std::string item = text.substr(start, at == std::string::npos ? std::string::npos : at - start);
-    if (!item.empty()) items.push_back(item);
-    if (at == std::string::npos) break;
-    start = at + 1;
-  }
+  for (std::string_view field : splitFields(text, separator))
+    if (!field.empty()) items.emplace_back(field);
   return items;
 }
 
