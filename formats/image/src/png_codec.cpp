@@ -60,7 +60,8 @@ class PngEncoder final : public RowEncoder {
   }
 
   void write(const RgbaImage& rows) override {
-    if (!ctx_ && !whole_ && rows.height == spec_.height) return encodeWhole(rows);
+    if (whole_) fail("rows handed over after the whole image");
+    if (!ctx_ && rows.height == spec_.height) return encodeWhole(rows);
     if (!ctx_) startStreaming();
     for (int y = 0; y < rows.height; ++y) {
       const PremultipliedRgba* in = &rows.at(0, y);
