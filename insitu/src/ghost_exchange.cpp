@@ -175,9 +175,9 @@ IndexBox agreedDomain(const std::vector<Announcement>& all) {
     if (!first) first = &x;
     const auto differ = [&](const char* what, std::int64_t mine, std::int64_t theirs) {
       if (mine != theirs)
-        throw InvalidArgument(fmt::format("ghost exchange: rank {} has {} {}, an earlier rank {}; expected the same on "
+        throw InvalidArgument(fmt::format("ghost exchange: rank {} has {} {} where rank {} has {}; expected the same on "
                                           "every rank",
-                                          m, what, mine, theirs));
+                                          m, what, mine, first - all.data(), theirs));
     };
     differ("ghost width", x.width, first->width);
     differ("cell type", x.cellKind, first->cellKind);

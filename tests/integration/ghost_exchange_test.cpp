@@ -177,7 +177,7 @@ TEST(GhostExchangeUnderMpiRefusals, ARefusedMemberTakesPartAndTheOthersGoOn) {
   if (ranks() > 1) {
     EXPECT_THAT([&] { exchange->exchange(&owned, rank() == 1 ? 2 : 1); },
                 ::testing::ThrowsMessage<InvalidArgument>(::testing::StrEq(
-                    "ghost exchange: rank 1 has ghost width 2, an earlier rank 1; expected the same on every rank")));
+                    "ghost exchange: rank 1 has ghost width 2 where rank 0 has 1; expected the same on every rank")));
   }
   // A member's own bad width is refused on that member only, saying why; the
   // others take part without it.
